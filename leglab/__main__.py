@@ -1,0 +1,65 @@
+"""Command line: ``python -m leglab plan|reproduce`` (see README.md)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from leglab.errors import LeglabError
+
+
+def _add_config_args(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--config", metavar="FILE", help="TOML parameter file (sections leg, spring, plan, sim)")
+    parser.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
+                        help="override one parameter, e.g. --set leg.m=2.5 (repeatable)")
+
+
+def _cmd_plan(args: argparse.Namespace) -> int:
+    from leglab.artifacts import staged_output
+    from leglab.params import load_params
+    from leglab.plan_io import write_plan
+    from leglab.planner import plan_stance
+
+    params = load_params(args.config, args.sets)
+    with staged_output(args.out) as stage:
+        stance = plan_stance(params)
+        summary = write_plan(stage, params, stance)
+    verdict = "meets" if summary["all_pass"] else "violates"
+    failed = [n for n, r in summary["constraints"].items() if not r["pass"]]
+    print(f"plan ({params.plan.formulation}): {verdict} Eq. 10{' (' + ', '.join(failed) + ')' if failed else ''}; "
+          f"k in [{summary['k_range'][0]:.1f}, {summary['k_range'][1]:.1f}] N/m; wrote {Path(args.out) / 'plan.csv'}, plan.json")
+    return 0
+
+
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    from leglab.reproduce import reproduce
+
+    reproduce(args.out, config=args.config, sets=args.sets)
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m leglab", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True)
+    plan = sub.add_parser("plan", help="plan one stance and write plan.csv, plan.json")
+    _add_config_args(plan)
+    plan.add_argument("--out", default="artifacts/plan", metavar="DIR", help="output folder (default: %(default)s)")
+    plan.set_defaults(func=_cmd_plan)
+    rep = sub.add_parser("reproduce", help="reproduce the paper's tables and figures")
+    _add_config_args(rep)
+    rep.add_argument("--out", default="artifacts/reproduce", metavar="DIR", help="output folder (default: %(default)s)")
+    rep.set_defaults(func=_cmd_reproduce)
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except LeglabError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("interrupted: nothing was written", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,69 @@
+"""The one place for default parameters, with where each number comes from.
+
+Units are SI; angles are radians unless the key ends in ``_deg`` (the paper prints degrees).
+``None`` marks a value derived at load time from others (see :mod:`leglab.params`).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+# Each entry: key -> (default, source). The source is copied into plan.json and reports.
+DEFAULTS: dict[str, dict[str, tuple[Any, str]]] = {
+    "leg": {
+        "m": (2.2, "Table I, rack mass [kg]"),
+        "m1": (0.165, "Table I, thigh mass [kg]"),
+        "m2": (0.4, "Table I, shank mass [kg]"),
+        "m3": (0.078, "Table I, foot mass [kg]"),
+        "l1": (0.145, "Table I, thigh length [m]"),
+        "l2": (0.17, "Table I, shank length [m]"),
+        "l3": (0.107, "Table I, foot length [m]"),
+        "ls1": (0.04, "Table I, thigh COM from the hip [m]"),
+        "ls2": (0.09, "Table I, shank COM from the knee [m]"),
+        "ls3": (0.035, "Table I, foot COM from the ankle [m]"),
+        "J1": (None, "assumption: slender rod about its COM, m1 l1^2/12 [kg m^2]"),
+        "J2": (None, "assumption: slender rod about its COM, m2 l2^2/12 [kg m^2]"),
+        "J3": (None, "assumption: slender rod about its COM, m3 l3^2/12 [kg m^2]"),
+        "g": (9.81, "standard gravity [m/s^2]"),
+    },
+    "spring": {
+        # Fitted by `python -m leglab reproduce` to the Sec. 4.3 stiffness ranges with the
+        # consistent formulation and the torsional law (see reproduce.md, "l30 fit").
+        "l30": (0.0325, "fit to Sec. 4.3 k ranges, consistent formulation, torsional law [m]"),
+        "law": ("torsional", "design notes sec. 2: torsional k l30^2 phi (the paper's planning)"),
+    },
+    "plan": {
+        "formulation": ("consistent", "design notes sec. 3"),
+        "Td": (0.14, "Sec. 4.1 unified parameters, excitation cycle [s]"),
+        "te": (0.2, "Sec. 4.1 unified parameters, stance duration [s]"),
+        "s": (0.947, "Sec. 4.1 unified parameters, frequency ratio [-]"),
+        "phi_m_deg": (20.0, "Sec. 3.1, vibration amplitude [deg]"),
+        "phi10_deg": (37.0, "inside Table III, initial thigh angle [deg]"),
+        "dphi10": (0.0, "inside Table III, initial thigh rate [rad/s]"),
+        "mu_s": (0.6, "Sec. 4.1 unified parameters, friction coefficient [-]"),
+        "phi2_coeffs_deg": ([2124.4, -2082.2, 503.1346, 18.6], "Eq. 11, deg, highest power first"),
+        "n_samples": (401, "output samples over [0, te] (solver is adaptive, dense output)"),
+        "rtol": (1e-10, "solve_ivp RK45 relative tolerance"),
+        "atol": (1e-12, "solve_ivp RK45 absolute tolerance"),
+    },
+    "sim": {
+        "timestep": (2.5e-4, "MuJoCo timestep [s], chosen by validate.timestep_study"),
+        "integrator": ("implicitfast", "MuJoCo integrator, chosen by validate.timestep_study"),
+        "ground": ("pinned", "toe pinned by an equality ('pinned') or frictional contact ('contact')"),
+        "kp": (2.0e4, "position servo stiffness of both motors [N m/rad]"),
+        "kv": (2.0e2, "position servo damping of both motors [N m s/rad]"),
+        "link_mass": (1e-3, "mass of each four-bar link (crank, coupler) [kg]; 0 = left out"),
+        "link_armature": (1e-6, "armature of the four-bar joints [kg m^2]"),
+        "crank_length": (0.03, "four-bar crank length [m] (not given by the paper)"),
+        "eq_solref": (0.002, "time constant of the pin/loop equalities [s]"),
+        "eq_solimp": (0.9999, "impedance of the pin/loop equalities [-]"),
+        "contact_solref": (0.002, "time constant of the toe-floor contact [s]"),
+        "contact_solimp": (0.99, "impedance of the toe-floor contact [-]"),
+        "toe_radius": (0.005, "toe sphere radius [m] (contact ground only)"),
+    },
+}
+
+FORMULATIONS = ("consistent", "printed")
+SPRING_LAWS = ("torsional", "linear")
+GROUNDS = ("pinned", "contact")
+INTEGRATORS = ("Euler", "implicit", "implicitfast", "RK4")

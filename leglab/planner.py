@@ -1,0 +1,226 @@
+"""The stance planner of Sec. 3 (Eq. 7-11), for either formulation.
+
+1. phi2(t) is the cubic of Eq. 11 (degrees in the paper, radians here).
+2. phi(t) is the forced-vibration deflection of Eq. 9 (:mod:`leglab.deflection`).
+3. Row 3 of the equations of motion, R3(q, q', q'', k) = 0 (the ankle is passive), is expanded to
+   first order in (phi, phi', phi'') about phi = phi' = phi'' = 0, with phi3 = phi1 + phi:
+
+       R3 ~ Mv phi'' + Dv phi' + Kv phi + Cv,
+       Cv = R3 |phi=0        (q3 = q1, q3' = q1', q3'' = q1'')
+       Mv = dR3/dphi''       (exact: R3 is linear in q''; constant for both formulations)
+       Kv = dR3/dphi |phi=0  (complex-step derivative, exact to rounding)
+       Dv = dR3/dphi' |phi=0 (zero for both formulations: row 3 has no phi3'^2 term and the
+                              printed GRF terms cancel; computed and recorded, then dropped
+                              as Eq. 7 does)
+
+   Eq. 8's first line, Cv + phi_m (Kv - Mv w^2) sin(w t) = 0, is linear in phi1'' and gives the
+   ODE for phi1 from (phi10, dphi10), integrated with scipy's RK45 (like the paper's ode45).
+   Its second line, Kv = pi^2 Mv / (Td^2 s^2), is linear in k and gives k(t).
+4. The exact (non-linearized) R3 at the planned state is the passive-ankle residual; rows 1-2
+   are the motor torques. (Ff, Fn) by the centroid theorem; x, z the hip (the rack mass m, the
+   "body mass" of Eq. 10) relative to the toe.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from leglab import deflection, dynamics, kinematics
+from leglab.errors import PlanError
+from leglab.formulation import generalized_forces
+from leglab.params import Params
+
+CSV_COLUMNS = (
+    "t", "phi1", "phi2", "phi3", "phi", "dphi1", "dphi2", "dphi3", "ddphi1", "ddphi2", "ddphi3",
+    "k", "x", "z", "dx", "dz", "Ff", "Fn", "tau1", "tau2", "ankle_residual",
+)
+CSV_UNITS = (
+    "s", "rad", "rad", "rad", "rad", "rad/s", "rad/s", "rad/s", "rad/s^2", "rad/s^2", "rad/s^2",
+    "N/m", "m", "m", "m/s", "m/s", "N", "N", "N m", "N m", "N m",
+)
+_H = 1e-20  # complex-step size: exact first derivatives without subtractive cancellation
+
+
+@dataclass
+class Stance:
+    """A planned stance. Arrays have shape (..., N) over time (leading axes: grid points)."""
+
+    t: np.ndarray
+    q: np.ndarray  # (3, ..., N) phi1, phi2, phi3 [rad]
+    qd: np.ndarray  # [rad/s]
+    qdd: np.ndarray  # [rad/s^2]
+    phi: np.ndarray  # ankle deflection phi3 - phi1 [rad]
+    k: np.ndarray  # spring stiffness [N/m]
+    x: np.ndarray  # hip position relative to the toe [m]
+    z: np.ndarray
+    dx: np.ndarray  # [m/s]
+    dz: np.ndarray
+    Ff: np.ndarray  # GRF on the leg at the toe, centroid theorem [N]
+    Fn: np.ndarray
+    tau1: np.ndarray  # motor torques [N m]
+    tau2: np.ndarray
+    ankle_residual: np.ndarray  # exact row 3 at the plan [N m]
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    def columns(self) -> dict[str, np.ndarray]:
+        """The plan.csv columns, in order, as arrays of the same shape."""
+        t = np.broadcast_to(self.t, self.phi.shape)
+        q, qd, qdd = self.q, self.qd, self.qdd
+        vals = (t, q[0], q[1], q[2], self.phi, qd[0], qd[1], qd[2], qdd[0], qdd[1], qdd[2], self.k,
+                self.x, self.z, self.dx, self.dz, self.Ff, self.Fn, self.tau1, self.tau2, self.ankle_residual)
+        return dict(zip(CSV_COLUMNS, vals))
+
+
+def phi2_trajectory(coeffs_deg, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """phi2, phi2', phi2'' of Eq. 11 [rad, rad/s, rad/s^2]; coefficients in deg, highest power first."""
+    c = np.deg2rad(np.asarray(coeffs_deg, dtype=float))
+    dc = np.polyder(c)
+    return np.polyval(c, t), np.polyval(dc, t), np.polyval(np.polyder(dc), t)
+
+
+def _row3(p: Params, q, qd, qdd, k) -> np.ndarray:
+    return generalized_forces(p.plan.formulation, p, q, qd, qdd, k)[2]
+
+
+def _zero_deflection_state(p1, p1d, p1dd, p2, p2d, p2dd):
+    """(q, q', q'') with phi = phi' = phi'' = 0, broadcast to a common shape."""
+    p1, p1d, p1dd, p2, p2d, p2dd = np.broadcast_arrays(p1, p1d, p1dd, p2, p2d, p2dd)
+    return np.stack([p1, p2, p1]), np.stack([p1d, p2d, p1d]), np.stack([p1dd, p2dd, p1dd])
+
+
+def generalized_mass(p: Params) -> float:
+    """Mv = dR3/dphi'' [kg m^2] (R3 is linear in q'', and Mv does not depend on the state)."""
+    q = np.array([0.5, 0.3, 0.5])
+    zero = np.zeros(3)
+    unit = np.array([0.0, 0.0, 1.0])
+    return float(_row3(p, q, zero, unit, 0.0) - _row3(p, q, zero, zero, 0.0))
+
+
+def _phi1_acceleration(p: Params, t, p1, p1d, forcing):
+    """phi1'' from Cv(phi1, phi1', phi1'') = -forcing, Cv being linear in phi1''.
+
+    ``t`` is a time or an array of times broadcasting against p1 (trailing axis = time).
+    """
+    p2, p2d, p2dd = phi2_trajectory(p.plan.phi2_coeffs_deg, t)
+    q, qd, qdd0 = _zero_deflection_state(p1, p1d, 0.0, p2, p2d, p2dd)
+    c0 = _row3(p, q, qd, qdd0, 0.0)
+    _, _, qdd1 = _zero_deflection_state(p1, p1d, 1.0, p2, p2d, p2dd)
+    a = _row3(p, q, qd, qdd1, 0.0) - c0
+    return (-forcing - c0) / a
+
+
+def _vibration(p: Params) -> dict[str, float]:
+    plan = p.plan
+    mv = generalized_mass(p)
+    phi_m = np.deg2rad(plan.phi_m_deg)
+    return {
+        "Mv": mv,
+        "Kv": deflection.generalized_stiffness(mv, plan.Td, plan.s),
+        "F0": deflection.forcing_amplitude(mv, plan.Td, plan.s, phi_m),
+        "omega": np.pi / plan.Td,
+        "phi_m": phi_m,
+    }
+
+
+def integrate_phi1(p: Params, phi10, dphi10, t_eval: np.ndarray):
+    """Integrate the phi1 ODE of Eq. 8 for one or many initial states at once (stacked system).
+
+    Args:
+        phi10, dphi10: initial thigh angle [rad] and rate [rad/s], scalars or arrays of shape (G,).
+        t_eval: output times [s] within [0, te].
+
+    Returns:
+        phi1, phi1' at t_eval, each of shape (G, N), and the solve_ivp result.
+    """
+    plan = p.plan
+    vib = _vibration(p)
+    phi10, dphi10 = np.broadcast_arrays(np.atleast_1d(np.asarray(phi10, float)), np.atleast_1d(np.asarray(dphi10, float)))
+    n = phi10.size
+
+    def rhs(t: float, y: np.ndarray) -> np.ndarray:
+        p1, p1d = y[:n], y[n:]
+        forcing = vib["F0"] * np.sin(vib["omega"] * t)
+        return np.concatenate([p1d, _phi1_acceleration(p, t, p1, p1d, forcing)])
+
+    sol = solve_ivp(rhs, (0.0, plan.te), np.concatenate([phi10, dphi10]), method="RK45",
+                    rtol=plan.rtol, atol=plan.atol, dense_output=True)
+    if not sol.success:
+        raise PlanError(f"phi1 ODE (RK45) failed at t = {sol.t[-1]:.6g} s: {sol.message}")
+    y = sol.sol(t_eval)
+    if not np.all(np.isfinite(y)):
+        raise PlanError("phi1 ODE produced non-finite values")
+    return y[:n], y[n:], sol
+
+
+def _time_grid(p: Params, t_eval) -> np.ndarray:
+    te = p.plan.te
+    if t_eval is None:
+        return np.linspace(0.0, te, p.plan.n_samples)
+    t = np.asarray(t_eval, dtype=float)
+    if t.ndim != 1 or t.size == 0 or not np.all(np.isfinite(t)) or t.min() < 0 or t.max() > te * (1 + 1e-12):
+        raise PlanError(f"t_eval must be a non-empty 1-D array within [0, te = {te}] s")
+    return np.minimum(t, te)
+
+
+def assemble(p: Params, t: np.ndarray, p1, p1d) -> Stance:
+    """Everything else of the stance from phi1(t), phi1'(t) (shape (..., N)), vectorized."""
+    plan = p.plan
+    vib = _vibration(p)
+    p2, p2d, p2dd = phi2_trajectory(plan.phi2_coeffs_deg, t)
+    forcing = vib["F0"] * np.sin(vib["omega"] * t)
+    p1dd = _phi1_acceleration(p, t, p1, p1d, forcing)
+    q0, qd0, qdd0 = _zero_deflection_state(p1, p1d, p1dd, p2, p2d, p2dd)
+
+    # Kv(k) = K0 + k K1 (R3 is linear in k): complex step in phi at phi = 0.
+    qc = q0.astype(complex)
+    qc[2] = qc[2] + 1j * _H
+    k0 = _row3(p, qc, qd0, qdd0, 0.0).imag / _H
+    k1 = _row3(p, qc, qd0, qdd0, 1.0).imag / _H - k0
+    qdc = qd0.astype(complex)
+    qdc[2] = qdc[2] + 1j * _H
+    damping = _row3(p, q0, qdc, qdd0, 0.0).imag / _H
+    k = (vib["Kv"] - k0) / k1
+
+    phi = deflection.deflection(t, vib["phi_m"], plan.Td, plan.s)
+    dphi = deflection.deflection(t, vib["phi_m"], plan.Td, plan.s, order=1)
+    ddphi = deflection.deflection(t, vib["phi_m"], plan.Td, plan.s, order=2)
+    phi, dphi, ddphi = (np.broadcast_to(a, np.shape(p1)) for a in (phi, dphi, ddphi))
+    q, qd, qdd = q0.copy(), qd0.copy(), qdd0.copy()
+    q[2] += phi
+    qd[2] += dphi
+    qdd[2] += ddphi
+
+    tau = generalized_forces(plan.formulation, p, q, qd, qdd, k)
+    hip_pos, hip_vel, _ = kinematics.point(kinematics.coefficients(p)["hip"], q, qd)
+    ff, fn = dynamics.grf(p, q, qd, qdd)
+    meta = {
+        "formulation": plan.formulation,
+        "spring_law": p.spring.law,
+        "Mv": vib["Mv"],
+        "Kv": vib["Kv"],
+        "F0": vib["F0"],
+        "damping_coefficient_max_abs": float(np.max(np.abs(damping))),
+        "expansion": "first order in (phi, phi', phi'') about 0; Mv exact, Kv and Dv by complex step",
+    }
+    return Stance(t=t, q=q, qd=qd, qdd=qdd, phi=phi, k=k, x=hip_pos[0], z=hip_pos[1], dx=hip_vel[0], dz=hip_vel[1],
+                  Ff=ff, Fn=fn, tau1=tau[0], tau2=tau[1], ankle_residual=tau[2], meta=meta)
+
+
+def plan_stance(p: Params, t_eval=None) -> Stance:
+    """Plan one stance with ``p.plan`` (formulation, Td, te, s, phi_m, phi10, dphi10, Eq. 11).
+
+    Args:
+        p: the parameter set.
+        t_eval: output times [s] in [0, te]; default ``n_samples`` evenly spaced.
+    """
+    plan = p.plan
+    t = _time_grid(p, t_eval)
+    p1, p1d, sol = integrate_phi1(p, np.deg2rad(plan.phi10_deg), plan.dphi10, t)
+    stance = assemble(p, t, p1[0], p1d[0])
+    stance.meta["solver"] = {"method": "RK45", "rtol": plan.rtol, "atol": plan.atol, "nfev": int(sol.nfev),
+                             "library": "scipy.integrate.solve_ivp"}
+    return stance

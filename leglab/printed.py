@@ -1,0 +1,100 @@
+"""The ``printed`` formulation: Eq. 1-6 exactly as the paper prints them, and a term-by-term
+comparison with the consistent one (:mod:`leglab.dynamics`).
+
+    tau = M q'' + C[q'^2] + G_q (m1 g, m2 g, m3 g) + F_q (Ff, Fn) + M_sq k l30^2 (phi1 - phi3)
+
+with (Ff, Fn) from the centroid theorem (:func:`leglab.dynamics.grf`). Where it departs from
+the consistent form (design notes sec. 3):
+
+- M and C (Eq. 2-3): identical to the consistent ones.
+- G_q (Eq. 4): the gravity of a chain hung from the hip, without the rack mass m; the consistent
+  gravity is that of the toe-rooted chain with m at the hip.
+- F_q (Eq. 5): maps the GRF into the equations; in the toe-rooted chain the pinned toe does no
+  work, so the consistent counterpart is zero. Through the GRF's dependence on q'' this term
+  also roughly doubles the generalized mass of row 3 (Mv).
+- M_sq (Eq. 6): moment arm sin(phi1 + phi2) once, on rows 1-3 with signs (+, +, -); the
+  consistent torsional law gives k l30^2 phi on rows 1 and 3 only (signs -, +), the linear law
+  k l30^2 sin^2(phi1 + phi2) phi to first order.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from leglab import dynamics
+from leglab.params import Params
+
+
+def gravity(p: Params, q) -> np.ndarray:
+    """G_q (m1 g, m2 g, m3 g), Eq. 4 [N m]."""
+    q = np.asarray(q)
+    leg = p.leg
+    s1, s2, s3 = np.sin(q[0]), np.sin(q[1]), np.sin(q[2])
+    w1, w2, w3 = leg.m1 * leg.g, leg.m2 * leg.g, leg.m3 * leg.g
+    return np.array([
+        leg.ls1 * s1 * w1 + leg.l1 * s1 * w2 + leg.l1 * s1 * w3,
+        leg.ls2 * s2 * w2 + (leg.l2 * s2 - leg.ls3 * s3) * w3,
+        leg.ls3 * s3 * w3,
+    ])
+
+
+def grf_term(p: Params, q, force) -> np.ndarray:
+    """F_q (Ff, Fn), Eq. 5 [N m]; ``force`` has shape (2, ...)."""
+    q = np.asarray(q)
+    l1, l2, l3 = p.leg.l1, p.leg.l2, p.leg.l3
+    c1, c2, c3 = np.cos(q[0]), np.cos(q[1]), np.cos(q[2])
+    s1, s2, s3 = np.sin(q[0]), np.sin(q[1]), np.sin(q[2])
+    ff, fn = force[0], force[1]
+    return np.array([
+        -l1 * c1 * ff - l1 * s1 * fn,
+        (l2 * c2 + l3 * c3) * ff + (-l2 * s2 + l3 * s3) * fn,
+        -l3 * c3 * ff - l3 * s3 * fn,
+    ])
+
+
+def spring(p: Params, q, k) -> np.ndarray:
+    """M_sq k l30^2 (phi1 - phi3), Eq. 6 [N m] (k in N/m, as Eq. 1 has it)."""
+    q = np.asarray(q)
+    arm = np.sin(q[0] + q[1])
+    tau = k * p.spring.l30**2 * (q[0] - q[2])
+    return np.array([arm * tau, arm * tau, -arm * tau])
+
+
+def terms(p: Params, q, qd, qdd, k) -> dict[str, np.ndarray]:
+    """Each printed term of Eq. 1 moved to the torque side, shape (3, ...) [N m]."""
+    q, qd, qdd = np.asarray(q), np.asarray(qd), np.asarray(qdd)
+    return {
+        "inertia": np.einsum("ij...,j...->i...", dynamics.mass_matrix(p, q), qdd),
+        "centrifugal": dynamics.centrifugal(p, q, qd),
+        "gravity": gravity(p, q),
+        "grf": grf_term(p, q, dynamics.grf(p, q, qd, qdd)),
+        "spring": spring(p, q, k),
+    }
+
+
+def consistent_terms(p: Params, q, qd, qdd, k) -> dict[str, np.ndarray]:
+    """The consistent counterpart of each printed term, same keys and shapes [N m]."""
+    q, qd, qdd = np.asarray(q), np.asarray(qd), np.asarray(qdd)
+    inertia = np.einsum("ij...,j...->i...", dynamics.mass_matrix(p, q), qdd)
+    return {
+        "inertia": inertia,
+        "centrifugal": dynamics.centrifugal(p, q, qd),
+        "gravity": dynamics.gravity(p, q),
+        "grf": np.zeros_like(inertia),
+        "spring": dynamics.spring(p, q, k),
+    }
+
+
+def generalized_forces(p: Params, q, qd, qdd, k) -> np.ndarray:
+    """(tau1, tau2, tau_ankle) of Eq. 1 as printed [N m], shape (3, ...)."""
+    return sum(terms(p, q, qd, qdd, k).values())
+
+
+def term_comparison(p: Params, q, qd, qdd, k) -> dict[str, dict[str, np.ndarray]]:
+    """Per term: printed value, consistent value and printed - consistent, each (3, ...) [N m].
+
+    Summed over terms the differences give printed minus consistent generalized forces, so the
+    validator can say which printed terms account for a disagreement with MuJoCo.
+    """
+    pr, co = terms(p, q, qd, qdd, k), consistent_terms(p, q, qd, qdd, k)
+    return {name: {"printed": pr[name], "consistent": co[name], "diff": pr[name] - co[name]} for name in pr}
