@@ -217,3 +217,21 @@ def load_params(config: str | Path | None = None, sets: Iterable[str] = ()) -> P
 def default_params() -> Params:
     """The documented defaults (Table I, Sec. 4.1)."""
     return _from_raw({})
+
+
+def _toml_value(v: Any) -> str:
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, list):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    return repr(v)
+
+
+def to_toml(p: Params) -> str:
+    """The resolved parameter set as TOML that :func:`load_params` reads back to the same values."""
+    lines = ["# leglab resolved parameters (SI units; angles in rad unless the key ends in _deg)"]
+    for sec, values in p.to_dict().items():
+        lines += ["", f"[{sec}]"] + [f"{k} = {_toml_value(v)}" for k, v in values.items()]
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,78 @@
+"""``python -m validate [--config FILE] [--set KEY=VALUE]... [--out DIR] [--check]``
+and ``python -m validate sweep ...`` (see README.md)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from datetime import datetime, timezone
+from pathlib import Path
+
+from leglab.errors import LeglabError
+
+
+def _add_config_args(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--config", metavar="FILE", help="TOML parameter file (sections leg, spring, plan, sim)")
+    parser.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
+                        help="override one parameter, e.g. --set leg.m=2.5 (repeatable)")
+    parser.add_argument("--out", metavar="DIR", help="output folder (default: a new folder under artifacts/)")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def _default_out(kind: str) -> Path:
+    stamp = datetime.now(timezone.utc).strftime("%Y%m%dT%H%M%SZ")
+    return Path("artifacts") / f"{kind}-{stamp}"
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from leglab.params import load_params
+    from validate.run import check_failures, run
+
+    params = load_params(args.config, args.sets)
+    out = Path(args.out) if args.out else _default_out("validate")
+    cases, _ = run(params, out, progress=not args.quiet)
+    print(f"\n{'case':<28} {'status':<6} worst signal (max err / scale)")
+    for c in cases:
+        name, s = max(c.signals.items(), key=lambda kv: kv[1]["max_rel_err"])
+        print(f"{c.id:<28} {'pass' if c.passed else 'FAIL':<6} {name} {100 * s['max_rel_err']:.3g}%")
+    print(f"\nwrote {out}/ (metrics.json, report.md, figures/, validation.rrd, config.toml, model_*.xml)")
+    failed = check_failures(cases)
+    if args.check and failed:
+        print(f"check failed: cases expected to agree fall outside tolerance: {', '.join(failed)}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from validate.sweep import main as sweep_main
+
+    return sweep_main(args)
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv and argv[0] == "sweep":
+        from validate.sweep import build_parser
+
+        parser = build_parser(_add_config_args)
+        args = parser.parse_args(argv[1:])
+        func = _cmd_sweep
+    else:
+        parser = argparse.ArgumentParser(prog="python -m validate", description=__doc__)
+        _add_config_args(parser)
+        parser.add_argument("--check", action="store_true",
+                            help="exit non-zero when a case expected to agree (consistent) is outside tolerance")
+        args = parser.parse_args(argv)
+        func = _cmd_run
+    try:
+        return func(args)
+    except LeglabError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("interrupted: nothing was written", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,55 @@
+"""One compared case: a formulation's plan replayed one way in MuJoCo, on one time base."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+FORMULATIONS = ("consistent", "printed")
+REPLAYS = (("inverse", "pinned"), ("forward", "pinned"), ("forward", "contact"))
+
+# Signals compared per replay: inverse replay takes the plan's motion as input, so only the
+# forces it produces are compared; the forward replay produces everything.
+SIGNALS = {
+    "inverse": ("Ff", "Fn", "tau1", "tau2"),
+    "forward": ("Ff", "Fn", "tau1", "tau2", "phi", "x", "z"),
+}
+UNITS = {"Ff": "N", "Fn": "N", "tau1": "N m", "tau2": "N m", "phi": "rad", "x": "m", "z": "m",
+         "ankle_residual": "N m", "k": "N/m", "dx": "m/s", "dz": "m/s"}
+
+
+@dataclass
+class Case:
+    """Plan vs MuJoCo for one (formulation, replay, ground), sampled on ``t``.
+
+    ``plan`` and ``mujoco`` map a signal name (plan.csv column names) to an (N,) array in SI units.
+    ``points_plan`` / ``points_mujoco`` map a point name (toe, ankle, knee, hip, T, H; MuJoCo adds
+    the four-bar points crank and coupler) to an (N, 2) array of world (x, z) [m].
+    """
+
+    formulation: str
+    replay: str
+    ground: str
+    t: np.ndarray
+    plan: dict[str, np.ndarray]
+    mujoco: dict[str, np.ndarray]
+    points_plan: dict[str, np.ndarray] = field(default_factory=dict)
+    points_mujoco: dict[str, np.ndarray] = field(default_factory=dict)
+    extras: dict[str, np.ndarray] = field(default_factory=dict)  # tracking/loop/slip/contact series
+    signals: dict[str, dict[str, Any]] = field(default_factory=dict)  # filled by compare.py
+    constraints: dict[str, Any] = field(default_factory=dict)  # Eq. 10 on MuJoCo's output
+    plan_constraints: dict[str, Any] = field(default_factory=dict)  # Eq. 10 on the plan
+    ankle_residual_max: float | None = None
+    diagnosis: dict[str, Any] = field(default_factory=dict)
+    passed: bool = False
+
+    @property
+    def id(self) -> str:
+        """e.g. ``consistent/forward/pinned``."""
+        return f"{self.formulation}/{self.replay}/{self.ground}"
+
+    @property
+    def compared(self) -> tuple[str, ...]:
+        return SIGNALS[self.replay]

@@ -1,0 +1,165 @@
+"""The headless validation run (issue 4): plan with both formulations, replay each plan in
+MuJoCo three ways, compare on one time base, write metrics.json, report.md, figures, a rerun
+recording, the resolved config and the compiled MJCF."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+from tqdm import tqdm
+
+from leglab import constraints, kinematics
+from leglab.artifacts import staged_output, write_json
+from leglab.params import Params, to_toml
+from leglab.planner import Stance, plan_stance
+from validate import diagnose
+from validate.cases import FORMULATIONS, REPLAYS, SIGNALS, Case
+from validate.compare import fill_metrics
+from validate.tolerances import EXPECTED_TO_AGREE
+
+PLAN_POINTS = ("toe", "ankle", "knee", "hip", "T", "H")
+
+
+def time_grid(p: Params) -> np.ndarray:
+    """The MuJoCo step times over the stance, [0, te] [s]: the one time base of every comparison."""
+    n = int(round(p.plan.te / p.sim.timestep))
+    return np.linspace(0.0, n * p.sim.timestep, n + 1).clip(max=p.plan.te)
+
+
+def plan_points(p: Params, stance: Stance) -> dict[str, np.ndarray]:
+    """Planned leg points, (N, 2) world (x, z) with the toe at the origin [m]."""
+    coeffs = kinematics.coefficients(p)
+    return {name: kinematics.point(coeffs[name], stance.q)[0].T for name in PLAN_POINTS}
+
+
+def _plan_signals(stance: Stance) -> dict[str, np.ndarray]:
+    return {k: v for k, v in stance.columns().items() if k != "t"}
+
+
+def _inverse_case(p: Params, stance: Stance, replay: Callable[..., dict]) -> Case:
+    sim = replay(p, stance)
+    case = Case(p.plan.formulation, "inverse", "pinned", stance.t, plan=_plan_signals(stance),
+                mujoco={k: np.asarray(v) for k, v in sim.items() if k not in ("t",)})
+    case.ankle_residual_max = float(np.max(np.abs(sim["ankle_residual"])))
+    case.plan_constraints = constraints.evaluate_stance(stance, p.plan.mu_s)
+    if p.plan.formulation == "printed":
+        case.diagnosis = diagnose.diagnose_torques(p, stance, sim)
+    return fill_metrics(case, p)
+
+
+def _forward_case(p: Params, stance: Stance, ground: str, replay: Callable[..., dict]) -> Case:
+    sim = replay(p, stance, ground=ground)
+    mujoco = {k: np.asarray(v) for k, v in sim.items() if isinstance(v, np.ndarray) and np.ndim(v) == 1}
+    points = {k[len("point_"):]: np.asarray(v) for k, v in sim.items() if k.startswith("point_")}
+    case = Case(p.plan.formulation, "forward", ground, stance.t, plan=_plan_signals(stance), mujoco=mujoco,
+                points_plan=plan_points(p, stance), points_mujoco=points,
+                extras={k: mujoco[k] for k in sim.get("extras", ()) if k in mujoco})
+    case.plan_constraints = constraints.evaluate_stance(stance, p.plan.mu_s)
+    case.constraints = constraints.evaluate(stance.t, mujoco["dx"], mujoco["z"], mujoco["Ff"], mujoco["Fn"], p.plan.mu_s)
+    if ground == "contact" and "toe_displacement" in mujoco:
+        from validate.tolerances import TOE_SLIP_LIMIT
+
+        slip = float(np.max(np.abs(mujoco["toe_displacement"])))
+        case.constraints["toe_slip"] = {"rule": f"max toe displacement < {TOE_SLIP_LIMIT} m", "value": slip,
+                                        "limit": TOE_SLIP_LIMIT, "pass": slip < TOE_SLIP_LIMIT,
+                                        "first_violation_t": _first(stance.t, np.abs(mujoco["toe_displacement"]) >= TOE_SLIP_LIMIT)}
+    return fill_metrics(case, p)
+
+
+def _first(t: np.ndarray, bad: np.ndarray) -> float | None:
+    return float(t[np.argmax(bad)]) if bad.any() else None
+
+
+def run_cases(p: Params, progress: bool = True) -> tuple[list[Case], dict[str, Stance]]:
+    """Plan with both formulations and replay each plan; every case with its metrics."""
+    from validate.replay import forward_replay, inverse_replay
+
+    t = time_grid(p)
+    cases: list[Case] = []
+    stances: dict[str, Stance] = {}
+    steps = [(f, r, g) for f in FORMULATIONS for r, g in REPLAYS]
+    bar = tqdm(steps, desc="validate", unit="case", disable=not progress)
+    for formulation, replay, ground in bar:
+        bar.set_postfix_str(f"{formulation}/{replay}/{ground}")
+        pf = p.replace(plan={"formulation": formulation})
+        if formulation not in stances:
+            stances[formulation] = plan_stance(pf, t_eval=t)
+        stance = stances[formulation]
+        if replay == "inverse":
+            cases.append(_inverse_case(pf, stance, inverse_replay))
+        else:
+            cases.append(_forward_case(pf, stance, ground, forward_replay))
+    return cases, stances
+
+
+def headline(cases: list[Case]) -> list[str]:
+    """One line per case: status and the worst normalized error."""
+    lines = []
+    for c in cases:
+        worst = max(c.signals.items(), key=lambda kv: kv[1]["max_rel_err"])
+        eq10 = ""
+        if c.constraints:
+            eq10 = f"; Eq. 10 in MuJoCo: {'pass' if all(r['pass'] for r in c.constraints.values()) else 'fail'}"
+        lines.append(f"`{c.id}`: {'pass' if c.passed else 'FAIL'}, worst {worst[0]} at "
+                     f"{100 * worst[1]['max_rel_err']:.3g}% of scale{eq10}")
+    return lines
+
+
+def case_record(c: Case) -> dict[str, Any]:
+    """One entry of metrics.json's ``cases``."""
+    return {"id": c.id, "formulation": c.formulation, "replay": c.replay, "ground": c.ground,
+            "signals": c.signals, "ankle_residual_max": c.ankle_residual_max, "constraints": c.constraints,
+            "plan_constraints": c.plan_constraints, "pass": c.passed,
+            "diagnosis": {k: v for k, v in c.diagnosis.items()} if c.diagnosis else None}
+
+
+def mujoco_settings(p: Params) -> dict[str, Any]:
+    """The MuJoCo settings that produced the numbers (for report.md and metrics.json)."""
+    import mujoco
+
+    s = dict(p.sim)
+    s["mujoco_version"] = mujoco.__version__
+    return s
+
+
+def write_outputs(out: Path, p: Params, cases: list[Case], elapsed: float) -> dict[str, Any]:
+    """Everything the run writes, into ``out`` (a staging folder)."""
+    from validate.figures import write_figures
+    from validate.mjmodel import compiled_xml
+    from validate.record import write_recording
+    from validate.report import render
+
+    settings = mujoco_settings(p)
+    metrics = {"schema": 1, "parameters": p.to_dict(), "mujoco": settings,
+               "cases": [case_record(c) for c in cases], "elapsed_s": elapsed,
+               "units": "SI: N, N m, rad, m, s; max_rel_err = max_abs_err / scale"}
+    write_json(out / "metrics.json", metrics)
+    (out / "config.toml").write_text(to_toml(p))
+    for ground in ("pinned", "contact"):
+        (out / f"model_{ground}.xml").write_text(compiled_xml(p.replace(sim={"ground": ground})))
+    figures = write_figures(cases, out)
+    summary = {"headline": headline(cases)}
+    report = render(p, cases, settings, [f.relative_to(out) for f in figures], summary)
+    (out / "report.md").write_text(report)
+    write_recording(out / "validation.rrd", cases, report)
+    return metrics
+
+
+def run(p: Params, out: Path, progress: bool = True) -> tuple[list[Case], dict[str, Any]]:
+    """The whole run; outputs appear in ``out`` only when complete."""
+    with staged_output(out) as stage:
+        start = time.perf_counter()
+        cases, _ = run_cases(p, progress=progress)
+        metrics = write_outputs(stage, p, cases, time.perf_counter() - start)
+    return cases, metrics
+
+
+def check_failures(cases: list[Case]) -> list[str]:
+    """Cases expected to agree (the consistent formulation) that fall outside their tolerances."""
+    return [c.id for c in cases if c.formulation in EXPECTED_TO_AGREE and not c.passed]
+
+
+__all__ = ["run", "run_cases", "check_failures", "time_grid", "SIGNALS"]

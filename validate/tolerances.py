@@ -1,0 +1,39 @@
+"""The one place for agreement tolerances (plan vs MuJoCo), with the reason for each number.
+
+A signal passes when ``max_abs_err <= tol_abs + tol_rel * scale`` (numpy.isclose style), where
+``scale`` normalizes it: body weight for forces, the planned peak |value| for torques and the
+deflection, the hip's travel for x and z (see :func:`validate.compare.scale_for`).
+Issue 3's targets: forward replay, toe pinned: phi within 0.1 deg, Ff and Fn within 1% of body
+weight, tau within 2% of their peak; frictional contact: GRF within 3% of body weight.
+"""
+
+from __future__ import annotations
+
+import math
+
+# (replay, ground) -> signal -> (tol_abs [SI], tol_rel [-])
+TOLERANCES: dict[tuple[str, str], dict[str, tuple[float, float]]] = {
+    # Inverse dynamics of the same motion: only the four-bar links' small masses and armature
+    # separate MuJoCo from the analytic model (measured in models/README.md).
+    ("inverse", "pinned"): {
+        "Ff": (0.0, 2e-3), "Fn": (0.0, 2e-3), "tau1": (0.0, 5e-3), "tau2": (0.0, 5e-3),
+    },
+    ("forward", "pinned"): {
+        "Ff": (0.0, 0.01), "Fn": (0.0, 0.01), "tau1": (0.0, 0.02), "tau2": (0.0, 0.02),
+        "phi": (math.radians(0.1), 0.0), "x": (1e-3, 0.0), "z": (1e-3, 0.0),
+    },
+    # Soft contact: the toe sinks and slides a little; GRF judged after the first 10 ms.
+    ("forward", "contact"): {
+        "Ff": (0.0, 0.03), "Fn": (0.0, 0.03), "tau1": (0.0, 0.05), "tau2": (0.0, 0.05),
+        "phi": (math.radians(0.2), 0.0), "x": (1e-3, 0.0), "z": (1e-3, 0.0),
+    },
+}
+
+CONTACT_SETTLE_TIME = 0.01  # s: contact cases are compared after the first 10 ms (issue 3)
+TOE_SLIP_LIMIT = 5e-4  # m: a toe that moves more than 0.5 mm has slipped (issue 3)
+EXPECTED_TO_AGREE = ("consistent",)  # formulations whose cases --check enforces
+
+
+def tolerance(replay: str, ground: str, signal: str) -> tuple[float, float]:
+    """(tol_abs, tol_rel) for one signal of one case."""
+    return TOLERANCES[(replay, ground)][signal]
