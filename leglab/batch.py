@@ -1,0 +1,46 @@
+"""The planner over a grid of initial states in one vectorized call (issue 5).
+
+All (phi10, dphi10) points share one stacked ``solve_ivp`` system (so one adaptive step
+sequence), and everything after it is numpy over (grid, time). Chunks bound the memory.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from leglab import constraints
+from leglab.params import Params
+from leglab.planner import Stance, assemble, integrate_phi1
+
+
+def plan_batch(p: Params, phi10, dphi10, t_eval: np.ndarray) -> Stance:
+    """Stances for every (phi10 [rad], dphi10 [rad/s]) pair; arrays shaped (G, N) (q: (3, G, N))."""
+    p1, p1d, sol = integrate_phi1(p, phi10, dphi10, t_eval)
+    stance = assemble(p, np.asarray(t_eval, float), p1, p1d)
+    stance.meta["solver"] = {"method": "RK45", "rtol": p.plan.rtol, "atol": p.plan.atol, "nfev": int(sol.nfev),
+                             "stacked_points": int(np.size(phi10))}
+    return stance
+
+
+def verdicts(p: Params, stance: Stance) -> dict[str, Any]:
+    """Eq. 10 per grid point: each predicate's value and pass, all_pass, binding, k range."""
+    res = constraints.evaluate_arrays(stance.t, stance.dx, stance.z, stance.Ff, stance.Fn, p.plan.mu_s)
+    out: dict[str, Any] = {f"{name}_value": r["value"] for name, r in res.items()}
+    out.update({f"{name}_pass": np.asarray(r["pass"]) for name, r in res.items()})
+    out["all_pass"] = constraints.all_pass(res)
+    out["binding"] = constraints.binding(res)
+    out["k_min"] = stance.k.min(axis=-1)
+    out["k_max"] = stance.k.max(axis=-1)
+    return out
+
+
+def plan_verdicts(p: Params, phi10, dphi10, t_eval: np.ndarray, chunk: int = 512) -> dict[str, np.ndarray]:
+    """:func:`verdicts` over a grid, ``chunk`` points per stacked solve (memory ~ chunk x N)."""
+    phi10, dphi10 = np.broadcast_arrays(np.atleast_1d(phi10), np.atleast_1d(dphi10))
+    parts = []
+    for i in range(0, phi10.size, chunk):
+        stance = plan_batch(p, phi10[i:i + chunk], dphi10[i:i + chunk], t_eval)
+        parts.append(verdicts(p, stance))
+    return {k: np.concatenate([part[k] for part in parts]) for k in parts[0]}

@@ -1,0 +1,127 @@
+"""Sweep grids: ``--grid section.key=START:STOP:STEP`` (inclusive) or ``--grid section.key=V1,V2,...``.
+
+Axes multiply (Cartesian product). Specs are checked before any work starts: unknown keys, empty
+ranges, step <= 0, non-numeric values and values the parameter set rejects all fail with a
+:class:`~leglab.errors.ConfigError` naming the spec.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+
+from leglab.defaults import DEFAULTS
+from leglab.errors import ConfigError
+from leglab.params import Params
+
+# The initial state is batched inside one planner call; every other key makes a group.
+BATCH_KEYS = ("plan.phi10_deg", "plan.dphi10")
+MAX_POINTS = 5_000_000
+
+
+@dataclass(frozen=True)
+class Axis:
+    key: str  # section.key
+    values: np.ndarray
+
+
+def _number(spec: str, text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise ConfigError(f"--grid {spec!r}: {text!r} is not a number; allowed: START:STOP:STEP or V1,V2,...") from None
+    if not math.isfinite(v):
+        raise ConfigError(f"--grid {spec!r}: {text!r} is not finite; allowed: finite numbers")
+    return v
+
+
+def parse_axis(spec: str) -> Axis:
+    """One ``--grid`` spec -> an axis of values (a range includes STOP, to rounding)."""
+    if "=" not in spec:
+        raise ConfigError(f"--grid {spec!r}: malformed; allowed: section.key=START:STOP:STEP or section.key=V1,V2,...")
+    key, rhs = (s.strip() for s in spec.split("=", 1))
+    sec, _, name = key.partition(".")
+    if sec not in DEFAULTS or name not in DEFAULTS[sec]:
+        numeric = [f"{s}.{k}" for s, keys in DEFAULTS.items() for k, (v, _) in keys.items()
+                   if isinstance(v, (int, float)) and not isinstance(v, bool) or v is None]
+        raise ConfigError(f"--grid {spec!r}: unknown key '{key}'; allowed: {', '.join(numeric)}")
+    default = DEFAULTS[sec][name][0]
+    if isinstance(default, (str, list)):
+        raise ConfigError(f"--grid {spec!r}: '{key}' is not a numeric parameter; allowed: numeric keys")
+    if ":" in rhs:
+        parts = rhs.split(":")
+        if len(parts) != 3:
+            raise ConfigError(f"--grid {spec!r}: a range needs START:STOP:STEP")
+        start, stop, step = (_number(spec, x) for x in parts)
+        if step <= 0:
+            raise ConfigError(f"--grid {spec!r}: step = {step}; allowed: step > 0")
+        if stop < start:
+            raise ConfigError(f"--grid {spec!r}: empty range (STOP {stop} < START {start}); allowed: STOP >= START")
+        n = int(math.floor((stop - start) / step + 1e-9)) + 1
+        values = start + step * np.arange(n)
+    else:
+        items = [x for x in rhs.split(",") if x.strip()]
+        if not items:
+            raise ConfigError(f"--grid {spec!r}: empty list; allowed: one value or more")
+        values = np.array([_number(spec, x) for x in items])
+    return Axis(key, np.round(values, 12))
+
+
+@dataclass(frozen=True)
+class Block:
+    """A named grid over one base parameter set."""
+
+    name: str
+    base: Params
+    axes: tuple[Axis, ...]
+
+    @property
+    def size(self) -> int:
+        return int(np.prod([a.values.size for a in self.axes]))
+
+    def groups(self) -> list[tuple[Params, np.ndarray, np.ndarray]]:
+        """(params, phi10 [deg] array, dphi10 [rad/s] array) per combination of the non-batched axes."""
+        batch = {a.key: a.values for a in self.axes if a.key in BATCH_KEYS}
+        other = [a for a in self.axes if a.key not in BATCH_KEYS]
+        phi10_deg = batch.get("plan.phi10_deg", np.array([self.base.plan.phi10_deg]))
+        dphi10 = batch.get("plan.dphi10", np.array([self.base.plan.dphi10]))
+        P, D = np.meshgrid(phi10_deg, dphi10, indexing="ij")
+        out = []
+        for combo in itertools.product(*[a.values for a in other]):
+            changes: dict[str, dict[str, float]] = {}
+            for a, v in zip(other, combo):
+                sec, name = a.key.split(".")
+                changes.setdefault(sec, {})[name] = float(v)
+            p = self.base.replace(**changes) if changes else self.base
+            out.append((p, P.ravel(), D.ravel()))
+        return out
+
+
+def make_block(name: str, base: Params, specs: Sequence[str]) -> Block:
+    """Parse and check every spec (and every grid value against the parameter rules) up front."""
+    axes = tuple(parse_axis(s) for s in specs)
+    keys = [a.key for a in axes]
+    if len(set(keys)) != len(keys):
+        raise ConfigError(f"--grid: a key is given twice ({', '.join(keys)}); allowed: each key once")
+    block = Block(name, base, axes)
+    if block.size > MAX_POINTS:
+        raise ConfigError(f"--grid: {block.size} points; allowed: at most {MAX_POINTS}")
+    for a in axes:  # every value must be a valid parameter (e.g. s = 1 is rejected here)
+        sec, key = a.key.split(".")
+        for v in (a.values.min(), a.values.max(), *a.values[np.isclose(a.values, 1.0)]):
+            base.replace(**{sec: {key: float(v)}})
+    return block
+
+
+TABLE3_GRID = ("plan.phi10_deg=37:47:1", "plan.dphi10=-1.5:1.5:0.01")
+
+
+def default_blocks(base: Params) -> list[Block]:
+    """Table III's grid at Td 0.14 (te 0.2, s 0.947) and at Td 0.15 (te 0.21, s 0.924), mu_s 0.6."""
+    td14 = base.replace(plan={"Td": 0.14, "te": 0.2, "s": 0.947, "mu_s": 0.6})
+    td15 = base.replace(plan={"Td": 0.15, "te": 0.21, "s": 0.924, "mu_s": 0.6})
+    return [make_block("Td0.14", td14, TABLE3_GRID), make_block("Td0.15", td15, TABLE3_GRID)]
