@@ -60,10 +60,16 @@ class Params:
     spring: Section
     plan: Section
     sim: Section
+    derived: frozenset[str] = frozenset()  # "section.key" values computed from others (J_i)
 
     def to_dict(self) -> dict[str, dict[str, Any]]:
         """Plain nested dict, JSON/TOML serializable (lists copied)."""
         return {name: copy.deepcopy(dict(getattr(self, name))) for name in DEFAULTS}
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Params) and self.to_dict() == other.to_dict()
+
+    __hash__ = None  # type: ignore[assignment]
 
     @property
     def total_mass(self) -> float:
@@ -72,13 +78,20 @@ class Params:
         return leg.m + leg.m1 + leg.m2 + leg.m3
 
     def replace(self, **sections: Mapping[str, Any]) -> "Params":
-        """A copy with some keys changed, re-validated: ``p.replace(plan={"s": 0.9})``."""
+        """A copy with some keys changed, re-validated: ``p.replace(plan={"s": 0.9})``.
+
+        Derived values (J_i = m_i l_i^2 / 12 when not given) are derived again, so a changed
+        mass or length carries its inertia with it, as it does from ``--set``.
+        """
         raw = self.to_dict()
+        for key in self.derived:
+            sec, name = key.split(".")
+            raw[sec].pop(name)
         for name, values in sections.items():
             if name not in raw:
                 raise ConfigError(_unknown_section(name))
             raw[name].update(values)
-        return _from_raw(raw, derived_given=True)
+        return _from_raw(raw)
 
 
 def sources() -> dict[str, dict[str, str]]:
@@ -150,7 +163,7 @@ def _check_ranges(raw: dict[str, dict[str, Any]]) -> None:
         _require(0 < sim[k] < 1, f"sim.{k}", sim[k], "0 < solimp < 1")
 
 
-def _from_raw(raw: Mapping[str, Any], derived_given: bool = False) -> Params:
+def _from_raw(raw: Mapping[str, Any]) -> Params:
     """Merge ``raw`` over the defaults, fill derived values, validate everything."""
     merged: dict[str, dict[str, Any]] = {
         sec: {k: copy.deepcopy(v) for k, (v, _) in keys.items()} for sec, keys in DEFAULTS.items()
@@ -168,14 +181,16 @@ def _from_raw(raw: Mapping[str, Any], derived_given: bool = False) -> Params:
                 continue
             merged[sec][key] = _check_value(sec, key, value)
     leg = merged["leg"]
+    derived = set()
     for i in (1, 2, 3):
         # Masses and lengths are checked before the derived slender-rod inertia uses them.
         for k in (f"m{i}", f"l{i}"):
             _require(leg[k] > 0, f"leg.{k}", leg[k], "a mass > 0 kg" if k[0] == "m" else "a length > 0 m")
         if leg[f"J{i}"] is None:
             leg[f"J{i}"] = leg[f"m{i}"] * leg[f"l{i}"] ** 2 / 12.0
+            derived.add(f"leg.J{i}")
     _check_ranges(merged)
-    return Params(**{sec: Section(sec, vals) for sec, vals in merged.items()})
+    return Params(**{sec: Section(sec, vals) for sec, vals in merged.items()}, derived=frozenset(derived))
 
 
 def parse_set(item: str) -> tuple[str, str, Any]:

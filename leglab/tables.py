@@ -301,16 +301,16 @@ def _table3_row(formulation, td, te, s, phi10, paper, ranges, ranges_signed, lo_
     return row
 
 
-def sec32(base: Params, formulation: str, s: float, t1: float, phi_grid_deg: np.ndarray, dgrid: np.ndarray,
+def sec32(base: Params, formulation: str, combos, phi_grid_deg: np.ndarray, dgrid: np.ndarray,
           n_t: int, progress=None) -> dict[str, Any]:
-    """For each Td of Table II's grid and each mu_s of Sec. 3.2: does any grid state meet Eq. 10?"""
+    """For each (Td, te, s) in ``combos`` and each mu_s of Sec. 3.2: does any grid state meet Eq. 10?"""
     mus = sorted(MU_STATEMENTS)
     P, D = np.meshgrid(np.deg2rad(phi_grid_deg), dgrid, indexing="ij")
     per_td = []
-    for td in TABLE2_TD:
-        p = base.replace(plan={"formulation": formulation, "Td": float(td), "te": float(td + t1), "s": s})
+    for td, te, s in combos:
+        p = base.replace(plan={"formulation": formulation, "Td": float(td), "te": float(te), "s": float(s)})
         res = feasibility(p, P.ravel(), D.ravel(), n_t, mus)
-        entry = {"Td": float(td), "te": float(td + t1), "n_finite": int(res["finite"].sum())}
+        entry = {"Td": float(td), "te": float(te), "s": float(s), "n_finite": int(res["finite"].sum())}
         for mu in mus:
             r = res["by_mu"][mu]
             ok = r["pass"]
@@ -324,13 +324,14 @@ def sec32(base: Params, formulation: str, s: float, t1: float, phi_grid_deg: np.
         if progress is not None:
             progress.update(1)
     verdicts = {}
+    tds = [float(c[0]) for c in combos]
     for mu in mus:
         ours = [e["Td"] for e in per_td if e[f"mu_{mu}"]["any"]]
-        paper = [float(td) for td in TABLE2_TD if td <= MU_TD_MAX[mu] + 1e-9]
+        paper = [td for td in tds if td <= MU_TD_MAX[mu] + 1e-9]
         ours_signed = [e["Td"] for e in per_td if e[f"mu_{mu}"]["any_signed_friction"]]
         verdicts[mu] = {"statement": f"mu_s = {mu}: {MU_STATEMENTS[mu]}", "paper_Td": paper, "ours_Td": ours,
                         "ours_Td_signed_friction": ours_signed,
                         "verdict": "agrees" if len(ours) == len(paper) and np.allclose(sorted(ours), paper) else "disagrees"}
-    return {"formulation": formulation, "s": s, "t1": t1, "per_Td": per_td, "statements": verdicts,
+    return {"formulation": formulation, "combos": [list(map(float, c)) for c in combos], "per_Td": per_td, "statements": verdicts,
             "grid": {"phi10_deg": [float(phi_grid_deg[0]), float(phi_grid_deg[-1]), len(phi_grid_deg)],
                      "dphi10": [float(dgrid[0]), float(dgrid[-1]), len(dgrid)], "n_t": n_t}}

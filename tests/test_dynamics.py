@@ -367,3 +367,18 @@ def test_spring_length_is_l2_at_zero_deflection():
     q[2] = q[0]
     np.testing.assert_allclose(dynamics.spring_length(p, q), p.leg.l2, rtol=1e-14)
     np.testing.assert_allclose(dynamics.spring(p.replace(spring={"law": "linear"}), q, 3e4), 0.0, atol=1e-10)
+
+
+def test_linear_spring_is_torsional_with_arm_sin_phi1_plus_phi2_for_small_deflection():
+    """By hand: |T - H| = l2 + l30 sin(phi1 + phi2) phi + O(phi^2), so the ankle torque of the linear law
+    is k l30^2 sin^2(phi1 + phi2) phi to first order (the comparison the printed docstring makes)."""
+    p = default_params().replace(spring={"law": "linear"})
+    rng = np.random.default_rng(13)
+    q = rng.uniform(-1.5, 1.5, (3, 20))
+    phi = 1e-6
+    q[2] = q[0] + phi
+    k = 2.0e4
+    arm2 = np.sin(q[0] + q[1]) ** 2
+    np.testing.assert_allclose(dynamics.spring(p, q, k)[2], k * p.spring.l30**2 * arm2 * phi, rtol=1e-4, atol=1e-12)
+    np.testing.assert_allclose(dynamics.spring_length(p, q) - p.leg.l2, p.spring.l30 * np.sin(q[0] + q[1]) * phi,
+                               rtol=1e-4, atol=1e-16)

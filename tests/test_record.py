@@ -1,0 +1,202 @@
+"""validate.record: the .rrd reads back with the expected entities, sample counts and report text.
+
+The cases are synthetic (a made-up smooth stance on the design-notes geometry, MuJoCo = plan plus
+a small smooth deviation), so the test needs neither the planner nor MuJoCo and runs in seconds.
+"""
+
+from __future__ import annotations
+
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from validate.cases import FORMULATIONS, REPLAYS, SIGNALS, Case
+
+L1, L2, L3, L30, CRANK = 0.145, 0.17, 0.107, 0.0325, 0.03
+N = 240
+
+
+def _leg_points(q: np.ndarray) -> dict[str, np.ndarray]:
+    """World (x, z) of the named points for q = (phi1, phi2, phi3), shape (N, 3); toe at the origin."""
+    p1, p2, p3 = q.T
+    u1 = np.column_stack([-np.sin(p1), np.cos(p1)])  # knee -> hip
+    u2 = np.column_stack([np.sin(p2), np.cos(p2)])  # ankle -> knee
+    u3 = np.column_stack([-np.sin(p3), np.cos(p3)])  # toe -> ankle
+    toe = np.zeros((len(q), 2))
+    ankle = toe + L3 * u3
+    knee = ankle + L2 * u2
+    hip = knee + L1 * u1
+    return {"toe": toe, "ankle": ankle, "knee": knee, "hip": hip,
+            "T": knee + L30 * u1, "H": ankle + L30 * u3,
+            "crank": hip - CRANK * u2, "coupler": knee - CRANK * u2}
+
+
+def synthetic_cases(n: int = N) -> list[Case]:
+    """Six cases (2 formulations x 3 replays); the printed formulation deviates ~20x more."""
+    t = np.linspace(0.0, 0.2, n)
+    s = t / t[-1]
+    q_plan = np.column_stack([0.65 - 0.9 * s, 0.75 + 0.25 * np.sin(np.pi * s), 0.65 - 0.9 * s + 0.15 * np.sin(2 * np.pi * s)])
+    cases = []
+    for f_i, form in enumerate(FORMULATIONS):
+        for r_i, (replay, ground) in enumerate(REPLAYS):
+            amp = (0.01 if form == "consistent" else 0.2) * (1 + 0.5 * r_i)
+            wobble = amp * np.sin(3 * np.pi * s + r_i)
+            pts_plan = _leg_points(q_plan)
+            q_mj = q_plan + 0.05 * amp * np.column_stack([wobble, -wobble, 2 * wobble])
+            pts_mj = _leg_points(q_mj)
+            plan = {
+                "Ff": 6.0 * np.sin(2 * np.pi * s), "Fn": 28.0 + 30.0 * np.sin(np.pi * s),
+                "tau1": 2.0 * np.sin(np.pi * s), "tau2": -1.5 * np.cos(np.pi * s),
+                "phi": q_plan[:, 2] - q_plan[:, 0], "x": pts_plan["hip"][:, 0], "z": pts_plan["hip"][:, 1],
+            }
+            scale = {"Ff": 30.0, "Fn": 30.0, "tau1": 2.0, "tau2": 1.5, "phi": 0.15, "x": 0.1, "z": 0.1}
+            mujoco = {k: v + amp * scale[k] * wobble for k, v in plan.items()}
+            mujoco["phi"] = q_mj[:, 2] - q_mj[:, 0]
+            mujoco["x"], mujoco["z"] = pts_mj["hip"][:, 0], pts_mj["hip"][:, 1]
+            keep = SIGNALS[replay]
+            signals = {}
+            for k in keep:
+                err = np.abs(mujoco[k] - plan[k])
+                signals[k] = {"max_abs_err": float(err.max()), "rms_err": float(np.sqrt(np.mean(err**2))),
+                              "scale": scale[k], "max_rel_err": float(err.max() / scale[k]),
+                              "tol_abs": 0.05 * scale[k], "tol_rel": 0.05, "pass": bool(err.max() / scale[k] < 0.05)}
+            case = Case(
+                formulation=form, replay=replay, ground=ground, t=t,
+                plan={k: plan[k] for k in keep}, mujoco={k: mujoco[k] for k in keep},
+                points_plan={k: v for k, v in pts_plan.items() if k not in ("crank", "coupler")} if replay == "forward" else {},
+                points_mujoco=pts_mj if replay == "forward" else {},
+                extras={"tracking_error": amp * 1e-3 * np.abs(wobble),
+                        **({"toe_displacement": 1e-4 * s} if ground == "contact" else {}),
+                        **({"contact": (s < 0.97)} if ground == "contact" else {})},
+                signals=signals,
+            )
+            case.passed = all(v["pass"] for v in signals.values())
+            cases.append(case)
+    return cases
+
+
+REPORT = "# leglab validation\n\n| case | pass |\n|---|---|\n| consistent/forward/pinned | yes |\n"
+
+
+@pytest.fixture(scope="module")
+def recording(tmp_path_factory):
+    from validate.record import write_recording
+
+    out = tmp_path_factory.mktemp("rec")
+    path = out / "validation.rrd"
+    cases = synthetic_cases()
+    write_recording(path, cases, REPORT)
+    return path, cases
+
+
+def _read(path: Path):
+    from rerun.chunk import RrdReader
+
+    reader = RrdReader(path)
+    rows: dict[str, int] = defaultdict(int)
+    static: dict[str, list] = defaultdict(list)
+    for chunk in reader.stream():
+        if chunk.is_static:
+            static[chunk.entity_path].append(chunk.to_record_batch().to_pydict())
+        else:
+            assert chunk.timeline_names == ["time"], chunk.entity_path
+            rows[chunk.entity_path] += chunk.num_rows
+    return reader, rows, static
+
+
+def test_recording_is_complete_and_alone(recording):
+    path, _ = recording
+    assert path.is_file() and path.stat().st_size > 0
+    assert sorted(p.name for p in path.parent.iterdir()) == ["validation.rrd"]  # no temporary left over
+    reader, _, _ = _read(path)
+    (rec,) = reader.recordings()
+    assert rec.recording_id == "leglab-validation"
+    assert len(reader.blueprints()) == 1  # the default blueprint travels with the file
+
+
+def test_time_series_entities_and_counts(recording):
+    path, cases = recording
+    _, rows, static = _read(path)
+    for c in cases:
+        for sig in c.compared:
+            for kind in ("plan", "mujoco", "error"):
+                entity = f"/signals/{sig}/{c.id}/{kind}"
+                assert rows[entity] == N, entity
+                assert entity in static, f"{entity}: SeriesLines style not logged static"
+        for name in c.extras:
+            assert rows[f"/extras/{name}/{c.id}"] == N
+
+
+def test_leg_entities_and_counts(recording):
+    path, cases = recording
+    _, rows, static = _read(path)
+    forward = [c for c in cases if c.replay == "forward"]
+    assert forward
+    for c in forward:
+        for part in ("segments", "fourbar", "spring", "points", "grf"):
+            assert rows[f"/leg/{c.id}/mujoco/{part}"] == N, (c.id, part)
+        for part in ("segments", "spring", "points", "grf"):
+            assert rows[f"/leg/{c.id}/plan/{part}"] == N, (c.id, part)
+        assert f"/leg/{c.id}/plan/fourbar" not in rows  # the plan has no four-bar points
+        assert f"/leg/{c.id}/ground" in static
+    assert not any(k.startswith("/leg/") and "/inverse/" in k for k in rows)
+
+
+def test_report_text_document(recording):
+    path, _ = recording
+    _, _, static = _read(path)
+    (doc,) = static["/report"]
+    assert doc["TextDocument:text"] == [[REPORT]]
+    assert doc["TextDocument:media_type"] == [["text/markdown"]]
+
+
+def test_bad_case_writes_nothing(tmp_path):
+    from leglab.errors import LeglabError
+    from validate.record import write_recording
+
+    cases = synthetic_cases(50)
+    cases[0].mujoco["Ff"] = cases[0].mujoco["Ff"][:-1]  # wrong length
+    path = tmp_path / "validation.rrd"
+    with pytest.raises(LeglabError, match="Ff"):
+        write_recording(path, cases, REPORT)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_default_blueprint_lays_out_leg_signals_and_report(recording):
+    from rerun.chunk import RrdReader
+
+    path, cases = recording
+    reader = RrdReader(path)
+    views, queries = {}, []
+    for chunk in reader.stream(store=reader.blueprints()[0]):
+        rb = chunk.to_record_batch()
+        cols = {f.name: rb.column(i).to_pylist() for i, f in enumerate(rb.schema) if f.name.startswith("View")}
+        if "ViewBlueprint:space_origin" in cols:
+            views[cols["ViewBlueprint:space_origin"][0][0]] = cols["ViewBlueprint:class_identifier"][0][0]
+        if "ViewContents:query" in cols:
+            queries.append(cols["ViewContents:query"][0])
+    for c in cases:
+        if c.replay == "forward":
+            assert views[f"/leg/{c.id}"] == "2D"
+    assert views["/report"] == "TextDocument"
+    for sig in ("Ff", "Fn", "tau1", "tau2", "phi", "x", "z"):
+        assert views[f"/signals/{sig}"] == "TimeSeries"
+    shown = {q[2:] for query in queries for q in query if q.startswith("+ ")}
+    # Every MuJoCo and error series is in some view; one plan line per formulation and signal.
+    for c in cases:
+        for sig in c.compared:
+            assert f"/signals/{sig}/{c.id}/mujoco" in shown and f"/signals/{sig}/{c.id}/error" in shown
+    plans = [p for p in shown if p.endswith("/plan")]
+    assert len(plans) == len({(c.formulation, s) for c in cases for s in c.compared})
+
+
+def test_disabled_rerun_is_an_error(tmp_path, monkeypatch):
+    from leglab.errors import LeglabError
+    from validate.record import write_recording
+
+    monkeypatch.setenv("RERUN", "off")
+    with pytest.raises(LeglabError, match="RERUN"):
+        write_recording(tmp_path / "validation.rrd", synthetic_cases(20), REPORT)
+    assert list(tmp_path.iterdir()) == []
