@@ -127,3 +127,21 @@ def generalized_forces(p: Params, q, qd, qdd, k) -> np.ndarray:
     q, qd, qdd = np.asarray(q), np.asarray(qd), np.asarray(qdd)
     inertial = np.einsum("ij...,j...->i...", mass_matrix(p, q), qdd)
     return inertial + centrifugal(p, q, qd) + gravity(p, q) + spring(p, q, k)
+
+
+def row3(p: Params, q, qd, qdd, k) -> np.ndarray:
+    """Row 3 (the passive ankle) of :func:`generalized_forces` alone, in closed form [N m].
+
+    The planner evaluates only this row, many times over grids; it equals
+    ``generalized_forces(...)[2]`` (tested).
+    """
+    a = inertia_constants(p)
+    leg = p.leg
+    c13, s13 = np.cos(q[0] - q[2]), np.sin(q[0] - q[2])
+    c23, s23 = np.cos(q[1] + q[2]), np.sin(q[1] + q[2])
+    out = (a["A3"] * c13 * qdd[0] - a["A2"] * c23 * qdd[1] + a["M33"] * qdd[2]
+           - a["A3"] * s13 * qd[0] ** 2 + a["A2"] * s23 * qd[1] ** 2
+           - leg.g * ((leg.m + leg.m1 + leg.m2) * leg.l3 + leg.m3 * (leg.l3 - leg.ls3)) * np.sin(q[2]))
+    if p.spring.law == "torsional":
+        return out + k * p.spring.l30**2 * (q[2] - q[0])
+    return out + spring(p, q, k)[2]

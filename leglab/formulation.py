@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from typing import Callable
-
 import numpy as np
 
 from leglab import dynamics, printed
@@ -11,16 +9,21 @@ from leglab.defaults import FORMULATIONS
 from leglab.errors import ConfigError
 from leglab.params import Params
 
-_FORCES: dict[str, Callable[..., np.ndarray]] = {
-    "consistent": dynamics.generalized_forces,
-    "printed": printed.generalized_forces,
-}
+_MODULES = {"consistent": dynamics, "printed": printed}
+
+
+def _module(name: str):
+    try:
+        return _MODULES[name]
+    except KeyError:
+        raise ConfigError(f"formulation = {name!r}: unknown option; allowed: {', '.join(FORMULATIONS)}") from None
 
 
 def generalized_forces(name: str, p: Params, q, qd, qdd, k) -> np.ndarray:
     """(tau1, tau2, tau_ankle) [N m] of formulation ``name`` at (q, q', q'') and stiffness k [N/m]."""
-    try:
-        fn = _FORCES[name]
-    except KeyError:
-        raise ConfigError(f"formulation = {name!r}: unknown option; allowed: {', '.join(FORMULATIONS)}") from None
-    return fn(p, q, qd, qdd, k)
+    return _module(name).generalized_forces(p, q, qd, qdd, k)
+
+
+def row3(name: str, p: Params, q, qd, qdd, k) -> np.ndarray:
+    """The passive-ankle row alone [N m] (what the planner expands), same as generalized_forces[2]."""
+    return _module(name).row3(p, q, qd, qdd, k)

@@ -31,7 +31,7 @@ from scipy.integrate import solve_ivp
 
 from leglab import deflection, dynamics, kinematics
 from leglab.errors import PlanError
-from leglab.formulation import generalized_forces
+from leglab.formulation import generalized_forces, row3
 from leglab.params import Params
 
 CSV_COLUMNS = (
@@ -83,7 +83,7 @@ def phi2_trajectory(coeffs_deg, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def _row3(p: Params, q, qd, qdd, k) -> np.ndarray:
-    return generalized_forces(p.plan.formulation, p, q, qd, qdd, k)[2]
+    return row3(p.plan.formulation, p, q, qd, qdd, k)
 
 
 def _zero_deflection_state(p1, p1d, p1dd, p2, p2d, p2dd):

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from leglab import dynamics
+from leglab import dynamics, kinematics
 from leglab.params import Params
 
 
@@ -98,3 +98,29 @@ def term_comparison(p: Params, q, qd, qdd, k) -> dict[str, dict[str, np.ndarray]
     """
     pr, co = terms(p, q, qd, qdd, k), consistent_terms(p, q, qd, qdd, k)
     return {name: {"printed": pr[name], "consistent": co[name], "diff": pr[name] - co[name]} for name in pr}
+
+
+def row3(p: Params, q, qd, qdd, k) -> np.ndarray:
+    """Row 3 of Eq. 1 as printed, in closed form [N m]; equals ``generalized_forces(...)[2]``."""
+    a = dynamics.inertia_constants(p)
+    leg = p.leg
+    mt = p.total_mass
+    c13, s13 = np.cos(q[0] - q[2]), np.sin(q[0] - q[2])
+    c23, s23 = np.cos(q[1] + q[2]), np.sin(q[1] + q[2])
+    c3, s3 = np.cos(q[2]), np.sin(q[2])
+    # Centroid theorem: M_tot a_G = sum_i b_i (d2e_i/dphi_i^2 phi_i'^2 + de_i/dphi_i phi_i'').
+    com = kinematics_com(p)
+    ax = sum(com[i] * sgn * (np.cos(q[i]) * qdd[i] - np.sin(q[i]) * qd[i] ** 2) for i, sgn in enumerate((-1, 1, -1)))
+    az = sum(com[i] * (-np.sin(q[i]) * qdd[i] - np.cos(q[i]) * qd[i] ** 2) for i in range(3))
+    ff, fn = ax, az + mt * leg.g
+    return (a["A3"] * c13 * qdd[0] - a["A2"] * c23 * qdd[1] + a["M33"] * qdd[2]
+            - a["A3"] * s13 * qd[0] ** 2 + a["A2"] * s23 * qd[1] ** 2
+            + leg.ls3 * s3 * leg.m3 * leg.g
+            - leg.l3 * c3 * ff - leg.l3 * s3 * fn
+            - np.sin(q[0] + q[1]) * k * p.spring.l30**2 * (q[0] - q[2]))
+
+
+def kinematics_com(p: Params) -> np.ndarray:
+    """M_tot times the total COM's coefficients (b1, b2, b3) [kg m] (see leglab.kinematics)."""
+    coeffs = kinematics.coefficients(p)
+    return sum(m * coeffs[name] for name, m in kinematics.segment_masses(p).items())
