@@ -28,8 +28,11 @@ DEFAULTS: dict[str, dict[str, tuple[Any, str]]] = {
     },
     "spring": {
         # Fitted by `python -m leglab reproduce` to the Sec. 4.3 stiffness ranges with the
-        # consistent formulation and the torsional law (see reproduce.md, "l30 fit").
-        "l30": (0.0325, "fit to Sec. 4.3 k ranges, consistent formulation, torsional law [m]"),
+        # consistent formulation and the torsional law (see reproduce.md, "l30 fit"): least
+        # squares in log k over the 4 range endpoints gives 0.027612 m (printed formulation:
+        # 0.039768 m); rounded here to 4 significant digits.
+        "l30": (0.02761, "fit to Sec. 4.3 k ranges (least squares in log k over the 4 endpoints), consistent formulation, "
+                         "torsional law, rounded to 4 significant digits; printed formulation's fit 0.03977 [m]"),
         "law": ("torsional", "design notes sec. 2: torsional k l30^2 phi (the paper's planning)"),
     },
     "plan": {
@@ -47,19 +50,20 @@ DEFAULTS: dict[str, dict[str, tuple[Any, str]]] = {
         "atol": (1e-12, "solve_ivp RK45 absolute tolerance"),
     },
     "sim": {
-        "timestep": (2.5e-4, "MuJoCo timestep [s], chosen by validate.timestep_study"),
-        "integrator": ("implicitfast", "MuJoCo integrator, chosen by validate.timestep_study"),
+        # Chosen by measurement: `python -m validate.timestep_study` (numbers in models/README.md).
+        "timestep": (2.5e-4, "MuJoCo timestep [s]; errors shrink with it (validate.timestep_study)"),
+        "integrator": ("Euler", "MuJoCo integrator; implicit(fast) diverge with the four-bar loop (validate.timestep_study)"),
         "ground": ("pinned", "toe pinned by an equality ('pinned') or frictional contact ('contact')"),
-        "kp": (2.0e4, "position servo stiffness of both motors [N m/rad]"),
-        "kv": (2.0e2, "position servo damping of both motors [N m s/rad]"),
-        "link_mass": (1e-3, "mass of each four-bar link (crank, coupler) [kg]; 0 = left out"),
-        "link_armature": (1e-6, "armature of the four-bar joints [kg m^2]"),
-        "crank_length": (0.03, "four-bar crank length [m] (not given by the paper)"),
-        "eq_solref": (0.002, "time constant of the pin/loop equalities [s]"),
-        "eq_solimp": (0.9999, "impedance of the pin/loop equalities [-]"),
-        "contact_solref": (0.002, "time constant of the toe-floor contact [s]"),
+        "kp": (2.0e4, "position servo stiffness of both motors [N m/rad] (validate.timestep_study)"),
+        "kv": (20.0, "position servo damping of both motors [N m s/rad]; explicit, so kv dt << inertia"),
+        "link_mass": (1e-3, "mass of each four-bar link (crank, coupler) [kg]; 0 = four-bar left out"),
+        "link_armature": (1e-4, "armature of the four-bar joints [kg m^2]; keeps the soft loop's leak small"),
+        "crank_length": (0.03, "four-bar crank length [m] (assumption, not given by the paper)"),
+        "eq_solref": (5e-4, "time constant of the pin/loop equalities [s] (>= 2 timestep, else MuJoCo clamps)"),
+        "eq_solimp": (0.9999, "impedance of the pin/loop equalities [-] (MuJoCo's maximum)"),
+        "contact_solref": (5e-4, "time constant of the toe-floor contact [s]"),
         "contact_solimp": (0.99, "impedance of the toe-floor contact [-]"),
-        "toe_radius": (0.005, "toe sphere radius [m] (contact ground only)"),
+        "toe_radius": (1e-3, "toe sphere radius [m]; the sphere rolls, so the toe moves ~radius x foot rotation"),
     },
 }
 

@@ -315,7 +315,7 @@ def _markdown(report, t2, t3, s32, fits, defaults, grid, s_col, s_root) -> str:
           f"{rc['ours'][0] / 1e3:.2f}-{rc['ours'][1] / 1e3:.2f} ({rc['verdict']}) |")
     a(f"| fitted l30 | not given | {fits['printed']['l30']:.5f} m | {fits['consistent']['l30']:.5f} m |")
     dp, dc = defaults["printed"], defaults["consistent"]
-    fmt_eq = lambda d: ("meets" if d["all_pass"] else "violates") + " (max |Ff|/Fn {:.3f}, |dz| {:.4f} m)".format(  # noqa: E731
+    fmt_eq = lambda d: ("meets" if d["all_pass"] else "violates") + " (max abs(Ff)/Fn {:.3f}, abs(z(te) - z(0)) {:.4f} m)".format(  # noqa: E731
         d["constraints"]["friction"]["value"], d["constraints"]["height_return"]["value"])
     a(f"| default plan (phi10 37 deg, dphi10 0) meets Eq. 10 | inside Table III | {fmt_eq(dp)} | {fmt_eq(dc)} |")
     for key, lab in (("fig4_5", "Figs. 4-5: phi10 values giving normal motion"), ("fig6_7", "Figs. 6-7: dphi10 values giving normal motion")):
@@ -373,9 +373,11 @@ def _markdown(report, t2, t3, s32, fits, defaults, grid, s_col, s_root) -> str:
       f"RK45 rtol {GRID_SOLVER['rtol']}, atol {GRID_SOLVER['atol']}. Friction as max |Ff|/Fn < mu_s (the Eq. 10 literal, signed max Ff/Fn, is given in reproduce.json). "
       "Body point: the hip (rack mass m). Verdict: reproduced if both edges are within "
       f"{tables.TABLE3_EDGE_TOL} rad/s; 'partly' if the ranges overlap. 'binding' names the Eq. 10 predicate violated first just outside our range.\n")
-    a("| Td | te | s | phi10 [deg] | paper | printed | binding below/above | verdict | consistent | verdict | consistent, signed Ff/Fn |\n|---|---|---|---|---|---|---|---|---|---|---|")
+    a("| Td | te | s | phi10 [deg] | paper | printed | edge errors lo, hi | overlap (of paper's width) | binding below/above | verdict | consistent | verdict | consistent, signed Ff/Fn |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for rp, rc in zip(t3["printed"], t3["consistent"]):
-        a(f"| {rp['Td']} | {rp['te']} | {rp['s']} | {rp['phi10_deg']} | {rp['paper'][0]:+.2f}~{rp['paper'][1]:+.2f} | {_fmt_ranges(rp['ours'])} | "
+        ee = f"{rp['edge_err'][0]:+.3f}, {rp['edge_err'][1]:+.3f}" if rp.get("edge_err") else "-"
+        ov = f"{rp['overlap']:.3f} ({100 * rp['overlap_frac_of_paper']:.0f} %)" if rp.get("overlap_frac_of_paper") is not None else "0"
+        a(f"| {rp['Td']} | {rp['te']} | {rp['s']} | {rp['phi10_deg']} | {rp['paper'][0]:+.2f}~{rp['paper'][1]:+.2f} | {_fmt_ranges(rp['ours'])} | {ee} | {ov} | "
           f"{rp['binding_below'] or '-'} / {rp['binding_above'] or '-'} | {rp['verdict']} | {_fmt_ranges(rc['ours'])} | {rc['verdict']} | {_fmt_ranges(rc['ours_signed_friction'])} |")
     rows = [r for r in t3["printed"] if r["Td"] == 0.14]
     widths = [(r["phi10_deg"], (r["ours"][-1][1] - r["ours"][0][0]) if r["ours"] else 0.0, r["ours"][-1][1] if r["ours"] else None) for r in rows]
@@ -450,5 +452,17 @@ def _markdown(report, t2, t3, s32, fits, defaults, grid, s_col, s_root) -> str:
       f"{100 * rule['a_table_s_fitted_Mv']['max_abs_rel_err']:.4f} % with the fitted Mv); the consistent Mv is half as large (errors about -50 %). "
       f"The stated rule phi(te) = 0 does not reproduce the table (max error {100 * rule['d_zero_return_s_fitted_Mv']['max_abs_rel_err']:.0f} %).")
     a(f"- **Table III**: printed: {t3v['printed']}/13 rows reproduced, {t3o['printed']} overlap only; consistent: {t3v['consistent']}/13 and {t3o['consistent']} "
-      "(it admits no initial state at mu_s = 0.6).")
+      "(it admits no initial state at mu_s = 0.6: |Ff|/Fn > 0.6 at t = 0). The printed formulation reproduces the table's shape "
+      "(a range for phi10 = 37..46 deg, widest near 43-44 deg, upper edges rising to about 41 deg and falling after 43 deg) but not its numbers: "
+      "our lower edges are 0.2-1.3 rad/s lower and our upper edges 0.05-0.25 rad/s lower; phi10 = 47 deg has no range; the Td 0.15 rows are much wider than the paper's.")
+    rb = s32["B_te_0.2"]["printed"]["statements"]
+    a("- **Sec. 3.2** (larger mu_s admits larger Td): reading A (te = Td + 0.06) disagrees for both formulations (printed admits every Td even at mu_s 0.5). "
+      "Reading B (te = 0.2 s) shows the paper's trend with the printed formulation: "
+      + "; ".join(f"mu_s {mu}: {_tds(v['ours_Td'])} (paper {_tds(v['paper_Td'])})" for mu, v in rb.items()) + ".")
+    a(f"- **Sec. 4.1** amplitude 3.3 deg: reproduced ({defaults['printed']['phi_amplitude_deg']:.3f} deg). Default plan: printed meets Eq. 10, consistent violates it.")
+    a(f"- **Sec. 4.3** ranges: with l30 fitted per formulation, printed {fits['printed']['l30']:.5f} m (rms endpoint error {100 * fits['printed']['rms_rel_residual']:.2f} %), "
+      f"consistent {fits['consistent']['l30']:.5f} m ({100 * fits['consistent']['rms_rel_residual']:.2f} %); the printed formulation's k(t) has the paper's max/min ratio, "
+      "the consistent one's is flatter.")
+    a("\nWhat is still short: Table III is reproduced only qualitatively (the paper's search grid, time sampling and exact Eq. 10 reading are unknown; the literal signed "
+      "max Ff/Fn is reported beside |Ff|/Fn); the Sec. 3.2 statements depend on an unstated te/s per Td; Figs. 4-7 are redrawn, not digitized and compared point by point.")
     return "\n".join(L) + "\n"

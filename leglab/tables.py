@@ -80,10 +80,9 @@ def s_zero_return(Td: float, te: float) -> float:
     s >= te/(2 Td) means w0 te <= 2 pi: the free motion does not exceed one cycle in the
     stance, as Sec. 3.2 asks. At t1 = 0 this is exactly s = 1/2 (sin(pi/s) = 0).
     """
-    lo = max(te / (2 * Td) * (1 - 1e-9), 0.05)
-    if abs(te - Td) < 1e-12:
-        return 0.5
-    roots = [r for r in deflection.s_for_zero_return(Td, te, s_lo=lo, s_hi=0.9999) if r >= lo]
+    s_min = te / (2 * Td)
+    roots = deflection.s_for_zero_return(Td, te, s_lo=max(s_min - 0.0123, 0.05), s_hi=0.9999)
+    roots = [r for r in roots if r >= s_min - 1e-9]
     return roots[0] if roots else float("nan")
 
 

@@ -1,0 +1,184 @@
+"""The MJCF leg: it compiles, steps without warnings, and carries every number of the parameter set."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+
+from leglab.errors import ConfigError
+from leglab.params import default_params, load_params
+from validate import mjmodel as mm
+
+SCENES = sorted(mm.MODEL_DIR.glob("scene*.xml"))
+
+
+def _step(model: mujoco.MjModel, data: mujoco.MjData, seconds: float) -> None:
+    for _ in range(int(round(seconds / model.opt.timestep))):
+        mujoco.mj_step(model, data)
+    assert [w.number for w in data.warning] == [0] * len(data.warning)
+    assert np.all(np.isfinite(data.qpos))
+
+
+@pytest.mark.parametrize("path", SCENES, ids=lambda p: p.name)
+def test_scene_files_step_one_second_without_warnings(path: Path) -> None:
+    model = mujoco.MjModel.from_xml_path(str(path))
+    model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, model.key("stance").id)
+    data.ctrl[model.actuator("motor1").id] = data.qpos[model.joint("hip").qposadr[0]]
+    data.ctrl[model.actuator("motor2").id] = data.qpos[model.joint("crank").qposadr[0]]
+    data.ctrl[model.actuator("spring").id] = 2e4
+    _step(model, data, 1.0)
+
+
+@pytest.mark.parametrize("ground", mm.BUILD_GROUNDS)
+@pytest.mark.parametrize("sets", [(), ("spring.law=linear",), ("sim.link_mass=0",)], ids=str)
+def test_built_variants_step_one_second_without_warnings(ground: str, sets: tuple[str, ...]) -> None:
+    model = mm.build_model(load_params(sets=sets), ground)
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, model.key("stance").id)
+    idx = mm.Index.of(model)
+    q = mm.q_of_qpos(model, data.qpos)
+    data.ctrl[[idx.motor1, idx.motor2, idx.spring]] = q[0], q[1], 2e4
+    _step(model, data, 1.0)
+
+
+def test_scene_xml_documents_the_default_parameter_set() -> None:
+    static = mujoco.MjModel.from_xml_path(str(mm.SCENE_XML))
+    built = mm.build_model(default_params(), "pinned")
+    for field in ("body_mass", "body_pos", "body_ipos", "body_inertia", "site_pos", "jnt_axis",
+                  "dof_armature", "actuator_gainprm", "actuator_biasprm", "eq_solref", "eq_solimp",
+                  "geom_size", "geom_friction"):
+        np.testing.assert_allclose(getattr(static, field), getattr(built, field), rtol=1e-6, atol=1e-9,
+                                   err_msg=field)
+    np.testing.assert_allclose(static.key("stance").qpos, built.key("stance").qpos, atol=1e-6)
+    assert static.opt.timestep == built.opt.timestep and static.opt.integrator == built.opt.integrator
+
+
+def test_compiled_model_carries_every_parameter() -> None:
+    sets = ["leg.m=3.1", "leg.m1=0.2", "leg.m2=0.45", "leg.m3=0.09", "leg.l1=0.15", "leg.l2=0.18",
+            "leg.l3=0.11", "leg.ls1=0.05", "leg.ls2=0.08", "leg.ls3=0.04", "leg.J1=1e-4", "leg.J2=2e-3",
+            "leg.J3=3e-5", "leg.g=9.7", "spring.l30=0.04", "plan.mu_s=0.8", "sim.kp=1e4", "sim.kv=15",
+            "sim.timestep=2e-4", "sim.crank_length=0.04", "sim.link_mass=2e-3", "sim.toe_radius=2e-3"]
+    p = load_params(sets=sets)
+    leg = p.leg
+    model = mm.build_model(p, "contact")
+    body = {n: model.body(n) for n in ("rack", "thigh", "shank", "foot", "crank", "coupler")}
+    for i, name in enumerate(("thigh", "shank", "foot"), start=1):
+        assert body[name].mass[0] == pytest.approx(leg[f"m{i}"])
+        np.testing.assert_allclose(body[name].ipos, [0, 0, -leg[f"ls{i}"]])
+        assert body[name].inertia[1] == pytest.approx(leg[f"J{i}"])
+    assert body["rack"].mass[0] == pytest.approx(leg.m)
+    np.testing.assert_allclose(body["shank"].pos, [0, 0, -leg.l1])
+    np.testing.assert_allclose(body["foot"].pos, [0, 0, -leg.l2])
+    np.testing.assert_allclose(model.site("toe").pos, [0, 0, -leg.l3])
+    np.testing.assert_allclose(model.site("T").pos, [0, 0, -(leg.l1 - p.spring.l30)])
+    np.testing.assert_allclose(model.site("H").pos, [0, 0, p.spring.l30])
+    np.testing.assert_allclose(model.site("D").pos, [0, 0, p.sim.crank_length])
+    np.testing.assert_allclose(body["coupler"].pos, [0, 0, p.sim.crank_length])
+    np.testing.assert_allclose(model.site("C").pos, [0, 0, -leg.l1])
+    assert body["crank"].mass[0] == body["coupler"].mass[0] == pytest.approx(2e-3)
+    np.testing.assert_allclose(model.opt.gravity, [0, 0, -9.7])
+    assert model.opt.timestep == pytest.approx(2e-4)
+    assert model.geom("toe").friction[0] == pytest.approx(0.8)
+    assert model.geom("toe").size[0] == pytest.approx(2e-3)
+    assert model.geom("toe").contype[0] == 1 and model.neq == 1  # contact: the pin is gone
+    motor = model.actuator("motor1")
+    np.testing.assert_allclose(motor.gainprm[0], 1e4)
+    np.testing.assert_allclose(motor.biasprm[:3], [0, -1e4, -15])
+    np.testing.assert_allclose(model.actuator("spring").gainprm[:3], [0, -0.04**2, 0])
+    # Total mass: Table I plus the two links.
+    assert mujoco.mj_getTotalmass(model) == pytest.approx(p.total_mass + 4e-3)
+
+
+def test_variants_topology() -> None:
+    p = default_params()
+    pinned, free = mm.build_model(p, "pinned"), mm.build_model(p, "free")
+    assert {pinned.equality(i).name for i in range(pinned.neq)} == {"pin", "loop"}
+    assert {free.equality(i).name for i in range(free.neq)} == {"loop"}
+    bare = mm.build_model(p.replace(sim={"link_mass": 0.0}), "pinned")
+    assert bare.nq == 5 and bare.neq == 1
+    assert bare.actuator("motor2").trntype[0] == mujoco.mjtTrn.mjTRN_TENDON
+    linear = mm.build_model(p.replace(spring={"law": "linear"}))
+    assert linear.tendon(linear.actuator("spring").trnid[0]).name == "linear_spring"
+    np.testing.assert_allclose(linear.actuator("spring").gainprm[:3], [p.leg.l2, -1, 0])
+
+
+def test_only_the_toe_collides() -> None:
+    model = mm.build_model(default_params(), "contact")
+    colliding = [model.geom(i).name for i in range(model.ngeom) if model.geom_contype[i] or model.geom_conaffinity[i]]
+    assert sorted(colliding) == ["floor", "toe"]
+    assert model.geom("floor").contype[0] == 0  # floor-floor and floor-leg pairs impossible
+
+
+def test_bad_settings_are_rejected_before_building() -> None:
+    p = default_params()
+    with pytest.raises(ConfigError, match="allowed: pinned, contact, free"):
+        mm.build_model(p, "bogus")
+    for item in ("sim.timestep=0", "sim.kp=-1", "sim.kv=0", "sim.ground=sand", "spring.law=cubic",
+                 "sim.integrator=leapfrog"):
+        with pytest.raises(ConfigError):
+            load_params(sets=[item])
+    with pytest.raises(ConfigError, match="crank_length"):
+        mm.build_model(p.replace(sim={"crank_length": 0.5}))
+
+
+def test_saved_xml_round_trips(tmp_path: Path) -> None:
+    p = load_params(sets=["leg.m=2.7"])
+    path = mm.save_xml(p, tmp_path / "leg_compiled.xml")
+    model = mujoco.MjModel.from_xml_path(str(path))
+    assert model.body("rack").mass[0] == pytest.approx(2.7)
+    np.testing.assert_allclose(model.body_mass, mm.build_model(p).body_mass)
+
+
+@pytest.mark.parametrize("link_mass", [0.0, 1e-3])
+def test_state_map_round_trips_with_the_toe_at_rest(link_mass: float) -> None:
+    model = mm.build_model(default_params().replace(sim={"link_mass": link_mass}), "free")
+    data = mujoco.MjData(model)
+    rng = np.random.default_rng(1)
+    for _ in range(5):
+        q, qd = rng.uniform([0.2, 0.0, 0.2], [1.0, 1.2, 1.0]), rng.normal(size=3) * 4
+        mm.set_state(model, data, q, qd)
+        mujoco.mj_forward(model, data)
+        np.testing.assert_allclose(mm.q_of_qpos(model, data.qpos), q, atol=1e-14)
+        np.testing.assert_allclose(mm.qd_of_qvel(model, data.qvel), qd, atol=1e-13)
+        np.testing.assert_allclose(data.site("toe").xpos, data.site("ground").xpos, atol=1e-15)
+        vel = np.zeros(6)
+        mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_SITE, model.site("toe").id, vel, 0)
+        np.testing.assert_allclose(vel[3:], 0, atol=1e-13)  # toe at rest
+        if link_mass:
+            np.testing.assert_allclose(data.site("C").xpos, data.site("D").xpos, atol=1e-15)  # loop closed
+            assert data.qpos[model.joint("crank").qposadr[0]] == pytest.approx(q[1])  # crank = phi2
+
+
+def test_stiffness_is_a_control_inside_rollout() -> None:
+    """k is the spring actuator's ctrl, so mujoco.rollout runs a time-varying stiffness."""
+    from mujoco import rollout
+
+    p = default_params()
+    model = mm.build_model(p, "pinned")
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, model.key("stance").id)
+    idx = mm.Index.of(model)
+    q = mm.q_of_qpos(model, data.qpos)
+    nstep = 200
+    ctrl = np.zeros((nstep, model.nu))
+    ctrl[:, idx.motor1], ctrl[:, idx.motor2] = q[0], q[1]
+    ctrl[:, idx.spring] = np.linspace(1e4, 4e4, nstep)  # k(t) [N/m]
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    state0 = np.zeros(mujoco.mj_stateSize(model, spec))
+    mujoco.mj_getState(model, data, state0, spec)
+    states, _ = rollout.rollout(model, data, state0, ctrl[None])
+    mujoco.mj_setState(model, data, state0, spec)  # rollout used data as scratch
+    for i in range(nstep):  # the same run stepped in Python
+        data.ctrl[:] = ctrl[i]
+        mujoco.mj_step(model, data)
+    final = np.zeros_like(state0)
+    mujoco.mj_getState(model, data, final, spec)
+    np.testing.assert_allclose(states[0, -1], final, rtol=1e-9, atol=1e-9)
+    ctrl[:, idx.spring] = 1e4
+    softer, _ = rollout.rollout(model, data, state0, ctrl[None])
+    assert np.abs(softer[0, -1] - states[0, -1]).max() > 1e-6  # k(t) changed the motion
