@@ -14,7 +14,7 @@
 <mujoco model="leglab_leg">
   <compiler angle="radian" autolimits="true"/>
 
-  <option timestep="2.5e-4" integrator="implicitfast" cone="elliptic"/>
+  <option timestep="2.5e-4" integrator="Euler" cone="elliptic"/>
 
   <default>
     <default class="leg">
@@ -23,13 +23,13 @@
         rgba="0.6 0.6 0.7 1"/>
       <site size="0.004" group="3" rgba="1 0.5 0 1"/>
       <default class="fourbar">
-        <joint armature="1e-6"/>
+        <joint armature="1e-4"/>
         <geom size="0.003" rgba="0.3 0.5 0.8 1"/>
       </default>
       <default class="toe">
-        <geom type="sphere" size="0.001" contype="1" conaffinity="0" condim="3"
-          friction="0.6 0 0" solref="0.002 1" solimp="0.99 0.99 0.001 0.5 2"
-          margin="0.001" gap="0.001" group="0" rgba="0.8 0.2 0.2 1"/>
+        <geom type="sphere" size="0.001" contype="0" conaffinity="0" condim="3"
+          friction="0.6 0 0" solref="0.0005 1" solimp="0.99 0.99 0.001 0.5 2"
+          group="0" rgba="0.8 0.2 0.2 1"/>
       </default>
       <default class="spring">
         <site size="0.003" group="3" rgba="0.1 0.8 0.1 1"/>
@@ -49,7 +49,7 @@
         <joint name="hip" axis="0 -1 0"/>
         <inertial pos="0 0 -0.04" mass="0.165" diaginertia="2.890938e-4 2.890938e-4 2.890938e-4"/>
         <geom name="thigh" fromto="0 0 0 0 0 -0.145"/>
-        <site name="T" class="spring" pos="0 0 -0.1125"/>
+        <site name="T" class="spring" pos="0 0 -0.11739"/>
         <body name="shank" pos="0 0 -0.145">
           <joint name="knee"/>
           <inertial pos="0 0 -0.09" mass="0.4" diaginertia="9.633333e-4 9.633333e-4 9.633333e-4"/>
@@ -59,9 +59,9 @@
           <body name="foot" pos="0 0 -0.17">
             <joint name="ankle" axis="0 -1 0"/>
             <inertial pos="0 0 -0.035" mass="0.078" diaginertia="7.441950e-5 7.441950e-5 7.441950e-5"/>
-            <geom name="foot" fromto="0 0 0.0325 0 0 -0.107"/>
+            <geom name="foot" fromto="0 0 0.02761 0 0 -0.107"/>
             <site name="ankle"/>
-            <site name="H" class="spring" pos="0 0 0.0325"/>
+            <site name="H" class="spring" pos="0 0 0.02761"/>
             <site name="toe" pos="0 0 -0.107"/>
             <geom name="toe" class="toe" pos="0 0 -0.107"/>
           </body>
@@ -102,14 +102,14 @@
   </tendon>
 
   <equality>
-    <connect name="loop" site1="C" site2="D" solref="0.002 1" solimp="0.9999 0.9999 0.001 0.5 2"/>
+    <connect name="loop" site1="C" site2="D" solref="0.0005 1" solimp="0.9999 0.9999 0.001 0.5 2"/>
   </equality>
 
   <actuator>
     <!-- ctrl = phi_ref + (kv dphi_ref + tau_ff) / kp [rad]: force kp (phi_ref - phi) + kv (dphi_ref - dphi) + tau_ff. -->
-    <position name="motor1" joint="hip" kp="2e4" kv="200"/>
-    <position name="motor2" joint="crank" kp="2e4" kv="200"/>
+    <position name="motor1" joint="hip" kp="2e4" kv="20"/>
+    <position name="motor2" joint="crank" kp="2e4" kv="20"/>
     <!-- ctrl = k [N/m]; force = -l30^2 phi k (torsional), or (l2 - |T - H|) k (linear). -->
-    <general name="spring" tendon="deflection" gaintype="affine" gainprm="0 -1.05625e-3 0"/>
+    <general name="spring" tendon="deflection" gaintype="affine" gainprm="0 -7.623121e-4 0"/>
   </actuator>
 </mujoco>

@@ -37,6 +37,9 @@ REPLAY_STYLE: dict[tuple[str, str], dict[str, object]] = {
 }
 _SPARE_RGB = ((148, 103, 189), (140, 86, 75), (227, 119, 194), (127, 127, 127))
 PLAN_RGB = (0, 0, 0)
+FOURBAR_RGB = (148, 103, 189)
+SPRING_RGB = (44, 160, 44)
+GRF_RGB = (214, 39, 40)
 LEG_INSTANTS = 5  # instants drawn in leg.png
 LEG_FIGURE = "leg.png"
 DPI = 110
@@ -133,6 +136,12 @@ def _new_figure(width: float, height: float):
     return fig
 
 
+def _null_locator():
+    from matplotlib.ticker import NullLocator
+
+    return NullLocator()
+
+
 def _save(fig, path: Path) -> Path:
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     try:
@@ -147,43 +156,56 @@ def _rgb(rgb) -> tuple[float, float, float]:
     return tuple(v / 255.0 for v in rgb)
 
 
+def _max_abs(values: np.ndarray) -> float:
+    """max |values| over the finite entries, NaN when there are none."""
+    values = np.asarray(values, float)
+    finite = values[np.isfinite(values)]
+    return float(np.max(np.abs(finite))) if finite.size else float("nan")
+
+
 def _fmt(v: float) -> str:
     return "nan" if not np.isfinite(v) else f"{v:.3g}"
 
 
-def _error_label(case: Case, signal: str, err: np.ndarray, unit: str) -> str:
-    """Legend text of an error curve: max |error| in display units, tolerances and status."""
-    label = str(replay_style(case)["label"]).replace("MuJoCo ", "")
-    max_err = float(np.nanmax(np.abs(err))) if np.isfinite(err).any() else float("nan")
-    text = f"{label}: max|e| {_fmt(max_err)} {unit}"
+def allowed_error(case: Case, signal: str) -> float | None:
+    """The largest |MuJoCo - plan| that passes, in SI: ``tol_abs + tol_rel * scale``.
+
+    The rule of :mod:`validate.tolerances` (numpy.isclose style); None when the case carries no
+    tolerances for the signal (e.g. before compare.py filled ``case.signals``).
+    """
     s = case.signals.get(signal) or {}
-    if "max_rel_err" in s and s["max_rel_err"] is not None:
-        text += f", {_fmt(100.0 * float(s['max_rel_err']))}% of scale"
+    try:
+        return float(s.get("tol_abs") or 0.0) + float(s.get("tol_rel") or 0.0) * float(s.get("scale") or 0.0)
+    except (TypeError, ValueError):
+        return None
+
+
+def _error_label(case: Case, signal: str, err: np.ndarray, unit: str) -> str:
+    """Legend text of an error curve: the judged max |error| against the allowed one, and the status.
+
+    The judged value is compare.py's ``max_abs_err`` when present (it may skip a settling window,
+    e.g. the first 10 ms of frictional contact), else the max over the curve drawn.
+    """
+    label = str(replay_style(case)["label"]).replace("MuJoCo ", "")
+    s = case.signals.get(signal) or {}
+    if s.get("max_abs_err") is not None:
+        max_err = float(display(signal, np.array([float(s["max_abs_err"])]))[0][0])
+    else:
+        max_err = _max_abs(err)
+    text = f"{label}: max|e| {_fmt(max_err)} {unit}"
+    allowed = allowed_error(case, signal) if s else None
+    if allowed is not None and allowed > 0:
+        text += f" (allowed {_fmt(float(display(signal, np.array([allowed]))[0][0]))} {unit})"
     if "pass" in s:
-        text += " (pass)" if s["pass"] else " (FAIL)"
+        text += ", pass" if s["pass"] else ", FAIL"
     return text
-
-
-def _tolerance_note(cases: Sequence[Case], signal: str) -> str:
-    """'tol: a unit or r% of scale' when every case states the same tolerances, else ''."""
-    tols = {(s.get("tol_abs"), s.get("tol_rel")) for c in cases if (s := c.signals.get(signal))}
-    if len(tols) != 1:
-        return ""
-    tol_abs, tol_rel = tols.pop()
-    parts = []
-    if tol_abs is not None:
-        val, unit = display(signal, np.array([float(tol_abs)]))
-        parts.append(f"{_fmt(float(val[0]))} {unit}")
-    if tol_rel is not None:
-        parts.append(f"{_fmt(100.0 * float(tol_rel))}% of scale")
-    return "tolerance: " + " or ".join(parts) if parts else ""
 
 
 def _signal_figure(cases: Sequence[Case], signal: str):
     """Columns: formulations. Top row: plan (black) and every replay; bottom row: MuJoCo - plan."""
     forms = [f for f in FORMULATIONS if any(c.formulation == f for c in cases)]
     forms += sorted({c.formulation for c in cases} - set(forms))
-    fig = _new_figure(5.6 * len(forms) + 0.6, 6.4)
+    fig = _new_figure(5.6 * len(forms) + 0.6, 7.4)
     grid = fig.add_gridspec(2, len(forms), height_ratios=[3.0, 1.6])
     unit = display(signal, np.zeros(1))[1]
     name = "phi (ankle deflection)" if signal == "phi" else signal
@@ -209,20 +231,43 @@ def _signal_figure(cases: Sequence[Case], signal: str):
             ax.plot(c.t, mj, color=_rgb(style["rgb"]), lw=1.3, label=str(style["label"]), zorder=3)
             err = mj - pl
             ax_err.plot(c.t, err, color=_rgb(style["rgb"]), lw=1.2, label=_error_label(c, signal, err, unit))
+            allowed = allowed_error(c, signal) if c.signals.get(signal) else None
+            if allowed is not None and allowed > 0:
+                band = float(display(signal, np.array([allowed]))[0][0])
+                # The allowed band, only where it does not flatten the curves (else it is in the legend).
+                if band <= 3.0 * np.nan_to_num(_max_abs(err), nan=0.0):
+                    for y in (-band, band):
+                        ax_err.axhline(y, color=_rgb(style["rgb"]), lw=0.8, ls=":", zorder=1)
         ax_err.axhline(0.0, color="0.6", lw=0.8, zorder=1)
         ax.grid(True, alpha=0.3)
         ax_err.grid(True, alpha=0.3)
         ax.set_ylabel(f"{name} [{unit}]")
-        ax_err.set_ylabel(f"MuJoCo - plan [{unit}]")
+        # When one replay's error dwarfs another's (> 30x), a linear axis shows the small one as a
+        # flat line at zero: switch to symlog, linear up to the smallest case's max |error|.
+        peaks = [_max_abs(display(signal, c.mujoco[signal])[0] - display(signal, c.plan[signal])[0]) for c in mine]
+        peaks = [v for v in peaks if np.isfinite(v) and v > 0]
+        if len(peaks) > 1 and max(peaks) > 30.0 * min(peaks):
+            lo, hi = int(np.ceil(np.log10(min(peaks)))), int(np.ceil(np.log10(max(peaks))))
+            stride = max(1, int(np.ceil((hi - lo + 1) / 3)))
+            decades = [10.0**k for k in range(lo, hi + 1, stride)]
+            ax_err.set_yscale("symlog", linthresh=10.0**lo, linscale=0.6)
+            ax_err.set_yticks([-d for d in reversed(decades)] + [0.0] + decades)
+            ax_err.yaxis.set_minor_locator(_null_locator())
+            ax_err.set_ylim(-1.5 * max(peaks), 1.5 * max(peaks))
+            ax_err.set_ylabel(f"MuJoCo - plan [{unit}]\n(symlog, linear below {_fmt(10.0**lo)})")
+        else:
+            ax_err.set_ylabel(f"MuJoCo - plan [{unit}]")
         ax_err.set_xlabel("time t [s]")
         ax.tick_params(labelbottom=False)
         ax.legend(fontsize=8, loc="best")
-        ax_err.legend(fontsize=7, loc="best", title=_tolerance_note(mine, signal) or None, title_fontsize=7)
+        # Below the error axes, so that it hides no curve.
+        ax_err.legend(fontsize=7.5, loc="upper center", bbox_to_anchor=(0.5, -0.30), frameon=False,
+                      title="allowed |error| = tol_abs + tol_rel x scale (dotted lines, where they fit)", title_fontsize=7.5)
     fig.suptitle(f"{name}: plan vs MuJoCo, both formulations", fontsize=12)
     return fig
 
 
-def _grf_scale(cases: Sequence[Case], height: float) -> float:
+def grf_scale(cases: Sequence[Case], height: float) -> float:
     """Arrow length per newton [m/N], a 1-2-5 number so the largest GRF is at most ~45% of ``height``."""
     peak = 0.0
     for c in cases:
@@ -253,20 +298,24 @@ def _leg_bounds(cases: Sequence[Case]) -> tuple[float, float, float, float]:
     return float(np.nanmin(x)), float(np.nanmax(x)), float(np.nanmin(z)), float(np.nanmax(z))
 
 
-def _draw_leg(ax, points: Mapping[str, np.ndarray], i: int, *, dashed: bool, color) -> None:
-    ls = "--" if dashed else "-"
+def _draw_leg(ax, points: Mapping[str, np.ndarray], i: int, *, plan: bool, color) -> None:
+    """MuJoCo: thick solid, four-bar purple, spring green. Plan: thin dashed on top, one colour."""
     for part, chain in LEG_CHAINS.items():
         for run in leg_polylines(points, chain):
             xy = np.array([points[n][i] for n in run], float)
-            if part == "segments":
-                ax.plot(xy[:, 0], xy[:, 1], ls=ls, color=color, lw=2.4 if not dashed else 1.6, zorder=4 if not dashed else 3)
+            if plan:
+                ax.plot(xy[:, 0], xy[:, 1], ls="--", color=color, lw=1.2 if part == "segments" else 0.9, zorder=6)
+            elif part == "segments":
+                ax.plot(xy[:, 0], xy[:, 1], color=color, lw=3.0, zorder=4)
             elif part == "fourbar":
-                ax.plot(xy[:, 0], xy[:, 1], ls=ls, color=_rgb((148, 103, 189)), lw=1.1, zorder=3)
+                ax.plot(xy[:, 0], xy[:, 1], color=_rgb(FOURBAR_RGB), lw=1.2, zorder=3)
             else:
-                ax.plot(xy[:, 0], xy[:, 1], ls=ls if dashed else ":", color=_rgb((44, 160, 44)), lw=1.6, zorder=3)
+                ax.plot(xy[:, 0], xy[:, 1], color=_rgb(SPRING_RGB), lw=1.6, zorder=3)
     xy = np.array([p[i] for p in points.values()], float)
-    ax.plot(xy[:, 0], xy[:, 1], "o", ms=3.0 if not dashed else 2.2, color=color,
-            mfc=color if not dashed else "white", zorder=5)
+    if plan:
+        ax.plot(xy[:, 0], xy[:, 1], "o", ms=2.6, color=color, mfc="white", mew=0.8, zorder=7)
+    else:
+        ax.plot(xy[:, 0], xy[:, 1], "o", ms=3.6, color=color, zorder=5)
 
 
 def _draw_grf(ax, case: Case, src: Mapping[str, np.ndarray], points, i: int, scale: float, *, dashed: bool, color) -> None:
@@ -276,8 +325,9 @@ def _draw_grf(ax, case: Case, src: Mapping[str, np.ndarray], points, i: int, sca
     f = np.array([src["Ff"][i], src["Fn"][i]], float)
     if not np.isfinite(f).all() or not np.isfinite(toe).all():
         return
-    ax.annotate("", xy=toe + scale * f, xytext=toe, zorder=6,
-                arrowprops={"arrowstyle": "-|>", "color": color, "lw": 1.6, "linestyle": "--" if dashed else "-",
+    ax.annotate("", xy=toe + scale * f, xytext=toe, zorder=7 if dashed else 6,
+                arrowprops={"arrowstyle": "-|>", "color": color, "lw": 1.1 if dashed else 2.0,
+                            "linestyle": "--" if dashed else "-",
                             "shrinkA": 0, "shrinkB": 0, "mutation_scale": 11})
 
 
@@ -289,7 +339,7 @@ def _leg_figure(cases: Sequence[Case]):
         return None
     drawn = [c for _, c in rows]
     x0, x1, z0, z1 = _leg_bounds(drawn)
-    scale = _grf_scale(drawn, z1 - min(z0, 0.0))
+    scale = grf_scale(drawn, z1 - min(z0, 0.0))
     pad = 0.08 * max(x1 - x0, z1 - z0)
     # Room for the GRF arrows at the toe.
     arrow_tips = [np.asarray(pts["toe"], float) + scale * np.column_stack([src["Ff"], src["Fn"]])
@@ -303,8 +353,8 @@ def _leg_figure(cases: Sequence[Case]):
     fig = _new_figure(2.6 * LEG_INSTANTS + 0.4, 3.5 * len(rows) + 1.0)
     axes = fig.subplots(len(rows), LEG_INSTANTS, squeeze=False, sharex=True, sharey=True)
     mj_color = _rgb(REPLAY_STYLE[("forward", "pinned")]["rgb"])
-    plan_color = _rgb((90, 90, 90))
-    grf_color = _rgb((214, 39, 40))
+    plan_color = _rgb(PLAN_RGB)
+    grf_color = _rgb(GRF_RGB)
     for r, (form, c) in enumerate(rows):
         idx = np.unique(np.linspace(0, len(c.t) - 1, LEG_INSTANTS).round().astype(int))
         for k, ax in enumerate(axes[r]):
@@ -314,9 +364,9 @@ def _leg_figure(cases: Sequence[Case]):
             i = int(idx[k])
             ax.axhline(0.0, color="0.4", lw=1.0, zorder=1)
             if c.points_plan:
-                _draw_leg(ax, c.points_plan, i, dashed=True, color=plan_color)
-                _draw_grf(ax, c, c.plan, c.points_plan, i, scale, dashed=True, color=_rgb((120, 120, 120)))
-            _draw_leg(ax, c.points_mujoco, i, dashed=False, color=mj_color)
+                _draw_leg(ax, c.points_plan, i, plan=True, color=plan_color)
+                _draw_grf(ax, c, c.plan, c.points_plan, i, scale, dashed=True, color=plan_color)
+            _draw_leg(ax, c.points_mujoco, i, plan=False, color=mj_color)
             _draw_grf(ax, c, c.mujoco, c.points_mujoco, i, scale, dashed=False, color=grf_color)
             ax.set_aspect("equal")
             ax.set_xlim(x0 - pad, x1 + pad)
@@ -330,12 +380,12 @@ def _leg_figure(cases: Sequence[Case]):
     from matplotlib.lines import Line2D
 
     handles = [
-        Line2D([], [], color=mj_color, lw=2.4, marker="o", ms=3, label="MuJoCo leg (toe-ankle-knee-hip)"),
-        Line2D([], [], color=plan_color, lw=1.6, ls="--", marker="o", ms=2.5, mfc="white", label="plan leg"),
-        Line2D([], [], color=_rgb((148, 103, 189)), lw=1.1, label="four-bar (hip-crank-coupler-knee)"),
-        Line2D([], [], color=_rgb((44, 160, 44)), lw=1.6, ls=":", label="ankle spring T-H"),
-        Line2D([], [], color=grf_color, lw=1.6, label="GRF at the toe, MuJoCo"),
-        Line2D([], [], color=_rgb((120, 120, 120)), lw=1.6, ls="--", label="GRF at the toe, plan"),
+        Line2D([], [], color=mj_color, lw=3.0, marker="o", ms=3.6, label="MuJoCo leg (toe-ankle-knee-hip)"),
+        Line2D([], [], color=plan_color, lw=1.2, ls="--", marker="o", ms=2.6, mfc="white", label="plan leg (incl. spring)"),
+        Line2D([], [], color=_rgb(FOURBAR_RGB), lw=1.2, label="MuJoCo four-bar (hip-crank-coupler-knee)"),
+        Line2D([], [], color=_rgb(SPRING_RGB), lw=1.6, label="MuJoCo ankle spring T-H"),
+        Line2D([], [], color=grf_color, lw=2.0, label="GRF at the toe, MuJoCo"),
+        Line2D([], [], color=plan_color, lw=1.1, ls="--", label="GRF at the toe, plan"),
     ]
     fig.legend(handles=handles, loc="outside lower center", ncol=3, fontsize=8, frameon=False)
     scale_txt = f"; GRF arrows: 1 cm = {_fmt(0.01 / scale)} N" if scale > 0 else ""

@@ -123,8 +123,7 @@ def build_spec(p: Params, ground: str | None = None) -> mujoco.MjSpec:
     for name in ("pin", "loop"):
         spec.equality(name).solref = [sim.eq_solref, 1.0]
         spec.equality(name).solimp = _solimp(sim.eq_solimp)
-    if ground != "contact":
-        toe.contype = 0
+    toe.contype = 1 if ground == "contact" else 0  # the only geom that collides
     if ground != "pinned":
         spec.delete(spec.equality("pin"))
 
@@ -295,9 +294,77 @@ def set_state(
     return jq
 
 
-def actuator_qfrc(model: mujoco.MjModel, data: mujoco.MjData, act_id: int) -> np.ndarray:
-    """Generalized force (nv,) of one actuator: its moment row times data.actuator_force."""
+def actuator_moment(model: mujoco.MjModel, data: mujoco.MjData, act_id: int) -> np.ndarray:
+    """d(actuator length)/d(qvel), shape (nv,): one row of MuJoCo's sparse actuator_moment."""
     row = np.zeros(model.nv)
     adr, nnz = data.moment_rowadr[act_id], data.moment_rownnz[act_id]
     row[data.moment_colind[adr:adr + nnz]] = data.actuator_moment[adr:adr + nnz]
-    return row * data.actuator_force[act_id]
+    return row
+
+
+def actuator_qfrc(model: mujoco.MjModel, data: mujoco.MjData, act_id: int) -> np.ndarray:
+    """Generalized force (nv,) of one actuator: its moment row times data.actuator_force."""
+    return actuator_moment(model, data, act_id) * data.actuator_force[act_id]
+
+
+def _stiffness(solref: np.ndarray, solimp: np.ndarray, timestep: float) -> float:
+    """MuJoCo's reference stiffness times impedance, k imp [1/s^2], for a residual near zero."""
+    tc = max(solref[0], 2 * timestep)  # refsafe
+    return solimp[0] / (solimp[1] ** 2 * tc**2 * solref[1] ** 2)
+
+
+def preload_constraints(model: mujoco.MjModel, data: mujoco.MjData, n_iter: int = 6) -> np.ndarray:
+    """Start the soft pin, loop and toe contact at their quasi-static deflection.
+
+    MuJoCo's constraints impose J qacc = aref = -b J qvel - k imp r: they leave out J' qvel
+    (the centripetal term) and leak (1 - d) of the unconstrained acceleration. Started at r = 0,
+    a soft constraint therefore rings for a few time constants (and the servos with it) until
+    k imp r = J qacc + J' qvel. This moves the rack slides (pin, contact: the toe's height) and
+    the knee and coupler (loop) by that r (micrometres; ctrl must be set) so that the run starts
+    settled, the toe velocity staying zero. Returns the final residuals [m] (x, z per equality,
+    then the toe height change for contact).
+    """
+    idx = Index.of(model)
+    eqs = [e for e in (idx.pin, idx.loop) if e >= 0]
+    toe_geom = model.geom("toe").id
+    contact = idx.pin < 0 and model.geom_contype[toe_geom] != 0
+    if not eqs and not contact:
+        return np.zeros(0)
+    free = ["rack_x", "rack_z"] + (["knee", "coupler"] if idx.loop >= 0 else [])
+    free_dof = [idx.dof[n] for n in free]
+    hinge_dof = [i for i in range(model.nv) if i not in (idx.dof["rack_x"], idx.dof["rack_z"])]
+    toe_site = idx.site["toe"]
+    jac, jdot = np.zeros((2, 3, model.nv)), np.zeros((2, 3, model.nv))
+    dz_total = 0.0
+    for _ in range(n_iter):
+        mujoco.mj_forward(model, data)
+        rows, dr = [], []
+        pairs = [(e, model.eq_obj1id[e], model.eq_obj2id[e]) for e in eqs]
+        for e, s1, s2 in pairs:
+            for j, site in enumerate((s1, s2)):
+                mujoco.mj_jacSite(model, data, jac[j], None, site)
+                mujoco.mj_jacDot(model, data, jdot[j], None, data.site_xpos[site], model.site_bodyid[site])
+            jr, jd = (jac[0] - jac[1])[[0, 2]], (jdot[0] - jdot[1])[[0, 2]]
+            k = _stiffness(model.eq_solref[e], model.eq_solimp[e], model.opt.timestep)
+            rows.append(jr[:, free_dof])
+            dr.append((jr @ data.qacc + jd @ data.qvel) / k)
+        if contact:  # the sphere rolls on the plane: its centre's height is what is held
+            mujoco.mj_jacSite(model, data, jac[0], None, toe_site)
+            mujoco.mj_jacDot(model, data, jdot[0], None, data.site_xpos[toe_site], model.site_bodyid[toe_site])
+            k = _stiffness(model.geom_solref[toe_geom], model.geom_solimp[toe_geom], model.opt.timestep)
+            rows.append(jac[0][[2]][:, free_dof])
+            dr.append(np.atleast_1d(jac[0][2] @ data.qacc + jdot[0][2] @ data.qvel) / k)
+            if data.ncon == 0:
+                dr[-1] = dr[-1] * 0 - 1e-7  # not yet touching: press in
+        dq = np.linalg.lstsq(np.vstack(rows), np.concatenate(dr), rcond=None)[0]
+        for name, d in zip(free, dq):
+            data.qpos[idx.qpos[name]] += d
+        mujoco.mj_kinematics(model, data)
+        mujoco.mj_comPos(model, data)
+        mujoco.mj_jacSite(model, data, jac[0], None, toe_site)
+        toe_v = jac[0][[0, 2]][:, hinge_dof] @ data.qvel[hinge_dof]
+        data.qvel[idx.dof["rack_x"]], data.qvel[idx.dof["rack_z"]] = -toe_v  # toe still at rest
+    res = [(data.site_xpos[s1] - data.site_xpos[s2])[[0, 2]] for _, s1, s2 in pairs]
+    if contact:
+        res.append(np.atleast_1d(data.site_xpos[toe_site, 2] - data.site_xpos[idx.site["ground"], 2]))
+    return np.concatenate(res)

@@ -18,15 +18,20 @@ from leglab.planner import Stance, plan_stance
 from validate import diagnose
 from validate.cases import FORMULATIONS, REPLAYS, SIGNALS, Case
 from validate.compare import fill_metrics
-from validate.tolerances import EXPECTED_TO_AGREE
+from validate.tolerances import EXPECTED_TO_AGREE, TOE_SLIP_LIMIT
 
 PLAN_POINTS = ("toe", "ankle", "knee", "hip", "T", "H")
 
 
+EXTRAS = ("track_phi1", "track_phi2", "loop_closure", "crank_error", "toe_dx", "toe_dz", "toe_drift", "contact",
+          "spring_length", "tau1_ff", "tau2_ff")
+
+
 def time_grid(p: Params) -> np.ndarray:
-    """The MuJoCo step times over the stance, [0, te] [s]: the one time base of every comparison."""
-    n = int(round(p.plan.te / p.sim.timestep))
-    return np.linspace(0.0, n * p.sim.timestep, n + 1).clip(max=p.plan.te)
+    """The MuJoCo step times over the stance [s]: the one time base of every comparison."""
+    from validate.replay import sim_times
+
+    return sim_times(p)
 
 
 def plan_points(p: Params, stance: Stance) -> dict[str, np.ndarray]:
@@ -53,20 +58,29 @@ def _inverse_case(p: Params, stance: Stance, replay: Callable[..., dict]) -> Cas
 def _forward_case(p: Params, stance: Stance, ground: str, replay: Callable[..., dict]) -> Case:
     sim = replay(p, stance, ground=ground)
     mujoco = {k: np.asarray(v) for k, v in sim.items() if isinstance(v, np.ndarray) and np.ndim(v) == 1}
-    points = {k[len("point_"):]: np.asarray(v) for k, v in sim.items() if k.startswith("point_")}
+    points = {k[len("xz_"):]: np.asarray(v) for k, v in sim.items() if k.startswith("xz_")}
     case = Case(p.plan.formulation, "forward", ground, stance.t, plan=_plan_signals(stance), mujoco=mujoco,
                 points_plan=plan_points(p, stance), points_mujoco=points,
-                extras={k: mujoco[k] for k in sim.get("extras", ()) if k in mujoco})
+                extras={k: mujoco[k] for k in EXTRAS if k in mujoco})
     case.plan_constraints = constraints.evaluate_stance(stance, p.plan.mu_s)
     case.constraints = constraints.evaluate(stance.t, mujoco["dx"], mujoco["z"], mujoco["Ff"], mujoco["Fn"], p.plan.mu_s)
-    if ground == "contact" and "toe_displacement" in mujoco:
-        from validate.tolerances import TOE_SLIP_LIMIT
-
-        slip = float(np.max(np.abs(mujoco["toe_displacement"])))
-        case.constraints["toe_slip"] = {"rule": f"max toe displacement < {TOE_SLIP_LIMIT} m", "value": slip,
-                                        "limit": TOE_SLIP_LIMIT, "pass": slip < TOE_SLIP_LIMIT,
-                                        "first_violation_t": _first(stance.t, np.abs(mujoco["toe_displacement"]) >= TOE_SLIP_LIMIT)}
-    return fill_metrics(case, p)
+    if ground == "contact":
+        drift = np.abs(mujoco["toe_drift"])
+        case.constraints["toe_slip"] = {"rule": f"max toe displacement < {TOE_SLIP_LIMIT} m", "value": float(drift.max()),
+                                        "limit": TOE_SLIP_LIMIT, "pass": bool(drift.max() < TOE_SLIP_LIMIT),
+                                        "first_violation_t": _first(stance.t, drift >= TOE_SLIP_LIMIT)}
+        lifted = mujoco["contact"] < 0.5
+        case.constraints["toe_contact"] = {"rule": "the toe presses on the floor throughout", "value": float(lifted.mean()),
+                                           "limit": 0.0, "pass": not bool(lifted.any()),
+                                           "first_violation_t": _first(stance.t, lifted)}
+        held = case.plan_constraints["friction"]["pass"] and case.plan_constraints["normal_force"]["pass"]
+        if not held:
+            case.expectation = "slip"
+    fill_metrics(case, p)
+    if case.expectation == "slip":
+        # Judged on the verdict, not the signals: does MuJoCo's toe slip or lift as the plan implies?
+        case.passed = not (case.constraints["toe_slip"]["pass"] and case.constraints["toe_contact"]["pass"])
+    return case
 
 
 def _first(t: np.ndarray, bad: np.ndarray) -> float | None:
@@ -103,7 +117,12 @@ def headline(cases: list[Case]) -> list[str]:
         eq10 = ""
         if c.constraints:
             eq10 = f"; Eq. 10 in MuJoCo: {'pass' if all(r['pass'] for r in c.constraints.values()) else 'fail'}"
-        lines.append(f"`{c.id}`: {'pass' if c.passed else 'FAIL'}, worst {worst[0]} at "
+        expect = ""
+        if c.expectation == "slip":
+            slip = c.constraints["toe_slip"]
+            seen = f"slip from t = {slip['first_violation_t']:.4g} s" if not slip["pass"] else "no slip"
+            expect = f" (plan breaks the friction limit: slip expected, MuJoCo shows {seen})"
+        lines.append(f"`{c.id}`: {'pass' if c.passed else 'FAIL'}{expect}, worst {worst[0]} at "
                      f"{100 * worst[1]['max_rel_err']:.3g}% of scale{eq10}")
     return lines
 
@@ -112,7 +131,7 @@ def case_record(c: Case) -> dict[str, Any]:
     """One entry of metrics.json's ``cases``."""
     return {"id": c.id, "formulation": c.formulation, "replay": c.replay, "ground": c.ground,
             "signals": c.signals, "ankle_residual_max": c.ankle_residual_max, "constraints": c.constraints,
-            "plan_constraints": c.plan_constraints, "pass": c.passed,
+            "plan_constraints": c.plan_constraints, "expectation": c.expectation, "pass": c.passed,
             "diagnosis": {k: v for k, v in c.diagnosis.items()} if c.diagnosis else None}
 
 
@@ -128,7 +147,7 @@ def mujoco_settings(p: Params) -> dict[str, Any]:
 def write_outputs(out: Path, p: Params, cases: list[Case], elapsed: float) -> dict[str, Any]:
     """Everything the run writes, into ``out`` (a staging folder)."""
     from validate.figures import write_figures
-    from validate.mjmodel import compiled_xml
+    from validate.mjmodel import save_xml
     from validate.record import write_recording
     from validate.report import render
 
@@ -139,7 +158,7 @@ def write_outputs(out: Path, p: Params, cases: list[Case], elapsed: float) -> di
     write_json(out / "metrics.json", metrics)
     (out / "config.toml").write_text(to_toml(p))
     for ground in ("pinned", "contact"):
-        (out / f"model_{ground}.xml").write_text(compiled_xml(p.replace(sim={"ground": ground})))
+        save_xml(p, out / f"model_{ground}.xml", ground)
     figures = write_figures(cases, out)
     summary = {"headline": headline(cases)}
     report = render(p, cases, settings, [f.relative_to(out) for f in figures], summary)
