@@ -62,8 +62,8 @@ DEFAULTS: dict[str, dict[str, tuple[Any, str]]] = {
         "eq_solref": (5e-4, "time constant of the pin/loop equalities [s] (>= 2 timestep, else MuJoCo clamps)"),
         "eq_solimp": (0.9999, "impedance of the pin/loop equalities [-] (MuJoCo's maximum)"),
         "contact_solref": (5e-4, "time constant of the toe-floor contact [s]"),
-        "contact_solimp": (0.99, "impedance of the toe-floor contact [-]"),
-        "toe_radius": (1e-3, "toe sphere radius [m]; the sphere rolls, so the toe moves ~radius x foot rotation"),
+        "contact_solimp": (0.9999, "impedance of the toe-floor contact [-] (validate.timestep_study)"),
+        "toe_radius": (2e-4, "toe sphere radius [m]; it rolls: the toe moves radius x foot rotation (validate.timestep_study)"),
     },
 }
 

@@ -1,15 +1,20 @@
 <!--
-  leglab leg: rack (point mass m at the hip, slides in x and z, never rotates), thigh, shank,
-  foot, the parallelogram four-bar of motor 2 (crank + coupler) and the tunable ankle spring.
+  leglab leg: foot, shank, thigh, rack (point mass m at the hip, held level), the parallelogram
+  four-bar of motor 2 (crank + coupler) and the tunable ankle spring, in the x-z plane.
+
+  The kinematic tree is rooted at the toe (slides toe_x, toe_z and the pivot hinge "toe"), not
+  at the rack: MuJoCo's constraints leave out J' qvel, and only at the root is the toe's J'
+  zero, so only there can a contact hold a fast-pivoting toe (models/README.md, "Topology").
+  The rack is the leaf at the hip, kept from rotating by the tendon equality "level".
 
   Every number here is the default parameter set (Table I and leglab/defaults.py); the model
   used by validate/ is this file edited through MjSpec from a Params set
   (validate/mjmodel.py), so a number changed with `--set` reaches the compiled model.
-  Bodies are defined in the straight pose (all segments vertical, every qpos = 0), where
-  the parallelogram is singular: start from the keyframe "stance" instead.
+  Bodies are defined in the straight pose (all segments vertical, every qpos = 0), where the
+  parallelogram is singular: start from the keyframe "stance" instead.
   Joint angles vs the paper's elevation angles q = (phi1, phi2, phi3):
-    hip = phi1, knee = phi1 + phi2, ankle = phi2 + phi3, crank = phi2, coupler = phi1 + phi2.
-  See models/README.md for every body, joint, actuator, tendon and equality.
+    toe = phi3, ankle = phi2 + phi3, knee = phi1 + phi2, hip = phi1, crank = phi2,
+    coupler = phi1 + phi2; the rack's angle -toe + ankle - knee + hip is then 0.
 -->
 <mujoco model="leglab_leg">
   <compiler angle="radian" autolimits="true"/>
@@ -27,63 +32,73 @@
         <geom size="0.003" rgba="0.3 0.5 0.8 1"/>
       </default>
       <default class="toe">
-        <geom type="sphere" size="0.001" contype="0" conaffinity="0" condim="3"
-          friction="0.6 0 0" solref="0.0005 1" solimp="0.99 0.99 0.001 0.5 2"
+        <geom type="sphere" size="0.0002" contype="0" conaffinity="0" condim="3"
+          friction="0.6 0 0" solref="0.0005 1" solimp="0.9999 0.9999 0.001 0.5 2"
           group="0" rgba="0.8 0.2 0.2 1"/>
       </default>
       <default class="spring">
         <site size="0.003" group="3" rgba="0.1 0.8 0.1 1"/>
       </default>
     </default>
+    <equality solref="0.0005 1" solimp="0.9999 0.9999 0.001 0.5 2"/>
   </default>
 
   <worldbody>
-    <!-- The rack's frame is the hip; at qpos = 0 the straight leg stands on its toe. -->
-    <body name="rack" pos="0 0 0.423" childclass="leg">
-      <joint name="rack_x" type="slide" axis="1 0 0"/>
-      <joint name="rack_z" type="slide" axis="0 0 1"/>
-      <inertial pos="0 0 0" mass="2.2" diaginertia="1e-3 1e-3 1e-3"/>
-      <geom name="rack" type="box" size="0.04 0.02 0.02" rgba="0.4 0.4 0.4 0.5"/>
-      <site name="hip"/>
-      <body name="thigh">
-        <joint name="hip" axis="0 -1 0"/>
-        <inertial pos="0 0 -0.04" mass="0.165" diaginertia="2.890938e-4 2.890938e-4 2.890938e-4"/>
-        <geom name="thigh" fromto="0 0 0 0 0 -0.145"/>
-        <site name="T" class="spring" pos="0 0 -0.11739"/>
-        <body name="shank" pos="0 0 -0.145">
-          <joint name="knee"/>
-          <inertial pos="0 0 -0.09" mass="0.4" diaginertia="9.633333e-4 9.633333e-4 9.633333e-4"/>
-          <geom name="shank" fromto="0 0 0 0 0 -0.17"/>
+    <!-- The foot's frame is the toe (the toe sphere's centre, one radius above the floor). -->
+    <body name="foot" pos="0 0 0.0002" childclass="leg">
+      <joint name="toe_x" type="slide" axis="1 0 0"/>
+      <joint name="toe_z" type="slide" axis="0 0 1"/>
+      <joint name="toe" axis="0 -1 0"/>
+      <inertial pos="0 0 0.072" mass="0.078" diaginertia="7.441950e-5 7.441950e-5 7.441950e-5"/>
+      <geom name="foot" fromto="0 0 0 0 0 0.13461"/>
+      <geom name="toe" class="toe"/>
+      <site name="toe"/>
+      <site name="H" class="spring" pos="0 0 0.13461"/>
+      <body name="shank" pos="0 0 0.107">
+        <joint name="ankle"/>
+        <inertial pos="0 0 0.08" mass="0.4" diaginertia="9.633333e-4 9.633333e-4 9.633333e-4"/>
+        <geom name="shank" fromto="0 0 0 0 0 0.17"/>
+        <site name="ankle"/>
+        <site name="D" pos="0 0 0.2"/>
+        <body name="thigh" pos="0 0 0.17">
+          <joint name="knee" axis="0 -1 0"/>
+          <inertial pos="0 0 0.105" mass="0.165" diaginertia="2.890938e-4 2.890938e-4 2.890938e-4"/>
+          <geom name="thigh" fromto="0 0 0 0 0 0.145"/>
           <site name="knee"/>
-          <site name="D" pos="0 0 0.03"/>
-          <body name="foot" pos="0 0 -0.17">
-            <joint name="ankle" axis="0 -1 0"/>
-            <inertial pos="0 0 -0.035" mass="0.078" diaginertia="7.441950e-5 7.441950e-5 7.441950e-5"/>
-            <geom name="foot" fromto="0 0 0.02761 0 0 -0.107"/>
-            <site name="ankle"/>
-            <site name="H" class="spring" pos="0 0 0.02761"/>
-            <site name="toe" pos="0 0 -0.107"/>
-            <geom name="toe" class="toe" pos="0 0 -0.107"/>
+          <site name="T" class="spring" pos="0 0 0.02761"/>
+          <body name="rack" pos="0 0 0.145">
+            <joint name="hip"/>
+            <!-- The rack never rotates ("level"), so its rotational inertia does no work. -->
+            <inertial pos="0 0 0" mass="2.2" diaginertia="1e-3 1e-3 1e-3"/>
+            <geom name="rack" type="box" size="0.04 0.02 0.02" rgba="0.4 0.4 0.4 0.5"/>
+            <site name="hip"/>
+            <!-- Motor 2's parallelogram: crank (hip to C0) parallel to the shank's knee-to-D,
+                 coupler (C0 to C) parallel to the thigh, closed by the connect "loop" at C = D. -->
+            <body name="crank" childclass="fourbar">
+              <joint name="crank"/>
+              <inertial pos="0 0 0.015" mass="1e-3" diaginertia="7.5e-8 7.5e-8 7.5e-8"/>
+              <geom name="crank" fromto="0 0 0 0 0 0.03"/>
+              <body name="coupler" pos="0 0 0.03">
+                <joint name="coupler" axis="0 -1 0"/>
+                <inertial pos="0 0 -0.0725" mass="1e-3" diaginertia="1.752083e-6 1.752083e-6 1.752083e-6"/>
+                <geom name="coupler" fromto="0 0 0 0 0 -0.145"/>
+                <site name="C" pos="0 0 -0.145"/>
+              </body>
+            </body>
           </body>
-        </body>
-      </body>
-      <!-- Motor 2's parallelogram: crank (hip to C0) parallel to the shank's knee-to-D,
-           coupler (C0 to C) parallel to the thigh, closed by the connect "loop" at C = D. -->
-      <body name="crank" childclass="fourbar">
-        <joint name="crank"/>
-        <inertial pos="0 0 0.015" mass="1e-3" diaginertia="7.5e-8 7.5e-8 7.5e-8"/>
-        <geom name="crank" fromto="0 0 0 0 0 0.03"/>
-        <body name="coupler" pos="0 0 0.03">
-          <joint name="coupler" axis="0 -1 0"/>
-          <inertial pos="0 0 -0.0725" mass="1e-3" diaginertia="1.752083e-6 1.752083e-6 1.752083e-6"/>
-          <geom name="coupler" fromto="0 0 0 0 0 -0.145"/>
-          <site name="C" pos="0 0 -0.145"/>
         </body>
       </body>
     </body>
   </worldbody>
 
   <tendon>
+    <!-- The rack's absolute angle [rad]; held at 0 by the equality "level". -->
+    <fixed name="rack_angle">
+      <joint joint="toe" coef="-1"/>
+      <joint joint="ankle" coef="1"/>
+      <joint joint="knee" coef="-1"/>
+      <joint joint="hip" coef="1"/>
+    </fixed>
     <!-- phi = phi3 - phi1 = ankle - knee [rad]: the torsional spring's coordinate. -->
     <fixed name="deflection">
       <joint joint="ankle" coef="1"/>
@@ -102,7 +117,8 @@
   </tendon>
 
   <equality>
-    <connect name="loop" site1="C" site2="D" solref="0.0005 1" solimp="0.9999 0.9999 0.001 0.5 2"/>
+    <tendon name="level" tendon1="rack_angle"/>
+    <connect name="loop" site1="C" site2="D"/>
   </equality>
 
   <actuator>

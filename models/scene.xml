@@ -19,19 +19,19 @@
     <light pos="0 -1 1.5" dir="0 1 -1" directional="true"/>
     <geom name="floor" type="plane" size="0 0 0.05" material="groundplane" contype="0"
       conaffinity="1" condim="3" friction="0.6 0 0" solref="0.0005 1"
-      solimp="0.99 0.99 0.001 0.5 2"/>
+      solimp="0.9999 0.9999 0.001 0.5 2"/>
     <!-- Where the toe stands: the toe sphere's centre, one radius above the floor. -->
-    <site name="ground" pos="0 0 0.001" size="0.004" rgba="1 0 0 1"/>
+    <site name="ground" pos="0 0 0.0002" size="0.004" rgba="1 0 0 1"/>
   </worldbody>
 
   <equality>
-    <!-- ground = "pinned": the toe pinned to the floor; removed for ground = "contact". -->
-    <connect name="pin" site1="toe" site2="ground" solref="0.0005 1"
-      solimp="0.9999 0.9999 0.001 0.5 2"/>
+    <!-- ground = "pinned": the toe's slides held at 0; removed for ground = "contact". -->
+    <joint name="pin_x" joint1="toe_x"/>
+    <joint name="pin_z" joint1="toe_z"/>
   </equality>
 
   <keyframe>
-    <!-- phi1 = 37 deg, phi2 = 18.6 deg, phi3 = phi1 (phi = 0), toe at rest on "ground". -->
-    <key name="stance" qpos="-0.0974343 -0.05962322 0.6457718 0.9704031 0.9704031 0.3246312 0.9704031"/>
+    <!-- phi1 = 37 deg, phi2 = 18.6 deg, phi3 = phi1 (phi = 0), toe on "ground". -->
+    <key name="stance" qpos="0 0 0.6457718 0.9704031 0.9704031 0.6457718 0.3246312 0.9704031"/>
   </keyframe>
 </mujoco>

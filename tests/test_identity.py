@@ -1,6 +1,7 @@
 """Validation level 1: MuJoCo's model, mapped to q = (phi1, phi2, phi3), is leglab's consistent model.
 
-At random states, with the toe held at rest (the rack slides eliminated through Jq = d(qpos)/dq):
+At random states, with the toe held at rest and the rack level (the toe slides and the rack's
+hinge eliminated through Jq = d(qpos)/dq):
 mass matrix Jq^T M Jq, bias Jq^T (M Jq' q' + qfrc_bias), gravity, spring forces (both laws) and
 the points of the leg, against leglab.dynamics / leglab.kinematics (derived independently).
 The four-bar links are left out here (sim.link_mass = 0): they are not in the paper's model.
@@ -86,8 +87,8 @@ def test_full_inverse_dynamics(setup) -> None:
         mujoco.mj_fwdActuation(model, data)
         tau = jq.T @ (data.qfrc_inverse - mm.actuator_qfrc(model, data, idx.spring))
         _close(tau, dynamics.generalized_forces(p, q, qd, qdd, k))
-        # With the toe free, only the GRF moves the rack: the slide entries are (Ff, Fn).
-        slides = data.qfrc_inverse[[idx.dof["rack_x"], idx.dof["rack_z"]]]
+        # With the toe free, only the GRF translates the leg: the toe-slide entries are (Ff, Fn).
+        slides = data.qfrc_inverse[[idx.dof[n] for n in mm.SLIDES]]
         _close(slides, dynamics.grf(p, q, qd, qdd))
 
 

@@ -69,23 +69,36 @@ def test_compiled_model_carries_every_parameter() -> None:
     body = {n: model.body(n) for n in ("rack", "thigh", "shank", "foot", "crank", "coupler")}
     for i, name in enumerate(("thigh", "shank", "foot"), start=1):
         assert body[name].mass[0] == pytest.approx(leg[f"m{i}"])
-        np.testing.assert_allclose(body[name].ipos, [0, 0, -leg[f"ls{i}"]])
         assert body[name].inertia[1] == pytest.approx(leg[f"J{i}"])
     assert body["rack"].mass[0] == pytest.approx(leg.m)
-    np.testing.assert_allclose(body["shank"].pos, [0, 0, -leg.l1])
-    np.testing.assert_allclose(body["foot"].pos, [0, 0, -leg.l2])
-    np.testing.assert_allclose(model.site("toe").pos, [0, 0, -leg.l3])
-    np.testing.assert_allclose(model.site("T").pos, [0, 0, -(leg.l1 - p.spring.l30)])
-    np.testing.assert_allclose(model.site("H").pos, [0, 0, p.spring.l30])
-    np.testing.assert_allclose(model.site("D").pos, [0, 0, p.sim.crank_length])
-    np.testing.assert_allclose(body["coupler"].pos, [0, 0, p.sim.crank_length])
-    np.testing.assert_allclose(model.site("C").pos, [0, 0, -leg.l1])
+    # Lengths and COMs where they act: in the world, at a bent pose.
+    data = mujoco.MjData(model)
+    mm.set_state(model, data, np.array([0.6, 0.3, 0.5]), np.zeros(3))
+    mujoco.mj_forward(model, data)
+    x = {n: data.site(n).xpos for n in ("hip", "knee", "ankle", "toe", "T", "H", "D", "C", "ground")}
+    dist = lambda a, b: float(np.linalg.norm(a - b))  # noqa: E731
+    upper = {"thigh": x["hip"], "shank": x["knee"], "foot": x["ankle"]}
+    lower = {"thigh": x["knee"], "shank": x["ankle"], "foot": x["toe"]}
+    for i, name in enumerate(("thigh", "shank", "foot"), start=1):
+        assert dist(upper[name], lower[name]) == pytest.approx(leg[f"l{i}"])
+        com = data.body(name).xipos
+        assert dist(com, upper[name]) == pytest.approx(leg[f"ls{i}"])
+        assert dist(com, lower[name]) == pytest.approx(leg[f"l{i}"] - leg[f"ls{i}"])  # on the segment
+    assert dist(data.body("rack").xipos, x["hip"]) == pytest.approx(0, abs=1e-15)
+    assert dist(x["T"], x["knee"]) == pytest.approx(p.spring.l30)
+    assert dist(x["T"], x["hip"]) == pytest.approx(leg.l1 - p.spring.l30)
+    assert dist(x["H"], x["ankle"]) == pytest.approx(p.spring.l30)
+    assert dist(x["H"], x["toe"]) == pytest.approx(leg.l3 + p.spring.l30)
+    assert dist(x["D"], x["knee"]) == pytest.approx(p.sim.crank_length)
+    assert dist(data.body("coupler").xpos, x["hip"]) == pytest.approx(p.sim.crank_length)
+    assert dist(x["C"], x["D"]) == pytest.approx(0, abs=1e-15)
+    assert x["ground"][2] == pytest.approx(2e-3) and x["toe"][2] == pytest.approx(2e-3)
     assert body["crank"].mass[0] == body["coupler"].mass[0] == pytest.approx(2e-3)
     np.testing.assert_allclose(model.opt.gravity, [0, 0, -9.7])
     assert model.opt.timestep == pytest.approx(2e-4)
     assert model.geom("toe").friction[0] == pytest.approx(0.8)
     assert model.geom("toe").size[0] == pytest.approx(2e-3)
-    assert model.geom("toe").contype[0] == 1 and model.neq == 1  # contact: the pin is gone
+    assert model.geom("toe").contype[0] == 1 and model.neq == 2  # contact: the pins are gone
     motor = model.actuator("motor1")
     np.testing.assert_allclose(motor.gainprm[0], 1e4)
     np.testing.assert_allclose(motor.biasprm[:3], [0, -1e4, -15])
@@ -97,10 +110,12 @@ def test_compiled_model_carries_every_parameter() -> None:
 def test_variants_topology() -> None:
     p = default_params()
     pinned, free = mm.build_model(p, "pinned"), mm.build_model(p, "free")
-    assert {pinned.equality(i).name for i in range(pinned.neq)} == {"pin", "loop"}
-    assert {free.equality(i).name for i in range(free.neq)} == {"loop"}
+    assert {pinned.equality(i).name for i in range(pinned.neq)} == {"pin_x", "pin_z", "level", "loop"}
+    assert {free.equality(i).name for i in range(free.neq)} == {"level", "loop"}
+    assert [pinned.joint(i).name for i in range(pinned.njnt)] == [
+        "toe_x", "toe_z", "toe", "ankle", "knee", "hip", "crank", "coupler"]
     bare = mm.build_model(p.replace(sim={"link_mass": 0.0}), "pinned")
-    assert bare.nq == 5 and bare.neq == 1
+    assert bare.nq == 6 and bare.neq == 3
     assert bare.actuator("motor2").trntype[0] == mujoco.mjtTrn.mjTRN_TENDON
     linear = mm.build_model(p.replace(spring={"law": "linear"}))
     assert linear.tendon(linear.actuator("spring").trnid[0]).name == "linear_spring"
@@ -149,6 +164,9 @@ def test_state_map_round_trips_with_the_toe_at_rest(link_mass: float) -> None:
         vel = np.zeros(6)
         mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_SITE, model.site("toe").id, vel, 0)
         np.testing.assert_allclose(vel[3:], 0, atol=1e-13)  # toe at rest
+        mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_BODY, model.body("rack").id, vel, 0)
+        np.testing.assert_allclose(vel[:3], 0, atol=1e-13)  # rack does not rotate
+        np.testing.assert_allclose(data.xquat[model.body("rack").id], [1, 0, 0, 0], atol=1e-15)
         if link_mass:
             np.testing.assert_allclose(data.site("C").xpos, data.site("D").xpos, atol=1e-15)  # loop closed
             assert data.qpos[model.joint("crank").qposadr[0]] == pytest.approx(q[1])  # crank = phi2

@@ -82,11 +82,11 @@ def test_forward_replay_pinned_meets_the_targets() -> None:
 
 
 def test_forward_replay_pinned_converges_with_the_timestep() -> None:
-    p, stance = _plan()
-    fine_sets = ("sim.timestep=1e-4",)
-    pf, sf = _plan(fine_sets)
-    coarse, fine = _forward(), _forward(fine_sets)
-    for name in ("phi", "Fn", "tau1"):
+    """Without the links (whose armature is a physical, timestep-free difference to the plan)."""
+    coarse_sets, fine_sets = ("sim.link_mass=0",), ("sim.link_mass=0", "sim.timestep=1e-4")
+    (_, stance), (_, sf) = _plan(coarse_sets), _plan(fine_sets)
+    coarse, fine = _forward(coarse_sets), _forward(fine_sets)
+    for name in ("phi", "Ff", "Fn", "tau1", "tau2"):
         e_coarse = np.abs(coarse[name] - getattr(stance, name)).max()
         e_fine = np.abs(fine[name] - getattr(sf, name)).max()
         assert e_fine < 0.8 * e_coarse, name
@@ -119,8 +119,6 @@ def test_contact_with_enough_friction_holds_the_toe() -> None:
     assert drift[late].max() < 5e-4
 
 
-@pytest.mark.xfail(reason="MuJoCo's contact leaves out J'qvel: the pivoting toe chatters (see models/README.md)",
-                   strict=True)
 def test_contact_grf_matches_pinned_after_10ms() -> None:
     sets = ("plan.mu_s=1.0",)
     p, stance = _plan(sets)

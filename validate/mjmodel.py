@@ -3,24 +3,23 @@
 ``models/scene.xml`` (which includes ``models/leg.xml``) gives the topology; :func:`build_spec`
 loads it into an :class:`mujoco.MjSpec` and writes every number of a :class:`~leglab.params.Params`
 into it (Table I masses, lengths, COMs, inertias; l30; the [sim] settings), so one parameter set
-drives both leglab and MuJoCo. Nothing here imports leglab's kinematics or dynamics: MuJoCo's own
-kinematics places the rack so that the toe stands on the ground point.
+drives both leglab and MuJoCo. Nothing here imports leglab's kinematics or dynamics.
 
 Coordinates. MuJoCo's x-z plane is the paper's (x forward, z up); every hinge turns about +-y.
-The bodies are defined in the straight pose (all segments vertical, qpos = 0) and the joint
-angles relate to the elevation angles q = (phi1, phi2, phi3) by the constant linear map
+The tree is rooted at the toe: slides toe_x, toe_z (the toe's displacement from the ground
+point) and the pivot hinge "toe"; then ankle, knee, hip (the rack, held level by the tendon
+equality "level") and the four-bar on the rack. Bodies are defined in the straight pose (all
+segments vertical, qpos = 0); the joint angles are the constant linear map of q:
 
-    hip = phi1,  knee = phi1 + phi2,  ankle = phi2 + phi3,  crank = phi2,  coupler = phi1 + phi2
+    toe = phi3, ankle = phi2 + phi3, knee = phi1 + phi2, hip = phi1, crank = phi2, coupler = phi1 + phi2
 
-(the hip and ankle axes are -y because thigh and foot lean the other way to the shank). The
-rack's slides carry the hip: hip_world = rack0 + (rack_x, rack_z). With the toe at rest on the
-ground point G, the slides are functions of q: rack_x, rack_z = G - toe(q, slides = 0), and
+(a hinge about +y maps (0,0,1) to (sin a, 0, cos a); thigh and foot lean the other way to the
+shank, hence the -y axes). With the toe at rest on the ground point the slides are 0, so
 
-    qvel = Jq(q) q',   qacc = Jq(q) q'' + Jq'(q, q') q',   Jq = d(qpos)/dq  (nv x 3),
+    qpos = Jq q,   qvel = Jq q',   qacc = Jq q'',   Jq = d(qpos)/dq  (nv x 3, constant),
 
-whose slide rows are -J_toe (MuJoCo's site Jacobian) and whose hinge rows are the map above.
-Generalized forces map back by Jq^T: Jq^T (M qacc + bias) are the torques on q (virtual work
-with the toe fixed), so the pin, the loop closure and the GRF drop out of them.
+and generalized forces map back by Jq^T: Jq^T (M qacc + bias) are the torques on q (virtual work
+with the toe fixed and the rack level), the pin, the level and loop constraints dropping out.
 """
 
 from __future__ import annotations
@@ -47,12 +46,14 @@ _INTEGRATORS = {
 }
 # Joint angle = _MAP[joint] @ q: the constant map of the module docstring.
 _MAP = {
-    "hip": (1.0, 0.0, 0.0),
-    "knee": (1.0, 1.0, 0.0),
+    "toe": (0.0, 0.0, 1.0),
     "ankle": (0.0, 1.0, 1.0),
+    "knee": (1.0, 1.0, 0.0),
+    "hip": (1.0, 0.0, 0.0),
     "crank": (0.0, 1.0, 0.0),
     "coupler": (1.0, 1.0, 0.0),
 }
+SLIDES = ("toe_x", "toe_z")
 _MIN_INERTIA = 1e-12  # [kg m^2] MuJoCo rejects moving bodies without inertia (J_i = 0 allowed)
 
 
@@ -80,8 +81,8 @@ def check_sim(p: Params, ground: str | None = None) -> str:
 def build_spec(p: Params, ground: str | None = None) -> mujoco.MjSpec:
     """models/scene.xml with every number of ``p`` written in (see models/README.md).
 
-    ``ground``: "pinned" (toe pinned to the ground point by a connect equality), "contact"
-    (toe sphere on the floor, friction plan.mu_s) or "free" (neither); default ``p.sim.ground``.
+    ``ground``: "pinned" (the toe's slides held at 0 by joint equalities), "contact" (toe sphere
+    on the floor, friction plan.mu_s) or "free" (neither); default ``p.sim.ground``.
     ``sim.link_mass = 0`` leaves the four-bar bodies out: motor 2 then drives the fixed tendon
     phi2 = knee - hip, which is the massless four-bar exactly.
     """
@@ -95,37 +96,38 @@ def build_spec(p: Params, ground: str | None = None) -> mujoco.MjSpec:
     opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET  # fail loudly, never reset silently
 
     r_toe, r_crank = sim.toe_radius, sim.crank_length
-    spec.body("rack").pos = [0.0, 0.0, r_toe + leg.l1 + leg.l2 + leg.l3]
-    spec.body("rack").mass = leg.m
+    spec.body("foot").pos = [0.0, 0.0, r_toe]
     spec.site("ground").pos = [0.0, 0.0, r_toe]
+    spec.body("rack").mass = leg.m
+    # Each segment's frame is its lower joint; its COM is ls_i below its upper joint.
     for i, name in enumerate(("thigh", "shank", "foot"), start=1):
         body = spec.body(name)
         body.mass = leg[f"m{i}"]
-        body.ipos = [0.0, 0.0, -leg[f"ls{i}"]]
+        body.ipos = [0.0, 0.0, leg[f"l{i}"] - leg[f"ls{i}"]]
         body.inertia = [max(leg[f"J{i}"], _MIN_INERTIA)] * 3
-    spec.body("shank").pos = [0.0, 0.0, -leg.l1]
-    spec.body("foot").pos = [0.0, 0.0, -leg.l2]
-    spec.geom("thigh").fromto = [0, 0, 0, 0, 0, -leg.l1]
-    spec.geom("shank").fromto = [0, 0, 0, 0, 0, -leg.l2]
-    spec.geom("foot").fromto = [0, 0, l30, 0, 0, -leg.l3]
-    spec.site("toe").pos = [0.0, 0.0, -leg.l3]
-    spec.site("T").pos = [0.0, 0.0, -(leg.l1 - l30)]
-    spec.site("H").pos = [0.0, 0.0, l30]
-    spec.site("D").pos = [0.0, 0.0, r_crank]
+    spec.body("shank").pos = [0.0, 0.0, leg.l3]
+    spec.body("thigh").pos = [0.0, 0.0, leg.l2]
+    spec.body("rack").pos = [0.0, 0.0, leg.l1]
+    spec.geom("foot").fromto = [0, 0, 0, 0, 0, leg.l3 + l30]
+    spec.geom("shank").fromto = [0, 0, 0, 0, 0, leg.l2]
+    spec.geom("thigh").fromto = [0, 0, 0, 0, 0, leg.l1]
+    spec.site("T").pos = [0.0, 0.0, l30]
+    spec.site("H").pos = [0.0, 0.0, leg.l3 + l30]
+    spec.site("D").pos = [0.0, 0.0, leg.l2 + r_crank]
 
     toe = spec.geom("toe")
-    toe.pos = [0.0, 0.0, -leg.l3]
     toe.size = [r_toe, 0.0, 0.0]
     for geom in (toe, spec.geom("floor")):
         geom.friction = [p.plan.mu_s, 0.0, 0.0]
         geom.solref = [sim.contact_solref, 1.0]
         geom.solimp = _solimp(sim.contact_solimp)
-    for name in ("pin", "loop"):
+    for name in ("pin_x", "pin_z", "level", "loop"):
         spec.equality(name).solref = [sim.eq_solref, 1.0]
         spec.equality(name).solimp = _solimp(sim.eq_solimp)
     toe.contype = 1 if ground == "contact" else 0  # the only geom that collides
     if ground != "pinned":
-        spec.delete(spec.equality("pin"))
+        spec.delete(spec.equality("pin_x"))
+        spec.delete(spec.equality("pin_z"))
 
     for name in ("motor1", "motor2"):
         act = spec.actuator(name)
@@ -198,8 +200,7 @@ class Index:
     motor2: int
     spring: int
     site: dict[str, int]
-    pin: int  # equality id, -1 if absent
-    loop: int
+    equality: dict[str, int]
     fourbar: bool
 
     @classmethod
@@ -207,90 +208,62 @@ class Index:
         names = [model.joint(i).name for i in range(model.njnt)]
         qpos = {n: int(model.jnt_qposadr[i]) for i, n in enumerate(names)}
         dof = {n: int(model.jnt_dofadr[i]) for i, n in enumerate(names)}
-        eq = {model.equality(i).name: i for i in range(model.neq)}
-        sites = {model.site(i).name: i for i in range(model.nsite)}
         return cls(
             qpos=qpos, dof=dof, hinges=tuple(n for n in _MAP if n in qpos),
             motor1=model.actuator("motor1").id, motor2=model.actuator("motor2").id,
-            spring=model.actuator("spring").id, site=sites,
-            pin=eq.get("pin", -1), loop=eq.get("loop", -1), fourbar="crank" in qpos,
+            spring=model.actuator("spring").id,
+            site={model.site(i).name: i for i in range(model.nsite)},
+            equality={model.equality(i).name: i for i in range(model.neq)}, fourbar="crank" in qpos,
         )
 
-    def hinge_map(self) -> np.ndarray:
-        """(n_hinges, 3): hinge angles = hinge_map @ q."""
-        return np.array([_MAP[n] for n in self.hinges])
+    def jq(self, nv: int) -> np.ndarray:
+        """Jq = d(qpos)/dq = d(qvel)/dq', shape (nv, 3): zero on the toe slides."""
+        jq = np.zeros((nv, 3))
+        for name in self.hinges:
+            jq[self.dof[name]] = _MAP[name]
+        return jq
 
 
 def q_of_qpos(model: mujoco.MjModel, qpos: np.ndarray) -> np.ndarray:
     """(phi1, phi2, phi3) [rad] of a qpos (or of qpos rows, shape (N, nq) -> (3, N))."""
     idx = Index.of(model)
     qpos = np.asarray(qpos)
-    hip, knee, ankle = (qpos[..., idx.qpos[n]] for n in ("hip", "knee", "ankle"))
-    return np.array([hip, knee - hip, ankle - knee + hip])
+    hip, knee, toe = (qpos[..., idx.qpos[n]] for n in ("hip", "knee", "toe"))
+    return np.array([hip, knee - hip, toe])
 
 
 def qd_of_qvel(model: mujoco.MjModel, qvel: np.ndarray) -> np.ndarray:
     """(phi1', phi2', phi3') of a qvel (or qacc: the map is linear and constant)."""
     idx = Index.of(model)
     qvel = np.asarray(qvel)
-    hip, knee, ankle = (qvel[..., idx.dof[n]] for n in ("hip", "knee", "ankle"))
-    return np.array([hip, knee - hip, ankle - knee + hip])
+    hip, knee, toe = (qvel[..., idx.dof[n]] for n in ("hip", "knee", "toe"))
+    return np.array([hip, knee - hip, toe])
 
 
 def hip_of_data(model: mujoco.MjModel, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
     """Hip position (x, z) relative to the ground point [m] and velocity (dx, dz) [m/s]."""
     idx = Index.of(model)
-    pos = data.site_xpos[idx.site["hip"]] - data.site_xpos[idx.site["ground"]]
-    vel = data.qvel[[idx.dof["rack_x"], idx.dof["rack_z"]]]
-    return pos[[0, 2]], vel.copy()
-
-
-def coordinate_jacobian(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
-    """Jq = d(qpos)/dq, shape (nv, 3), at data.qpos (kinematics must be current).
-
-    Hinge rows are the constant map; slide rows keep the toe site still: -J_toe(x, z) @ hinges.
-    """
-    idx = Index.of(model)
-    jq = np.zeros((model.nv, 3))
-    tmap = idx.hinge_map()
-    for name, row in zip(idx.hinges, tmap):
-        jq[idx.dof[name]] = row
+    site = idx.site["hip"]
+    pos = data.site_xpos[site] - data.site_xpos[idx.site["ground"]]
     jac = np.zeros((3, model.nv))
-    mujoco.mj_jacSite(model, data, jac, None, idx.site["toe"])
-    hinge_dofs = [idx.dof[n] for n in idx.hinges]
-    slide = -jac[[0, 2]][:, hinge_dofs] @ tmap
-    jq[idx.dof["rack_x"]], jq[idx.dof["rack_z"]] = slide
-    return jq
+    mujoco.mj_jacSite(model, data, jac, None, site)
+    return pos[[0, 2]], (jac @ data.qvel)[[0, 2]]
 
 
-def set_state(
-    model: mujoco.MjModel, data: mujoco.MjData, q, qd, qdd=None
-) -> np.ndarray:
+def coordinate_jacobian(model: mujoco.MjModel, data: mujoco.MjData | None = None) -> np.ndarray:
+    """Jq = d(qpos)/dq, shape (nv, 3): constant (the toe-rooted tree keeps the toe's slides 0)."""
+    return Index.of(model).jq(model.nv)
+
+
+def set_state(model: mujoco.MjModel, data: mujoco.MjData, q, qd, qdd=None) -> np.ndarray:
     """Set qpos, qvel (and qacc if qdd is given) from q, q', q'' with the toe at rest on the ground
-    point; returns Jq. Runs MuJoCo's kinematics (mj_kinematics, mj_comPos, mj_comVel)."""
-    idx = Index.of(model)
-    q, qd = np.asarray(q, float), np.asarray(qd, float)
-    tmap = idx.hinge_map()
-    data.qpos[:] = 0.0
-    for name, row in zip(idx.hinges, tmap):
-        data.qpos[idx.qpos[name]] = row @ q
-    mujoco.mj_kinematics(model, data)
-    offset = data.site_xpos[idx.site["ground"]] - data.site_xpos[idx.site["toe"]]
-    data.qpos[idx.qpos["rack_x"]], data.qpos[idx.qpos["rack_z"]] = offset[0], offset[2]
-    mujoco.mj_kinematics(model, data)
-    mujoco.mj_comPos(model, data)
-    jq = coordinate_jacobian(model, data)
-    data.qvel[:] = jq @ qd
+    point (slides 0, rack level, loop closed); returns Jq. Runs mj_kinematics."""
+    jq = coordinate_jacobian(model)
+    data.qpos[:] = jq @ np.asarray(q, float)
+    data.qvel[:] = jq @ np.asarray(qd, float)
     if qdd is not None:
-        mujoco.mj_comVel(model, data)
-        jdot = np.zeros((3, model.nv))
-        mujoco.mj_jacDot(model, data, jdot, None, data.site_xpos[idx.site["toe"]], model.site_bodyid[idx.site["toe"]])
-        acc = jq @ np.asarray(qdd, float)
-        # The toe stays put: J_toe qacc + J_toe' qvel = 0; the slides' J_toe block is identity.
-        bias = jdot[[0, 2]] @ data.qvel
-        acc[idx.dof["rack_x"]] -= bias[0]
-        acc[idx.dof["rack_z"]] -= bias[1]
-        data.qacc[:] = acc
+        data.qacc[:] = jq @ np.asarray(qdd, float)
+    mujoco.mj_kinematics(model, data)
     return jq
 
 
@@ -314,57 +287,67 @@ def _stiffness(solref: np.ndarray, solimp: np.ndarray, timestep: float) -> float
 
 
 def preload_constraints(model: mujoco.MjModel, data: mujoco.MjData, n_iter: int = 6) -> np.ndarray:
-    """Start the soft pin, loop and toe contact at their quasi-static deflection.
+    """Start the soft constraints at their quasi-static deflection; returns the residuals.
 
-    MuJoCo's constraints impose J qacc = aref = -b J qvel - k imp r: they leave out J' qvel
-    (the centripetal term) and leak (1 - d) of the unconstrained acceleration. Started at r = 0,
-    a soft constraint therefore rings for a few time constants (and the servos with it) until
-    k imp r = J qacc + J' qvel. This moves the rack slides (pin, contact: the toe's height) and
-    the knee and coupler (loop) by that r (micrometres; ctrl must be set) so that the run starts
-    settled, the toe velocity staying zero. Returns the final residuals [m] (x, z per equality,
-    then the toe height change for contact).
+    MuJoCo's soft constraints impose J qacc = aref = -b J qvel - k imp r, and leak (1 - d) of the
+    unconstrained acceleration (large for the light crank and the rack's rotation). Started at
+    r = 0 they ring for a few time constants, and the servos with them, until k imp r = J qacc.
+    This moves the toe slides (pin, contact height), the knee and coupler (loop) and the toe
+    hinge (level) by that r (micrometres and microradians; ctrl must be set), velocities kept.
+    Residuals: pin x, z [m]; level [rad]; loop x, z [m]; contact: the toe's height change [m].
     """
     idx = Index.of(model)
-    eqs = [e for e in (idx.pin, idx.loop) if e >= 0]
+    eq = idx.equality
     toe_geom = model.geom("toe").id
-    contact = idx.pin < 0 and model.geom_contype[toe_geom] != 0
-    if not eqs and not contact:
-        return np.zeros(0)
-    free = ["rack_x", "rack_z"] + (["knee", "coupler"] if idx.loop >= 0 else [])
+    contact = "pin_x" not in eq and model.geom_contype[toe_geom] != 0
+    free = ["toe_x", "toe_z", "toe"] + (["knee", "coupler"] if "loop" in eq else [])
     free_dof = [idx.dof[n] for n in free]
-    hinge_dof = [i for i in range(model.nv) if i not in (idx.dof["rack_x"], idx.dof["rack_z"])]
-    toe_site = idx.site["toe"]
-    jac, jdot = np.zeros((2, 3, model.nv)), np.zeros((2, 3, model.nv))
-    dz_total = 0.0
+    jac = np.zeros((2, 3, model.nv))
+    residual: list[np.ndarray] = []
     for _ in range(n_iter):
         mujoco.mj_forward(model, data)
-        rows, dr = [], []
-        pairs = [(e, model.eq_obj1id[e], model.eq_obj2id[e]) for e in eqs]
-        for e, s1, s2 in pairs:
-            for j, site in enumerate((s1, s2)):
-                mujoco.mj_jacSite(model, data, jac[j], None, site)
-                mujoco.mj_jacDot(model, data, jdot[j], None, data.site_xpos[site], model.site_bodyid[site])
-            jr, jd = (jac[0] - jac[1])[[0, 2]], (jdot[0] - jdot[1])[[0, 2]]
+        rows, dr, residual = [], [], []
+        for name in ("pin_x", "pin_z", "level", "loop"):
+            if name not in eq:
+                continue
+            e = eq[name]
             k = _stiffness(model.eq_solref[e], model.eq_solimp[e], model.opt.timestep)
+            if name == "loop":
+                for j, site in enumerate((model.eq_obj1id[e], model.eq_obj2id[e])):
+                    mujoco.mj_jacSite(model, data, jac[j], None, site)
+                jr = (jac[0] - jac[1])[[0, 2]]
+                residual.append((data.site_xpos[model.eq_obj1id[e]] - data.site_xpos[model.eq_obj2id[e]])[[0, 2]])
+            else:  # linear in qpos: J constant, J' = 0
+                jr = np.zeros((1, model.nv))
+                if name == "level":
+                    t = model.tendon("rack_angle").id
+                    jr[0] = fixed_tendon_row(model, t)
+                    residual.append(np.atleast_1d(data.ten_length[t]))
+                else:
+                    jr[0, idx.dof["toe_" + name[-1]]] = 1.0
+                    residual.append(np.atleast_1d(data.qpos[idx.qpos["toe_" + name[-1]]]))
             rows.append(jr[:, free_dof])
-            dr.append((jr @ data.qacc + jd @ data.qvel) / k)
-        if contact:  # the sphere rolls on the plane: its centre's height is what is held
-            mujoco.mj_jacSite(model, data, jac[0], None, toe_site)
-            mujoco.mj_jacDot(model, data, jdot[0], None, data.site_xpos[toe_site], model.site_bodyid[toe_site])
+            dr.append(jr @ data.qacc / k)
+        if contact:
             k = _stiffness(model.geom_solref[toe_geom], model.geom_solimp[toe_geom], model.opt.timestep)
-            rows.append(jac[0][[2]][:, free_dof])
-            dr.append(np.atleast_1d(jac[0][2] @ data.qacc + jdot[0][2] @ data.qvel) / k)
-            if data.ncon == 0:
-                dr[-1] = dr[-1] * 0 - 1e-7  # not yet touching: press in
+            jr = np.zeros((1, model.nv))
+            jr[0, idx.dof["toe_z"]] = 1.0
+            rows.append(jr[:, free_dof])
+            # not yet touching: press in; else the quasi-static penetration
+            dr.append(np.array([-1e-7]) if data.ncon == 0 else jr @ data.qacc / k)
+            residual.append(np.atleast_1d(data.qpos[idx.qpos["toe_z"]]))
+        if not rows:
+            break
         dq = np.linalg.lstsq(np.vstack(rows), np.concatenate(dr), rcond=None)[0]
         for name, d in zip(free, dq):
             data.qpos[idx.qpos[name]] += d
-        mujoco.mj_kinematics(model, data)
-        mujoco.mj_comPos(model, data)
-        mujoco.mj_jacSite(model, data, jac[0], None, toe_site)
-        toe_v = jac[0][[0, 2]][:, hinge_dof] @ data.qvel[hinge_dof]
-        data.qvel[idx.dof["rack_x"]], data.qvel[idx.dof["rack_z"]] = -toe_v  # toe still at rest
-    res = [(data.site_xpos[s1] - data.site_xpos[s2])[[0, 2]] for _, s1, s2 in pairs]
-    if contact:
-        res.append(np.atleast_1d(data.site_xpos[toe_site, 2] - data.site_xpos[idx.site["ground"], 2]))
-    return np.concatenate(res)
+    mujoco.mj_forward(model, data)
+    return np.concatenate(residual) if residual else np.zeros(0)
+
+
+def fixed_tendon_row(model: mujoco.MjModel, tendon: int) -> np.ndarray:
+    """d(length)/d(qvel) of a fixed tendon, shape (nv,): its joint coefficients."""
+    row = np.zeros(model.nv)
+    for w in range(model.tendon_adr[tendon], model.tendon_adr[tendon] + model.tendon_num[tendon]):
+        row[model.jnt_dofadr[model.wrap_objid[w]]] += model.wrap_prm[w]
+    return row

@@ -3,13 +3,13 @@
 From leglab only the parameter set and the plan's trajectories are used (``stance.t, q, qd, qdd,
 k``); every reported force, torque and deflection is MuJoCo's own (see design notes sec. 1).
 
-Inverse replay. The plan's q, q', q'' are set with the toe at rest on the ground point (rack
-slides from MuJoCo's kinematics, :func:`validate.mjmodel.set_state`) in the model without pin
-and contact (constraints off), ``ctrl = k`` for the spring, and ``mj_inverse`` gives the force
-the whole system needs. Its rack-slide entries are the GRF on the leg at the toe (only the GRF
-moves the rack); its projection Jq^T (qfrc_inverse - spring) onto q = (phi1, phi2, phi3) is
-(tau1, tau2, ankle residual): the motors act on phi1 and (through the crank) phi2, the residual
-is what the passive ankle would additionally need.
+Inverse replay. The plan's q, q', q'' are set with the toe at rest on the ground point
+(:func:`validate.mjmodel.set_state`) in the model without pin and contact (constraints off),
+``ctrl = k`` for the spring, and ``mj_inverse`` gives the force the whole system needs. Its
+toe-slide entries are the GRF on the leg at the toe (only the GRF translates the whole leg);
+its projection Jq^T (qfrc_inverse - spring) onto q = (phi1, phi2, phi3) is (tau1, tau2, ankle
+residual): the motors act on phi1 and (through the crank) phi2, the residual is what the
+passive ankle would additionally need.
 
 Forward replay. Each motor is one position actuator (kp, kv) with
 ``ctrl = phi_ref + (kv dphi_ref + tau_ff) / kp``, i.e. a force kp (phi_ref - phi) +
@@ -65,7 +65,7 @@ def inverse_replay(p: Params, stance: Any) -> dict[str, np.ndarray]:
     model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONSTRAINT
     data = mujoco.MjData(model)
     idx = mm.Index.of(model)
-    slides = [idx.dof["rack_x"], idx.dof["rack_z"]]
+    slides = [idx.dof[n] for n in mm.SLIDES]
     t = np.asarray(stance.t, float)
     k = np.broadcast_to(np.asarray(stance.k, float), t.shape)
     out = np.zeros((5, len(t)))
@@ -107,10 +107,10 @@ def check_warnings(model: mujoco.MjModel, data: mujoco.MjData, t: float) -> None
 
 def _grf(model: mujoco.MjModel, data: mujoco.MjData, idx: mm.Index, toe_geom: int) -> tuple[np.ndarray, bool]:
     """(Ff, Fn) on the leg at the toe [N] from the pin's efc_force or the toe contacts."""
-    if idx.pin >= 0:
-        rows = np.flatnonzero((data.efc_type == mujoco.mjtConstraint.mjCNSTR_EQUALITY) & (data.efc_id == idx.pin))
-        f = data.efc_force[rows]  # connect: world-frame force on site1 (the toe)
-        return np.array([f[0], f[2]]), True
+    if "pin_x" in idx.equality:  # joint equalities on the toe slides: their force is the GRF
+        eq = data.efc_type == mujoco.mjtConstraint.mjCNSTR_EQUALITY
+        f = [data.efc_force[eq & (data.efc_id == idx.equality[n])].sum() for n in ("pin_x", "pin_z")]
+        return np.array(f), True
     total, touching = np.zeros(3), False
     f6 = np.zeros(6)
     for i in range(data.ncon):
@@ -134,15 +134,16 @@ def forward_replay(
         stance: the plan (t, q, qd, qdd, k), ideally sampled on :func:`sim_times`.
         ground: "pinned" or "contact" (default p.sim.ground).
         feedforward: add MuJoCo's inverse-replay torques of the plan to the servos.
-        preload: start the soft pin/loop at their quasi-static deflection
-            (:func:`validate.mjmodel.preload_constraints`); else at zero residual.
+        preload: start the soft constraints (pin, level, loop, contact) at their quasi-static
+            deflection (:func:`validate.mjmodel.preload_constraints`); else at zero residual.
 
     Returns:
         The plan.csv columns (t, phi1..ddphi3, k, x, z, dx, dz [hip relative to the ground
         point], Ff, Fn [N, on the leg at the toe], tau1, tau2 [N m, applied motor torques],
         ankle_residual [zero: the ankle is passive]) plus track_phi1, track_phi2 [rad],
         loop_closure [m] (|C - D|, 0 without four-bar), crank_error [rad], toe_dx, toe_dz,
-        toe_drift [m] (toe vs the ground point), contact [1 if the toe pushes on the floor],
+        toe_drift [m] (toe vs the ground point), rack_tilt [rad] (the rack's rotation, held at 0
+        by a soft equality), contact [1 if the toe pushes on the floor],
         spring_length [m] (|T - H|), tau1_ff, tau2_ff [N m] and xz_<point> (N, 2) [m] for the
         points toe, ankle, knee, hip, T, H, crank (crank tip), coupler (loop end C).
     """
@@ -161,20 +162,22 @@ def forward_replay(
     data = mujoco.MjData(model)
     idx = mm.Index.of(model)
     toe_geom = model.geom("toe").id
-    mm.set_state(model, data, ref.q[:, 0], ref.qd[:, 0])
     kp, kv = p.sim.kp, p.sim.kv
     implicit = p.sim.integrator in ("implicit", "implicitfast")
-    # Implicit integrators apply the damping kv at the end-of-step velocity: give them the
-    # velocity reference of the end of the step (the last one extrapolated by q'').
-    vref = ref.qd[:2]
-    if implicit:
-        vref = np.concatenate([ref.qd[:2, 1:], ref.qd[:2, -1:] + dt * ref.qdd[:2, -1:]], axis=1)
+    # Euler and the implicit integrators update qvel, then qpos with the new qvel: qvel lives at
+    # the half steps, t_i - dt/2 (with qpos second-order at t_i). Start it there, and give the
+    # damping the velocity reference where it acts: t_i - dt/2 (Euler, explicit), t_i + dt/2
+    # (implicit: the end-of-step velocity). RK4 is not staggered.
+    half = 0.0 if p.sim.integrator == "RK4" else 0.5 * dt
+    mm.set_state(model, data, ref.q[:, 0], ref.qd[:, 0] - half * ref.qdd[:, 0])
+    vref = ref.qd[:2] + (half if implicit else -half) * ref.qdd[:2]
     ctrl = np.zeros((n, model.nu))
     ctrl[:, idx.motor1] = ref.q[0] + (kv * vref[0] + ff[0]) / kp
     ctrl[:, idx.motor2] = ref.q[1] + (kv * vref[1] + ff[1]) / kp
     ctrl[:, idx.spring] = ref.k
 
     qpos, qvel, qvel_next = np.zeros((n, model.nq)), np.zeros((n, model.nv)), np.zeros((n, model.nv))
+    hip_jac, jac = np.zeros((n, 2, model.nv)), np.zeros((3, model.nv))
     force, moment = np.zeros((n, model.nu)), np.zeros((n, 2, model.nv))
     grf, contact, sites = np.zeros((n, 2)), np.zeros(n), np.zeros((n, len(POINTS) + 3, 3))
     site_ids = [idx.site[s] for s in ("toe", "ankle", "knee", "hip", "T", "H")]
@@ -190,6 +193,8 @@ def forward_replay(
         for j, act in enumerate((idx.motor1, idx.motor2)):
             moment[i, j] = mm.actuator_moment(model, data, act)
         grf[i], contact[i] = _grf(model, data, idx, toe_geom)
+        mujoco.mj_jacSite(model, data, jac, None, idx.site["hip"])
+        hip_jac[i] = jac[[0, 2]]
         sites[i, :6] = data.site_xpos[site_ids]
         sites[i, 6] = data.xpos[crank_body] if idx.fourbar else np.nan
         sites[i, 7] = data.site_xpos[idx.site["C"]] if idx.fourbar else np.nan
@@ -199,8 +204,12 @@ def forward_replay(
         qvel_next[i] = data.qvel
 
     q = mm.q_of_qpos(model, qpos)
-    qd = mm.qd_of_qvel(model, qvel)
-    qdd = mm.qd_of_qvel(model, (qvel_next - qvel) / dt)  # the acceleration each step applied
+    # qvel at t_i -+ dt/2 (staggered): their mean is the velocity at t_i, their difference the
+    # acceleration each step applied.
+    vel = 0.5 * (qvel + qvel_next) if half else qvel
+    qd = mm.qd_of_qvel(model, vel)
+    hip_vel = np.einsum("nkv,nv->nk", hip_jac, vel)
+    qdd = mm.qd_of_qvel(model, (qvel_next - qvel) / dt)
     tau = force[:, [idx.motor1, idx.motor2]].T.copy()
     if implicit:  # the damping kv acts on the end-of-step velocity (implicit integration)
         for j in range(2):
@@ -213,12 +222,13 @@ def forward_replay(
         "t": t, "phi1": q[0], "phi2": q[1], "phi3": q[2], "phi": q[2] - q[0],
         "dphi1": qd[0], "dphi2": qd[1], "dphi3": qd[2], "ddphi1": qdd[0], "ddphi2": qdd[1], "ddphi3": qdd[2],
         "k": ctrl[:, idx.spring].copy(), "x": hip[:, 0], "z": hip[:, 2],
-        "dx": qvel[:, idx.dof["rack_x"]], "dz": qvel[:, idx.dof["rack_z"]],
+        "dx": hip_vel[:, 0], "dz": hip_vel[:, 1],
         "Ff": grf[:, 0], "Fn": grf[:, 1], "tau1": tau[0], "tau2": tau[1], "ankle_residual": np.zeros(n),
         "track_phi1": q[0] - ref.q[0], "track_phi2": q[1] - ref.q[1],
         "loop_closure": np.linalg.norm(sites[:, 9] - sites[:, 10], axis=1) if idx.fourbar else np.zeros(n),
         "crank_error": qpos[:, idx.qpos["crank"]] - q[1] if idx.fourbar else np.zeros(n),
         "toe_dx": toe_d[:, 0], "toe_dz": toe_d[:, 2], "toe_drift": np.linalg.norm(toe_d, axis=1),
+        "rack_tilt": qpos @ mm.fixed_tendon_row(model, model.tendon("rack_angle").id),
         "contact": contact, "spring_length": np.linalg.norm(sites[:, 4] - sites[:, 5], axis=1),
         "tau1_ff": ff[0], "tau2_ff": ff[1],
     }

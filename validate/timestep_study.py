@@ -129,9 +129,13 @@ def main(argv: list[str] | None = None) -> None:
                      sweep(base, grid)))
     out.append(link_effect(base))
     grid = {"sim.timestep": [2.5e-4, 1e-4], "sim.contact_solref": [5e-4, 2e-3], "sim.contact_solimp": [0.99, 0.9999]}
-    out.append(table("Frictional contact, mu_s = 1 (plan within the friction cone), vs the pinned run after 10 ms",
+    out.append(table("Frictional contact, mu_s = 1 (plan inside the friction cone), vs the pinned run after 10 ms",
                      ["timestep [s]", "contact_solref [s]", "contact_solimp"],
                      sweep(base + ["plan.mu_s=1.0"], grid, "contact", vs_pinned=True, after=SETTLE), "contact"))
+    grid = {"sim.toe_radius": [2e-3, 1e-3, 5e-4, 2e-4]}
+    out.append(table("Frictional contact vs toe radius (the sphere rolls), mu_s = 1, vs pinned after 10 ms",
+                     ["toe_radius [m]"], sweep(base + ["plan.mu_s=1.0"], grid, "contact", vs_pinned=True,
+                                               after=SETTLE), "contact"))
     grid = {"plan.mu_s": [0.6, 0.8, 1.0]}
     out.append(table("Frictional contact vs mu_s (default plan needs |Ff|/Fn up to 0.74), vs pinned after 10 ms",
                      ["mu_s"], sweep(base, grid, "contact", vs_pinned=True, after=SETTLE), "contact"))

@@ -1,0 +1,160 @@
+"""The headless validation run (issue 4): agreement, files, --check and bad input.
+
+Expected agreement comes from an independent route: MuJoCo's own physics of the consistent
+plan (contact/constraint forces, actuator forces, joint states) against leglab's analytic plan.
+"""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from rerun.chunk import RrdReader
+
+from validate import mjmodel
+from validate.__main__ import main
+
+CASE_IDS = [f"{f}/{r}" for f in ("consistent", "printed") for r in ("inverse/pinned", "forward/pinned", "forward/contact")]
+
+
+@pytest.fixture(scope="module")
+def default_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("validate") / "run"
+    assert main(["--out", str(out), "--quiet", "--check"]) == 0
+    return out
+
+
+def _metrics(out: Path) -> dict:
+    return json.loads((out / "metrics.json").read_text())
+
+
+def test_default_consistent_cases_agree(default_run):
+    cases = {c["id"]: c for c in _metrics(default_run)["cases"]}
+    assert sorted(cases) == sorted(CASE_IDS)
+    for cid in ("consistent/inverse/pinned", "consistent/forward/pinned"):
+        assert cases[cid]["pass"], cases[cid]["signals"]
+        assert all(s["pass"] for s in cases[cid]["signals"].values())
+    # Issue 3's forward-replay targets, toe pinned: phi within 0.1 deg, GRF within 1% of body
+    # weight, torques within 2% of their peak.
+    sig = cases["consistent/forward/pinned"]["signals"]
+    assert sig["phi"]["max_abs_err"] < np.radians(0.1)
+    assert sig["Ff"]["max_rel_err"] < 0.01 and sig["Fn"]["max_rel_err"] < 0.01
+    assert sig["tau1"]["max_rel_err"] < 0.02 and sig["tau2"]["max_rel_err"] < 0.02
+
+
+def test_default_plan_breaks_friction_so_contact_shows_slip(default_run):
+    # The default consistent plan has max |Ff|/Fn = 0.74 > mu_s = 0.6 at t = 0 (leglab's Eq. 10),
+    # so on frictional ground physics must make the toe slip: that is the expected outcome.
+    case = {c["id"]: c for c in _metrics(default_run)["cases"]}["consistent/forward/contact"]
+    assert case["plan_constraints"]["friction"]["pass"] is False
+    assert case["expectation"] == "slip"
+    assert case["constraints"]["toe_slip"]["pass"] is False
+    assert case["pass"] is True
+
+
+def test_printed_formulation_disagrees_with_physics(default_run):
+    # The printed G_q, F_q and M_sq differ from the chain's physics (design notes sec. 3): MuJoCo
+    # replaying the printed plan must not reproduce its torques.
+    cases = {c["id"]: c for c in _metrics(default_run)["cases"]}
+    inv = cases["printed/inverse/pinned"]
+    assert not inv["pass"]
+    assert inv["diagnosis"]["ranked_terms"]  # the report names the printed terms that differ
+
+
+def test_metrics_schema(default_run):
+    m = _metrics(default_run)
+    assert m["schema"] == 1 and set(m["parameters"]) == {"leg", "spring", "plan", "sim"}
+    for c in m["cases"]:
+        assert {"id", "formulation", "replay", "ground", "signals", "ankle_residual_max", "constraints", "pass"} <= set(c)
+        expected = {"Ff", "Fn", "tau1", "tau2"} | ({"phi", "x", "z"} if c["replay"] == "forward" else set())
+        assert set(c["signals"]) == expected
+        for s in c["signals"].values():
+            assert set(s) == {"max_abs_err", "rms_err", "scale", "max_rel_err", "tol_abs", "tol_rel", "pass"}
+            assert s["max_rel_err"] == pytest.approx(s["max_abs_err"] / s["scale"])
+        if c["replay"] == "inverse":
+            assert c["ankle_residual_max"] >= 0
+        else:
+            assert {"forward_velocity", "height_return", "normal_force", "friction"} <= set(c["constraints"])
+
+
+def test_files_and_report(default_run):
+    names = {p.name for p in default_run.iterdir()}
+    assert {"metrics.json", "report.md", "figures", "validation.rrd", "config.toml", "model_pinned.xml",
+            "model_contact.xml"} <= names
+    assert not [n for n in names if n.startswith(".")]  # no staging leftovers
+    report = (default_run / "report.md").read_text()
+    for cid in CASE_IDS:
+        assert f"`{cid}`" in report
+    assert "integrator" in report and "timestep" in report
+    pngs = list((default_run / "figures").glob("*.png"))
+    assert len(pngs) == 8 and all(p.stat().st_size > 10_000 for p in pngs)
+
+
+def test_recording_reads_back(default_run):
+    n = len(np.arange(0, 0.2 + 1e-12, 2.5e-4))  # one sample per MuJoCo step over te = 0.2 s
+    rows: dict[str, int] = {}
+    for chunk in RrdReader(default_run / "validation.rrd").stream():
+        if not chunk.is_static:
+            path = str(chunk.entity_path)
+            rows[path] = rows.get(path, 0) + chunk.num_rows
+    for cid in CASE_IDS:
+        for sig in ("Ff", "Fn", "tau1", "tau2"):
+            for kind in ("plan", "mujoco", "error"):
+                assert rows.get(f"/signals/{sig}/{cid}/{kind}") == n, (sig, cid, kind)
+    assert any(p.startswith("/leg/consistent/forward/pinned/mujoco") for p in rows)
+
+
+def test_config_reruns_exactly(default_run, tmp_path):
+    # The resolved config reproduces the run's numbers bit for bit (determinism).
+    out = tmp_path / "again"
+    assert main(["--config", str(default_run / "config.toml"), "--out", str(out), "--quiet"]) == 0
+    a, b = _metrics(default_run)["cases"], _metrics(out)["cases"]
+    assert [c["signals"] for c in a] == [c["signals"] for c in b]
+
+
+def test_far_parameter_set_agrees(tmp_path):
+    # Nothing tuned to Table I: a heavier rack and a longer shank still agree (consistent cases).
+    out = tmp_path / "far"
+    assert main(["--set", "leg.m=3.5", "--set", "leg.l2=0.22", "--out", str(out), "--quiet", "--check"]) == 0
+    cases = {c["id"]: c for c in _metrics(out)["cases"]}
+    assert cases["consistent/forward/pinned"]["pass"] and cases["consistent/inverse/pinned"]["pass"]
+    assert _metrics(out)["parameters"]["leg"]["m"] == 3.5
+
+
+def test_check_fails_on_perturbed_mujoco(tmp_path, monkeypatch, capsys):
+    # MuJoCo's rack 10% heavier than the plan's: physics must now disagree (GRF by ~7.7% of body
+    # weight: 0.22 kg * g against 2.843 kg * g), and --check must say so with a non-zero exit.
+    build = mjmodel.build_spec
+
+    def heavier(p, ground=None):
+        spec = build(p, ground)
+        spec.body("rack").mass *= 1.1
+        return spec
+
+    monkeypatch.setattr(mjmodel, "build_spec", heavier)
+    assert main(["--out", str(tmp_path / "bad"), "--quiet", "--check"]) == 1
+    assert "consistent/forward/pinned" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--set", "leg.nope=1"], "unknown key 'leg.nope'"),
+        (["--set", "leg.m=-2"], "leg.m = -2.0: out of range; allowed: a mass > 0 kg"),
+        (["--set", "plan.s=1"], "resonance"),
+        (["--set", "sim.timestep=0"], "sim.timestep = 0.0: out of range"),
+        (["--set", "sim.ground=mud"], "sim.ground = 'mud': unknown option; allowed: pinned, contact"),
+    ],
+)
+def test_bad_input_writes_nothing(tmp_path, capsys, args, message):
+    out = tmp_path / "out"
+    assert main(args + ["--out", str(out), "--quiet"]) == 2
+    assert message in capsys.readouterr().err
+    assert not out.exists() or not any(out.iterdir())
+
+
+def test_unwritable_out(tmp_path, capsys):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    assert main(["--out", str(blocker / "sub"), "--quiet"]) == 2
+    assert "--out" in capsys.readouterr().err
