@@ -25,11 +25,13 @@ POINTS = ((37.0, 0.0), (42.0, -0.4), (46.0, 0.3))  # (phi10 [deg], dphi10 [rad/s
 # (1.5e-4 of the force) at the toe's impacts, where the constraint solver's contact force and
 # the accelerations it produced differ by its tolerance; 1e-3 body weight leaves a margin.
 FORCE_TOL = {"pinned": 1e-6, "contact": 0.028}
-STATE_TOL = 1e-7  # rad, m: same inputs, same steps
+# rad, m: the same steps from plans that differ by the planner's rounding (stacked vs single
+# solve_ivp, ~1e-9 rad); on contact ground the bouncing toe amplifies that to ~1e-6.
+STATE_TOL = {"pinned": 1e-7, "contact": 1e-5}
 # m/s: the hip velocity at t_i from central differences of positions vs forward_replay's
-# J(q_i) mean(qvel_i, qvel_i+1), equal to O(dt^2 x'); measured 1e-6 m/s pinned, 1.2e-4 m/s on
-# contact ground, where the soft contact makes the hip's motion rough at the step scale.
-DX_TOL = {"pinned": 1e-5, "contact": 5e-4}
+# J(q_i) mean(qvel_i, qvel_i+1), equal to O(dt^2 x'''); measured 1e-6 m/s pinned; on contact
+# ground up to 5e-4 m/s at the toe's impacts (velocity jumps that a difference smears).
+DX_TOL = {"pinned": 1e-5, "contact": 2e-3}
 
 
 @functools.cache
@@ -60,7 +62,7 @@ def test_batch_replay_equals_forward_replay(formulation: str, ground: str) -> No
         for name in ("Ff", "Fn"):
             np.testing.assert_allclose(out[name][j], ref[name], rtol=0, atol=FORCE_TOL[ground], err_msg=name)
         for name in ("phi1", "phi2", "phi", "x", "z", "toe_drift"):
-            np.testing.assert_allclose(out[name][j], ref[name], rtol=0, atol=STATE_TOL, err_msg=name)
+            np.testing.assert_allclose(out[name][j], ref[name], rtol=0, atol=STATE_TOL[ground], err_msg=name)
         # dx: central difference of the hip position vs forward_replay's J(q_i) mean(qvel), O(dt^2)
         np.testing.assert_allclose(out["dx"][j], ref["dx"], rtol=0, atol=DX_TOL[ground], err_msg="dx")
         np.testing.assert_array_equal(out["contact"][j] > 0.5, ref["contact"] > 0.5)

@@ -21,7 +21,7 @@ def _fmt(v: Any) -> str:
         return f"{v:.4g}"
     if v is None:
         return "-"
-    return str(v)
+    return str(v).replace("|", "\\|")  # a literal pipe would split the markdown cell
 
 
 def _table(header: Sequence[str], rows: Sequence[Sequence[Any]]) -> list[str]:
@@ -71,7 +71,8 @@ def _diagnosis_lines(c: Case) -> list[str]:
     lines = [f"### `{c.id}`", ""]
     if "explained" in d:
         lines.append("Printed minus consistent generalized forces along this plan, per printed term "
-                     "(max |difference| in N m; share of the total difference):")
+                     "(max |difference| in N m; in brackets its share: sum over time of |term difference| over "
+                     "sum of |total difference|, which exceeds 100% where terms cancel each other):")
         lines.append("")
         rows = []
         for name, rowd in d["terms"].items():
