@@ -6,13 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from leglab.errors import LeglabError
-
-
-def _add_config_args(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--config", metavar="FILE", help="TOML parameter file (sections leg, spring, plan, sim)")
-    parser.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
-                        help="override one parameter, e.g. --set leg.m=2.5 (repeatable)")
+from leglab.cli import add_config_args, guarded
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:
@@ -43,22 +37,15 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m leglab", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
     plan = sub.add_parser("plan", help="plan one stance and write plan.csv, plan.json")
-    _add_config_args(plan)
+    add_config_args(plan)
     plan.add_argument("--out", default="artifacts/plan", metavar="DIR", help="output folder (default: %(default)s)")
     plan.set_defaults(func=_cmd_plan)
     rep = sub.add_parser("reproduce", help="reproduce the paper's tables and figures")
-    _add_config_args(rep)
+    add_config_args(rep)
     rep.add_argument("--out", default="artifacts/reproduce", metavar="DIR", help="output folder (default: %(default)s)")
     rep.set_defaults(func=_cmd_reproduce)
     args = parser.parse_args(argv)
-    try:
-        return args.func(args)
-    except LeglabError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print("interrupted: nothing was written", file=sys.stderr)
-        return 130
+    return guarded(args.func, args)
 
 
 if __name__ == "__main__":

@@ -8,13 +8,11 @@ import sys
 from datetime import datetime, timezone
 from pathlib import Path
 
-from leglab.errors import LeglabError
+from leglab.cli import add_config_args, guarded
 
 
 def _add_config_args(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--config", metavar="FILE", help="TOML parameter file (sections leg, spring, plan, sim)")
-    parser.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
-                        help="override one parameter, e.g. --set leg.m=2.5 (repeatable)")
+    add_config_args(parser)
     parser.add_argument("--out", metavar="DIR", help="output folder (default: a new folder under artifacts/)")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
@@ -64,14 +62,7 @@ def main(argv: list[str] | None = None) -> int:
                             help="exit non-zero when a case expected to agree (consistent) is outside tolerance")
         args = parser.parse_args(argv)
         func = _cmd_run
-    try:
-        return func(args)
-    except LeglabError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print("interrupted: nothing was written", file=sys.stderr)
-        return 130
+    return guarded(func, args)
 
 
 if __name__ == "__main__":

@@ -1,0 +1,28 @@
+"""What the command lines of leglab and validate share: config arguments and error handling."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Callable
+
+from leglab.errors import LeglabError
+
+
+def add_config_args(parser: argparse.ArgumentParser) -> None:
+    """--config FILE and repeatable --set section.key=value."""
+    parser.add_argument("--config", metavar="FILE", help="TOML parameter file (sections leg, spring, plan, sim)")
+    parser.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
+                        help="override one parameter, e.g. --set leg.m=2.5 (repeatable)")
+
+
+def guarded(func: Callable[[argparse.Namespace], int], args: argparse.Namespace) -> int:
+    """Run a command: a LeglabError is a clear message and exit 2, an interrupt exit 130."""
+    try:
+        return func(args)
+    except LeglabError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("interrupted: nothing was written", file=sys.stderr)
+        return 130
