@@ -10,6 +10,7 @@ order of floating-point sums only.
 from __future__ import annotations
 
 import functools
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -95,8 +96,29 @@ def test_divergence_raises_with_time_and_quantity() -> None:
     p = default_params().replace(sim={"timestep": 2e-3})  # 8x the default: the servos go unstable
     t = replay.sim_times(p)
     stance = plan_batch(p, np.deg2rad([37.0, 40.0]), np.array([0.0, 0.0]), t)
-    with pytest.raises(SimulationError, match=r"t = \d+\.\d+ s: .*(diverged|warning)"):
+    with pytest.raises(SimulationError, match=r"t = \d+\.\d+ s: .*(diverged|warning)") as info:
         batch_replay.replay_batch(p, stance, "pinned")
+    assert list(info.value.diverged) == [0, 1] and len(info.value.messages) == 2
+
+
+def test_only_the_diverging_point_is_flagged() -> None:
+    """One point of a batch diverges (printed plan, contact ground, end of stance); the others,
+    on the same thread's MjData after it, are unaffected (rollout resets each rollout)."""
+    p = default_params().replace(plan={"formulation": "printed"})
+    t = replay.sim_times(p)
+    phi, dphi = np.deg2rad([37.0, 40.0, 37.0]), np.array([-1.5, 0.0, -0.2])
+    stance = plan_batch(p, phi, dphi, t)
+    try:
+        batch_replay.replay_batch(p, stance, "contact")
+    except SimulationError as exc:
+        err = exc
+    else:
+        pytest.skip("with this model no point of the batch diverges")
+    assert "point 0: t = " in str(err) and list(err.diverged) == [0]
+    for j in (1, 2):  # the good points' partial outputs equal a replay without the bad one
+        alone = batch_replay.replay_batch(p, SimpleNamespace(t=t, q=stance.q[:, j:j + 1], qd=stance.qd[:, j:j + 1],
+                                                             qdd=stance.qdd[:, j:j + 1], k=stance.k[j:j + 1]), "contact")
+        np.testing.assert_array_equal(err.partial["Fn"][j], alone["Fn"][0])
 
 
 def test_the_plan_must_be_on_the_step_times() -> None:
@@ -106,3 +128,26 @@ def test_the_plan_must_be_on_the_step_times() -> None:
     stance = plan_batch(p, np.deg2rad([37.0]), np.array([0.0]), np.linspace(0, p.plan.te, 50))
     with pytest.raises(ConfigError, match="sim_times"):
         batch_replay.replay_batch(p, stance, "pinned")
+
+
+def test_feedforward_is_muJoCos_inverse_replay() -> None:
+    p = default_params().replace(plan={"formulation": "printed"})
+    t = replay.sim_times(p)
+    stance = plan_batch(p, np.deg2rad([37.0, 44.0]), np.array([0.0, 0.5]), t)
+    with batch_replay.BatchReplay(p, "pinned") as br:
+        ff = br.feedforward(stance.q, stance.qd, stance.qdd, stance.k)
+    for j in range(2):
+        ref = SimpleNamespace(t=t, q=stance.q[:, j], qd=stance.qd[:, j], qdd=stance.qdd[:, j], k=stance.k[j])
+        inv = replay.inverse_replay(p, ref)
+        np.testing.assert_allclose(ff[0, j], inv["tau1"], rtol=0, atol=1e-9)
+        np.testing.assert_allclose(ff[1, j], inv["tau2"], rtol=0, atol=1e-9)
+
+
+def test_feedforward_replay_equals_forward_replay_with_feedforward() -> None:
+    p = default_params()
+    t = replay.sim_times(p)
+    stance = plan_stance(p, t_eval=t)
+    out = batch_replay.replay_batch(p, stance, "pinned", feedforward=True)
+    ref = replay.forward_replay(p, stance, "pinned", feedforward=True)
+    for name in ("Ff", "Fn"):
+        np.testing.assert_allclose(out[name][0], ref[name], rtol=0, atol=FORCE_TOL["pinned"], err_msg=name)

@@ -123,3 +123,12 @@ def test_batched_planner_equals_one_at_a_time(formulation: str) -> None:
         one = plan_stance(p.replace(plan={"phi10_deg": float(phi[j]), "dphi10": float(dphi[j])}), t_eval=t)
         assert np.abs(batch.q[0, j] - one.q[0]).max() < 1e-6  # rad
         assert np.abs(batch.q[:, j] - one.q).max() < 1e-6
+
+
+def test_process_pool_gives_the_in_process_results(tiny: Path, tmp_path: Path) -> None:
+    out = tmp_path / "pool"
+    assert cli(["sweep", *TINY, "--workers", "2", "--out", str(out)]) == 0
+    assert _rows(out) == _rows(tiny)
+    doc = json.loads((out / "sweep.json").read_text())
+    assert doc["settings"]["engine"] == "concurrent.futures.ProcessPoolExecutor"
+    assert doc["timings"]["worker_processes_seen"] in (1, 2)  # two chunks, two workers (one may take both)

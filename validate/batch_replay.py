@@ -9,29 +9,40 @@ what rollout returns: the state and the sensordata, nothing else.
 
 Sensors, added with MjSpec to a copy of :func:`validate.mjmodel.build_spec`'s spec:
 
-- ``subtreelinvel`` of the moving tree's root body (the toe-rooted foot; the rack in the
-  earlier rack-rooted model): its subtree is the whole moving system, so the GRF on the leg is the momentum balance F = M_tot dv_com/dt + M_tot g (M_tot = the subtree
-  mass, MuJoCo's ``body_subtreemass``). Forward difference over one step: with MuJoCo's
-  semi-implicit Euler step v_{i+1} = v_i + dt a_i, it reproduces the constraint force of step
-  i up to dt J_com' (v_{i+1} - v_i) (measured in tests/test_batch_replay.py and the README).
-  The root's slide rows carry no armature, so the four-bar's armature does not enter it.
+- ``framelinacc`` of every moving body at its COM (acceleration-stage sensors: MuJoCo's body
+  accelerations after the constraint solve, gravity included as -g): the GRF on the leg is the
+  momentum balance F = sum_b m_b (a_b + g) = M_tot (a_com + g), the only external forces being
+  the GRF and gravity. It equals forward_replay's constraint-force GRF to ~1e-12 N pinned and
+  within 0.015 N on contact ground (tests/test_batch_replay.py). The finite difference of the
+  root's ``subtreelinvel`` over one step (F = M_tot dv_com/dt + M_tot g) was measured too: it
+  is only first order in dt (0.7 % of body weight at dt = 2.5e-4 s, 1.4 % at 5e-4 s, in the
+  first milliseconds), so it is not used. Armature is joint-space inertia: it does not enter.
 - ``framepos`` of the hip and toe sites in the ground site's frame: x, z of Eq. 10 and the
   toe's displacement (slip: > :data:`validate.tolerances.TOE_SLIP_LIMIT`).
-- ``framelinvel`` of the hip site: dx of Eq. 10 (the rack's point mass is at the hip).
+- ``framelinvel`` of the hip site (the rack's point mass, "the body mass" of Eq. 10): with
+  Euler, qvel lives at t_i - dt/2, so dx at t_i is the central difference of the hip's
+  ``framepos`` (forward_replay's mean of the two half-step velocities to ~1e-6 m/s); the
+  velocity sensor closes the first sample (:func:`_velocity_at_steps`).
 - (contact ground) a ``contact`` sensor toe/floor (found, force): lift-off when the toe has no
   contact or no compressive normal force.
 
 Sensordata row i is computed in step i's ``mj_forward``, i.e. at the state of time t_i, so
-the outputs are on :func:`validate.replay.sim_times` exactly like forward_replay's.
+the outputs are on :func:`validate.replay.sim_times` exactly like forward_replay's; one extra
+step (control held) gives the hip position at t_N + dt for the last velocity sample.
 
 Feed-forward. By default the servos run PD-only (ctrl = phi_ref + kv dphi_ref / kp): the
-stiff servos (kp = 2e4 N m/rad) track within tau / kp. ``feedforward=True`` adds MuJoCo's own
-inverse replay of the plan (:func:`validate.replay.inverse_replay`, ``mj_inverse`` per step in
-Python), which costs far more than the rollout itself (see README "Speed").
+stiff servos (kp = 2e4 N m/rad) track within tau / kp, after a start-up transient of a few
+milliseconds (at t = 0 the servo error, hence the torque, is zero). ``feedforward=True`` adds
+MuJoCo's own inverse dynamics of the plan (:meth:`BatchReplay.feedforward`, ``mj_inverse``
+per step in Python, as :func:`validate.replay.inverse_replay`); its cost and how the verdicts
+differ are measured by ``python -m validate.bench`` (README "Speed").
 
 A diverged rollout raises :class:`~leglab.errors.SimulationError` naming the point, the time
-and the quantity (rollout stops a rollout whose warning counters rise and repeats its last
-state: time stops increasing; autoreset is disabled in build_spec).
+and the quantity: a non-finite or huge state, or a MuJoCo warning (rollout stops a rollout
+whose warning counters rise and repeats its last state, so time stops increasing; the warning
+is then named from the thread MjData's ``warning`` after re-running that point alone;
+autoreset is disabled in build_spec). The exception carries the diverged points and the other
+points' outputs.
 """
 
 from __future__ import annotations
@@ -47,7 +58,7 @@ from leglab import constraints
 from leglab.errors import ConfigError, SimulationError
 from leglab.params import Params
 from validate import mjmodel as mm
-from validate.replay import inverse_replay, sim_times
+from validate.replay import sim_times
 from validate.tolerances import TOE_SLIP_LIMIT
 
 STATE_SPEC = mujoco.mjtState.mjSTATE_FULLPHYSICS
@@ -172,14 +183,50 @@ class BatchReplay:
             mujoco.mj_getState(m, d, out[g], STATE_SPEC)
         return out
 
+    def feedforward(self, q, qd, qdd, k) -> np.ndarray:
+        """(2, G, N) motor torques [N m] from MuJoCo's mj_inverse of each plan.
+
+        The computation of :func:`validate.replay.inverse_replay` (model without pin and
+        contact, constraints off, ctrl = k for the spring; tau = Jq^T (qfrc_inverse - spring)),
+        in a lean loop: the toe-rooted model's coordinate map Jq is constant, so qpos, qvel,
+        qacc of every step are one matrix product (tests/test_batch_replay.py checks it equals
+        inverse_replay). Still one mj_inverse per step in Python: it costs about as much as the
+        two rollouts of the plan (README "Speed").
+        """
+        if not hasattr(self, "_inv"):
+            model = mm.build_model(self.p, "free")
+            model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONSTRAINT
+            self._inv = (model, mujoco.MjData(model), mm.Index.of(model), mm.coordinate_jacobian(model))
+        model, d, idx, jq = self._inv
+        g, n = q.shape[1], q.shape[2]
+        out = np.zeros((2, g, n))
+        qfrc = np.zeros((n, model.nv))
+        spring = np.zeros((n, model.nv))
+        for j in range(g):
+            qp, qv, qa = (jq @ a[:, j] for a in (q, qd, qdd))  # (nv, N)
+            for i in range(n):
+                d.qpos[:], d.qvel[:], d.qacc[:] = qp[:, i], qv[:, i], qa[:, i]
+                d.ctrl[:] = 0.0
+                d.ctrl[idx.spring] = k[j, i]
+                mujoco.mj_inverse(model, d)
+                mujoco.mj_fwdActuation(model, d)
+                qfrc[i] = d.qfrc_inverse
+                spring[i] = mm.actuator_qfrc(model, d, idx.spring)
+            tau = (qfrc - spring) @ jq  # (N, 3)
+            out[0, j], out[1, j] = tau[:, 0], tau[:, 1]
+        if not np.all(np.isfinite(out)):
+            raise SimulationError("batch replay feed-forward: mj_inverse gave non-finite torques")
+        return out
+
     # --- the replay -------------------------------------------------------------------------
-    def run(self, stance: Any, feedforward: bool = False, preload: bool = True) -> dict[str, np.ndarray]:
+    def run(self, stance: Any, feedforward: bool = False, preload: bool = True, ff: np.ndarray | None = None) -> dict[str, np.ndarray]:
         """Replay every plan of ``stance`` (t (N,) = sim_times(p); q, qd, qdd (3, G, N); k (G, N)).
 
         Returns arrays (G, N) on t: x, z, dx (hip relative to the ground point, rack slide
         velocity), Ff, Fn (GRF on the leg by momentum balance), phi1, phi2, phi3, phi (from the
         state's qpos), toe_drift (|toe - ground point|), toe_dx, toe_dz, contact (1 where the toe
-        presses on the floor; all ones when pinned), and t (N,).
+        presses on the floor; all ones when pinned), and t (N,). ``ff``: feed-forward torques
+        (2, G, N) already computed by :meth:`feedforward` (e.g. for the other ground).
         """
         p, m = self.p, self.model
         t = np.asarray(stance.t, float)
@@ -191,14 +238,9 @@ class BatchReplay:
             q, qd, qdd = q[:, None], qd[:, None], qdd[:, None]
         g, n = q.shape[1], q.shape[2]
         k = np.broadcast_to(np.asarray(stance.k, float), (g, n))
-        ff = None
-        if feedforward:
+        if ff is None and feedforward:
             t0 = time.perf_counter()
-            ff = np.zeros((2, g, n))
-            for j in range(g):
-                ref = _Ref(t, q[:, j], qd[:, j], qdd[:, j], k[j])
-                inv = inverse_replay(p, ref)
-                ff[0, j], ff[1, j] = inv["tau1"], inv["tau2"]
+            ff = self.feedforward(q, qd, qdd, k)
             self.timing["feedforward_s"] += time.perf_counter() - t0
         ctrl = self.controls(q, qd, qdd, k, ff)
         t0 = time.perf_counter()
@@ -211,8 +253,10 @@ class BatchReplay:
         self.timing["initial_states_s"] += t1 - t0
         self.timing["rollout_s"] += time.perf_counter() - t1
         self.timing["steps"] += g * (n + 1)
-        self._check(state, state0, ctrl)
-        return self._outputs(t, state, sens, state0)
+        with np.errstate(all="ignore"):  # a diverged point's outputs may overflow; _check reports it
+            outputs = self._outputs(t, state, sens, state0)
+        self._check(state, state0, ctrl, outputs)
+        return outputs
 
     def _outputs(self, t, state, sens, state0) -> dict[str, np.ndarray]:
         m, p, n = self.model, self.p, len(t)
@@ -243,38 +287,49 @@ class BatchReplay:
             "contact": contact,
         }
 
-    def _check(self, state: np.ndarray, state0: np.ndarray, ctrl: np.ndarray) -> None:
-        """Raise SimulationError on a diverged or warned rollout: point, time and quantity."""
+    def _check(self, state: np.ndarray, state0: np.ndarray, ctrl: np.ndarray, outputs: dict | None = None) -> None:
+        """Raise SimulationError on a diverged or warned rollout, naming point, time and quantity.
+
+        The exception carries ``diverged`` (indices of the points that diverged), ``messages``
+        (one per such point) and ``partial`` (the outputs of the whole batch, valid for the
+        other points), so a caller can keep the good points without replaying them again.
+        """
         m, dt = self.model, self.p.sim.timestep
-        times = state[:, :, 0]
         expect = state0[:, :1] + dt * np.arange(1, state.shape[1] + 1)
-        stalled = np.abs(times - expect) > 0.5 * dt  # rollout stops a warned rollout: time stalls
+        # rollout skips every step after one that raised a warning: time stalls from the next row
+        stalled = np.abs(state[:, :, 0] - expect) > 0.5 * dt
         qpos, qvel = state[:, :, 1:1 + m.nq], state[:, :, 1 + m.nq:1 + m.nq + m.nv]
         bad_q = ~np.isfinite(qpos) | (np.abs(qpos) > _VEL_LIMIT)
         bad_v = ~np.isfinite(qvel) | (np.abs(qvel) > _VEL_LIMIT)
-        bad = stalled | bad_q.any(-1) | bad_v.any(-1)
-        for d in self.datas:  # also the thread datas' own counters (their last rollout)
-            for w in range(int(mujoco.mjtWarning.mjNWARNING)):
-                if d.warning[w].number > 0 and not bad.any():
-                    raise SimulationError(f"batch replay ({self.ground}): MuJoCo warning {mujoco.mjtWarning(w).name} "
-                                          f"(info {d.warning[w].lastinfo}) in a rollout of this batch")
+        # Row i (the state at t_{i+1}) is used by the outputs for i < N (the extra step's end
+        # state, row N, is not); it is bad if non-finite or huge, or if the step that produced
+        # it warned (row i+1 stalls). A warning in the extra step itself affects no output.
+        bad = bad_q[:, :-1].any(-1) | bad_v[:, :-1].any(-1) | stalled[:, 1:]
+        bad[:, 0] |= stalled[:, 0]
+        bad_q, bad_v = bad_q[:, :-1], bad_v[:, :-1]
         if not bad.any():
             return
-        gi = int(np.argmax(bad.any(axis=1)))
-        si = int(np.argmax(bad[gi]))
-        when = float(state0[gi, 0] + dt * (si + 1))
-        what = ""
-        for arr, label, adr in ((bad_q, "qpos", m.jnt_qposadr), (bad_v, "qvel", m.jnt_dofadr)):
-            if arr[gi, si].any():
-                j = int(np.argmax(arr[gi, si]))
-                jname = next((m.joint(i).name for i in range(m.njnt) if adr[i] == j), str(j))
-                val = (qpos if label == "qpos" else qvel)[gi, si, j]
-                what = f"diverged, {label}[{jname}] = {val:.6g}"
-                break
-        if not what:
-            what = self._warning_of(state0[gi], ctrl[gi])
-        raise SimulationError(f"batch replay ({self.ground}), point {gi}: t = {when:.6f} s: {what}; "
+        points = np.flatnonzero(bad.any(axis=1))
+        messages = []
+        for gi in points:
+            si = int(np.argmax(bad[gi]))
+            when = float(state0[gi, 0] + dt * (si + 1))
+            what = ""
+            for arr, label, adr in ((bad_q, "qpos", m.jnt_qposadr), (bad_v, "qvel", m.jnt_dofadr)):
+                if arr[gi, si].any():
+                    j = int(np.argmax(arr[gi, si]))
+                    jname = next((m.joint(i).name for i in range(m.njnt) if adr[i] == j), str(j))
+                    val = (qpos if label == "qpos" else qvel)[gi, si, j]
+                    what = f"diverged, {label}[{jname}] = {val:.6g}"
+                    break
+            if not what:
+                what = self._warning_of(state0[gi], ctrl[gi])
+            messages.append(f"t = {when:.6f} s: {what}")
+        more = f" (and {len(points) - 1} more of {bad.shape[0]} points)" if len(points) > 1 else ""
+        exc = SimulationError(f"batch replay ({self.ground}), point {points[0]}: {messages[0]}{more}; "
                               f"try a smaller sim.timestep or softer sim.eq_solref")
+        exc.diverged, exc.messages, exc.partial = points, messages, outputs
+        raise exc
 
     def _warning_of(self, state0: np.ndarray, ctrl: np.ndarray) -> str:
         """The MuJoCo warning a stalled rollout raised (that point re-run alone on one MjData)."""
@@ -305,13 +360,6 @@ def _velocity_at_steps(x: np.ndarray, v: np.ndarray, dt: float, staggered: bool)
 def _first_time(t: np.ndarray, bad: np.ndarray) -> np.ndarray:
     """Time of the first True along the last axis, NaN where there is none."""
     return np.where(bad.any(axis=-1), t[np.argmax(bad, axis=-1)], np.nan)
-
-
-class _Ref:
-    """A plan of one point in the shape validate.replay expects (t, q, qd, qdd, k)."""
-
-    def __init__(self, t, q, qd, qdd, k):
-        self.t, self.q, self.qd, self.qdd, self.k = t, q, qd, qdd, k
 
 
 def judge(p: Params, out: dict[str, np.ndarray], ground: str) -> dict[str, Any]:

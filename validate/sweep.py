@@ -32,12 +32,12 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from pathlib import Path
-from typing import Any, Callable, Iterable
+from typing import Any, Callable
 
 import numpy as np
 
 from leglab.artifacts import prepare_out_dir, staged_output, write_json
-from leglab.errors import ConfigError, LeglabError, PlanError, SimulationError
+from leglab.errors import ConfigError, PlanError, SimulationError
 from leglab.params import Params, default_params, load_params
 
 FORMULATIONS = ("consistent", "printed")
@@ -135,16 +135,26 @@ def _plan(p: Params, phi10: np.ndarray, dphi10: np.ndarray, t: np.ndarray):
         return left + right
 
 
+def _binding_time(res: dict, binding: np.ndarray) -> np.ndarray:
+    """First violation time [s] of each point's binding predicate (NaN where all pass)."""
+    out = np.full(np.shape(binding), np.nan)
+    for name, r in res.items():
+        if isinstance(r, dict) and "first_violation_t" in r:
+            out = np.where(binding == name, r["first_violation_t"], out)
+    return out
+
+
 def _take(stance, sel: np.ndarray):
     from types import SimpleNamespace
 
-    return SimpleNamespace(t=stance.t, q=stance.q[:, sel], qd=stance.qd[:, sel], qdd=stance.qdd[:, sel], k=stance.k[sel])
+    return SimpleNamespace(t=stance.t, q=stance.q[:, sel], qd=stance.qd[:, sel], qdd=stance.qdd[:, sel], k=stance.k[sel],
+                           ff=None if getattr(stance, "ff", None) is None else stance.ff[:, sel])
 
 
 def run_chunk(job: Job) -> dict[str, np.ndarray]:
     """Plan and replay one chunk: every Eq. 10 value and verdict per point, formulation and source."""
+    from leglab import constraints
     from leglab.batch import verdicts
-    from validate.batch_replay import judge
     from validate.replay import sim_times
 
     t_start = time.perf_counter()
@@ -165,6 +175,7 @@ def run_chunk(job: Job) -> dict[str, np.ndarray]:
                 out[f"{f}/{src}/{name}_pass"] = np.zeros(n, bool)
             out[f"{f}/{src}/all_pass"] = np.zeros(n, bool)
             out[f"{f}/{src}/binding"] = np.full(n, "plan failed", dtype="<U32")
+            out[f"{f}/{src}/binding_t"] = np.full(n, np.nan)
         out[f"{f}/plan/k_min"] = np.full(n, np.nan)
         out[f"{f}/plan/k_max"] = np.full(n, np.nan)
         stances = []
@@ -176,9 +187,17 @@ def run_chunk(job: Job) -> dict[str, np.ndarray]:
             out[f"{f}/plan/all_pass"][idx] = v["all_pass"] & ok
             out[f"{f}/plan/binding"][idx] = np.where(ok, v["binding"], "plan failed")
             out[f"{f}/plan/k_min"][idx], out[f"{f}/plan/k_max"][idx] = v["k_min"], v["k_max"]
+            res = constraints.evaluate_arrays(stance.t, stance.dx, stance.z, stance.Ff, stance.Fn, p.plan.mu_s)
+            out[f"{f}/plan/binding_t"][idx] = _binding_time(res, v["binding"])
             stances.append((idx[ok], _take(stance, ok)))
             status[idx[ok]] = "ok"
         timing["plan_s"] += time.perf_counter() - t0
+        if job.feedforward:  # one mj_inverse pass per plan, shared by both grounds
+            br = _replayer(p, GROUNDS[0], job.threads)
+            t0 = time.perf_counter()
+            for _, st in stances:
+                st.ff = br.feedforward(st.q, st.qd, st.qdd, st.k) if st.q.shape[1] else None
+            timing["feedforward_s"] += time.perf_counter() - t0
         for ground in GROUNDS:
             br = _replayer(p, ground, job.threads)
             before = dict(br.timing)
@@ -197,6 +216,7 @@ def run_chunk(job: Job) -> dict[str, np.ndarray]:
                         out[f"{f}/{ground}/{name}_pass"][gi] = res[name]["pass"]
                     out[f"{f}/{ground}/all_pass"][gi] = res["all_pass"]
                     out[f"{f}/{ground}/binding"][gi] = res["binding"]
+                    out[f"{f}/{ground}/binding_t"][gi] = _binding_time(res, res["binding"])
             for k in ("initial_states_s", "rollout_s", "feedforward_s", "steps"):
                 timing[k] += br.timing[k] - before[k]
         out[f"{f}/status"] = status
@@ -208,22 +228,23 @@ def run_chunk(job: Job) -> dict[str, np.ndarray]:
 
 
 def _replay(br, p: Params, st, ground: str, feedforward: bool):
-    """Replay a sub-batch; a diverged rollout is isolated point by point and reported by message."""
+    """Replay a sub-batch: [(indices, verdicts or None, message)]. Points whose rollout diverged
+    (SimulationError) are reported with its message and count as MuJoCo failures ("diverged");
+    the other points keep their results from the same rollout batch."""
     from validate.batch_replay import judge
 
     try:
-        out = br.run(st, feedforward=feedforward)
+        out = br.run(st, feedforward=feedforward, ff=getattr(st, "ff", None))
         return [(np.arange(st.q.shape[1]), judge(p, out, ground), "")]
     except SimulationError as exc:
-        if st.q.shape[1] == 1:
-            return [(np.arange(1), None, str(exc))]
-        res = []
-        for j in range(st.q.shape[1]):
-            from types import SimpleNamespace
-
-            one = SimpleNamespace(t=st.t, q=st.q[:, j:j + 1], qd=st.qd[:, j:j + 1], qdd=st.qdd[:, j:j + 1], k=st.k[j:j + 1])
-            for sel, r, msg in _replay(br, p, one, ground, feedforward):
-                res.append((np.array([j]), r, msg))
+        bad = getattr(exc, "diverged", None)
+        if bad is None or exc.partial is None:
+            raise
+        good = np.setdiff1d(np.arange(st.q.shape[1]), bad)
+        res = [(np.array([j]), None, msg) for j, msg in zip(bad, exc.messages)]
+        if good.size:
+            part = {k: (v[good] if isinstance(v, np.ndarray) and v.ndim == 2 else v) for k, v in exc.partial.items()}
+            res.append((good, judge(p, part, ground), ""))
         return res
 
 
@@ -422,7 +443,7 @@ def _csv_columns() -> list[str]:
     for src in SOURCES:
         for name in (PREDICATES if src != "contact" else CONTACT_PREDICATES):
             cols += [f"{src}_{name}_value", f"{src}_{name}_pass"]
-        cols += [f"{src}_pass", f"{src}_binding"]
+        cols += [f"{src}_pass", f"{src}_binding", f"{src}_binding_t"]
     return cols + ["plan_k_min", "plan_k_max", "status"]
 
 
@@ -443,7 +464,8 @@ def write_csv(path: Path, groups: list[GroupResult]) -> None:
                     for src in SOURCES:
                         for name in (PREDICATES if src != "contact" else CONTACT_PREDICATES):
                             row += [repr(float(d[f"{f}/{src}/{name}_value"][i])), int(d[f"{f}/{src}/{name}_pass"][i])]
-                        row += [int(d[f"{f}/{src}/all_pass"][i]), str(d[f"{f}/{src}/binding"][i])]
+                        row += [int(d[f"{f}/{src}/all_pass"][i]), str(d[f"{f}/{src}/binding"][i]),
+                                repr(float(d[f"{f}/{src}/binding_t"][i]))]
                     row += [repr(float(d[f"{f}/plan/k_min"][i])), repr(float(d[f"{f}/plan/k_max"][i])), str(d[f"{f}/status"][i])]
                     w.writerow(row)
 
@@ -490,20 +512,27 @@ def survival(g: GroupResult) -> list[dict[str, Any]]:
                 ok = g.data[f"{f}/{src}/all_pass"][inside]
                 binds = [b for b in g.data[f"{f}/{src}/binding"][inside] if b]
                 common = max(set(binds), key=binds.count) if binds else ""
+                bt = g.data[f"{f}/{src}/binding_t"][inside]
+                fr = g.data[f"{f}/{src}/friction_value"][inside]
                 entry[src] = {"pass_fraction": float(ok.mean()) if ok.size else None, "all_pass": bool(ok.size and ok.all()),
-                              "main_binding": common}
+                              "main_binding": common,
+                              "median_binding_t": float(np.nanmedian(bt)) if np.isfinite(bt).any() else None,
+                              "median_max_friction_ratio": float(np.nanmedian(fr)) if np.isfinite(fr).any() else None}
             entry["survives"] = entry["contact"]["all_pass"]
             row[f] = entry
         out.append(row)
     return out
 
 
-def _fmt_frac(e: dict[str, Any]) -> str:
+def _fmt_frac(e: dict[str, Any], when: bool = False) -> str:
     frac = e["pass_fraction"]
     if frac is None:
         return "-"
     s = f"{100 * frac:.0f}%"
-    return s + (f" ({e['main_binding']})" if frac < 1 and e["main_binding"] else "")
+    if frac < 1 and e["main_binding"]:
+        t = e.get("median_binding_t")
+        s += f" ({e['main_binding']}" + (f", t ~ {t:.3f} s" if when and t is not None else "") + ")"
+    return s
 
 
 def render_table3(groups: list[GroupResult], settings: dict[str, Any]) -> str:
@@ -536,15 +565,17 @@ def render_table3(groups: list[GroupResult], settings: dict[str, Any]) -> str:
         surv = survival(g)
         surv_all += surv
         if surv:
-            lines += ["Inside each paper range: the share of grid points that pass (and the constraint most often binding "
-                      "where they do not), per formulation's plan and judge. A paper range **survives in physics** for a "
-                      "formulation when every grid point inside it passes MuJoCo's contact-ground judgement.", ""]
+            lines += ["Inside each paper range: the share of grid points that pass (and, where they do not, the constraint most "
+                      "often binding and the median time it is first violated), per formulation's plan and judge. A paper range "
+                      "**survives in physics** for a formulation when every grid point inside it passes MuJoCo's contact-ground "
+                      "judgement. Points whose MuJoCo replay diverged count as failures (binding 'diverged'; message in "
+                      "sweep.csv's status).", ""]
             hdr = ["phi10", "paper", "points"] + [f"{f}: {src}" for f in FORMULATIONS for src in ("plan", "MuJoCo pinned", "MuJoCo contact")] + \
                   [f"survives ({f})" for f in FORMULATIONS]
             lines += ["| " + " | ".join(hdr) + " |", "|" + "---|" * len(hdr)]
             for r in surv:
                 cells = [f"{r['phi10_deg']:g}", f"{r['paper'][0]:g}..{r['paper'][1]:g}", str(r["n_grid_points"])]
-                cells += [_fmt_frac(r[f][src]) for f in FORMULATIONS for src in SOURCES]
+                cells += [_fmt_frac(r[f][src], when=True) for f in FORMULATIONS for src in SOURCES]
                 cells += ["**yes**" if r[f]["survives"] else "no" for f in FORMULATIONS]
                 lines.append("| " + " | ".join(cells) + " |")
             lines.append("")
@@ -587,7 +618,8 @@ def summary_lines(groups: list[GroupResult]) -> list[str]:
     return lines
 
 
-_CATEGORIES = ("plan pass, MuJoCo pass", "plan pass, MuJoCo fail", "plan fail, MuJoCo pass", "plan fail, MuJoCo fail", "not replayed")
+_CATEGORIES = ("plan pass, MuJoCo pass", "plan pass, MuJoCo fail", "plan fail, MuJoCo pass", "plan fail, MuJoCo fail",
+               "MuJoCo diverged (counted as fail) / plan failed")
 _COLORS = ("#1a9850", "#fdae61", "#74add1", "#d9d9d9", "#000000")
 
 
@@ -615,7 +647,8 @@ def write_heatmaps(out: Path, groups: list[GroupResult]) -> list[Path]:
                 ax = axes[r][c]
                 mj = g.data[f"{f}/{ground}/all_pass"]
                 cat = np.where(plan, np.where(mj, 0, 1), np.where(mj, 2, 3))
-                cat = np.where(np.char.startswith(g.data[f"{f}/status"].astype(str), "ok"), cat, 4)
+                b = g.data[f"{f}/{ground}/binding"].astype(str)
+                cat = np.where((b == "diverged") | (b == "plan failed"), 4, cat)
                 img = np.full((phis.size, ds.size), 3)
                 img[pi, di] = cat
                 extent = (ds[0] - 0.5 * _step(ds), ds[-1] + 0.5 * _step(ds), phis[0] - 0.5 * _step(phis), phis[-1] + 0.5 * _step(phis))
