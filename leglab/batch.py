@@ -14,11 +14,30 @@ from leglab import constraints
 from leglab.params import Params
 from leglab.planner import Stance, assemble, integrate_phi1
 
+# Points per assemble() slice: the stacked ODE wants many points (its per-step overhead is
+# shared), assemble's (points x samples) temporaries want to stay in cache (measured: 64
+# points x 801 samples is ~1.5x faster per point than 256).
+ASSEMBLE_SLICE = 64
+
+
+def _concat(parts: list[Stance]) -> Stance:
+    """Join stances along the grid axis (the one before time)."""
+    first = parts[0]
+    fields = {}
+    for name in ("q", "qd", "qdd"):
+        fields[name] = np.concatenate([getattr(s, name) for s in parts], axis=-2)
+    for name in ("phi", "k", "x", "z", "dx", "dz", "Ff", "Fn", "tau1", "tau2", "ankle_residual"):
+        fields[name] = np.concatenate([getattr(s, name) for s in parts], axis=0)
+    return Stance(t=first.t, meta=dict(first.meta), **fields)
+
 
 def plan_batch(p: Params, phi10, dphi10, t_eval: np.ndarray) -> Stance:
     """Stances for every (phi10 [rad], dphi10 [rad/s]) pair; arrays shaped (G, N) (q: (3, G, N))."""
     p1, p1d, sol = integrate_phi1(p, phi10, dphi10, t_eval)
-    stance = assemble(p, np.asarray(t_eval, float), p1, p1d)
+    t = np.asarray(t_eval, float)
+    parts = [assemble(p, t, p1[i:i + ASSEMBLE_SLICE], p1d[i:i + ASSEMBLE_SLICE], diagnostics=False)
+             for i in range(0, p1.shape[0], ASSEMBLE_SLICE)]
+    stance = _concat(parts)
     stance.meta["solver"] = {"method": "RK45", "rtol": p.plan.rtol, "atol": p.plan.atol, "nfev": int(sol.nfev),
                              "stacked_points": int(np.size(phi10))}
     return stance

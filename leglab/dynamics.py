@@ -142,6 +142,11 @@ def row3(p: Params, q, qd, qdd, k) -> np.ndarray:
     out = (a["A3"] * c13 * qdd[0] - a["A2"] * c23 * qdd[1] + a["M33"] * qdd[2]
            - a["A3"] * s13 * qd[0] ** 2 + a["A2"] * s23 * qd[1] ** 2
            - leg.g * ((leg.m + leg.m1 + leg.m2) * leg.l3 + leg.m3 * (leg.l3 - leg.ls3)) * np.sin(q[2]))
+    return out + spring_row3(p, q, k)
+
+
+def spring_row3(p: Params, q, k) -> np.ndarray:
+    """The spring's part of :func:`row3` [N m] (the only part that depends on k)."""
     if p.spring.law == "torsional":
-        return out + k * p.spring.l30**2 * (q[2] - q[0])
-    return out + spring(p, q, k)[2]
+        return k * p.spring.l30**2 * (q[2] - q[0])
+    return spring(p, q, k)[2]

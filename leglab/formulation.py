@@ -27,3 +27,8 @@ def generalized_forces(name: str, p: Params, q, qd, qdd, k) -> np.ndarray:
 def row3(name: str, p: Params, q, qd, qdd, k) -> np.ndarray:
     """The passive-ankle row alone [N m] (what the planner expands), same as generalized_forces[2]."""
     return _module(name).row3(p, q, qd, qdd, k)
+
+
+def spring_row3(name: str, p: Params, q, k) -> np.ndarray:
+    """The k-dependent part of :func:`row3` [N m]: row3 = (row3 at k = 0) + spring_row3."""
+    return _module(name).spring_row3(p, q, k)

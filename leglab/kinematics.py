@@ -59,18 +59,21 @@ def _derivs(q: np.ndarray):
 def point(c: np.ndarray, q: np.ndarray, qd: np.ndarray | None = None, qdd: np.ndarray | None = None):
     """Position, velocity, acceleration (each shape (2, ...)) of the point with coefficients c.
 
-    Velocity and acceleration are None when qd (or qdd) is not given.
+    Velocity and acceleration are None when qd (or qdd) is not given. Written out term by term
+    (sin and cos once per angle, zero coefficients skipped): the planner calls it over grids.
     """
     q = np.asarray(q)
-    e = unit_vectors(q)
-    pos = np.einsum("i,ij...->j...", c, e)
+    terms = [(i, float(c[i]) * _SIGN[i], float(c[i]), np.sin(q[i]), np.cos(q[i])) for i in range(3) if c[i] != 0]
+    zero = np.zeros_like(q[0])
+    pos = np.array([sum((cs * s for _, cs, _, s, _ in terms), zero), sum((ci * co for _, _, ci, _, co in terms), zero)])
     if qd is None:
         return pos, None, None
-    d1, d2 = _derivs(q)
-    vel = np.einsum("i,ij...,i...->j...", c, d1, qd)
+    vel = np.array([sum((cs * co * qd[i] for i, cs, _, _, co in terms), zero),
+                    sum((-ci * s * qd[i] for i, _, ci, s, _ in terms), zero)])
     if qdd is None:
         return pos, vel, None
-    acc = np.einsum("i,ij...,i...->j...", c, d2, qd**2) + np.einsum("i,ij...,i...->j...", c, d1, qdd)
+    acc = np.array([sum((cs * (co * qdd[i] - s * qd[i] ** 2) for i, cs, _, s, co in terms), zero),
+                    sum((-ci * (s * qdd[i] + co * qd[i] ** 2) for i, _, ci, s, co in terms), zero)])
     return pos, vel, acc
 
 

@@ -31,7 +31,7 @@ from scipy.integrate import solve_ivp
 
 from leglab import deflection, dynamics, kinematics
 from leglab.errors import PlanError
-from leglab.formulation import generalized_forces, row3
+from leglab.formulation import generalized_forces, row3, spring_row3
 from leglab.params import Params
 
 CSV_COLUMNS = (
@@ -166,8 +166,11 @@ def _time_grid(p: Params, t_eval) -> np.ndarray:
     return np.minimum(t, te)
 
 
-def assemble(p: Params, t: np.ndarray, p1, p1d) -> Stance:
-    """Everything else of the stance from phi1(t), phi1'(t) (shape (..., N)), vectorized."""
+def assemble(p: Params, t: np.ndarray, p1, p1d, diagnostics: bool = True) -> Stance:
+    """Everything else of the stance from phi1(t), phi1'(t) (shape (..., N)), vectorized.
+
+    ``diagnostics`` also evaluates Dv = dR3/dphi' (recorded, then dropped); grids skip it.
+    """
     plan = p.plan
     vib = _vibration(p)
     p2, p2d, p2dd = phi2_trajectory(plan.phi2_coeffs_deg, t)
@@ -179,10 +182,12 @@ def assemble(p: Params, t: np.ndarray, p1, p1d) -> Stance:
     qc = q0.astype(complex)
     qc[2] = qc[2] + 1j * _H
     k0 = _row3(p, qc, qd0, qdd0, 0.0).imag / _H
-    k1 = _row3(p, qc, qd0, qdd0, 1.0).imag / _H - k0
-    qdc = qd0.astype(complex)
-    qdc[2] = qdc[2] + 1j * _H
-    damping = _row3(p, q0, qdc, qdd0, 0.0).imag / _H
+    k1 = spring_row3(p.plan.formulation, p, qc, 1.0).imag / _H
+    damping = np.full(1, np.nan)
+    if diagnostics:
+        qdc = qd0.astype(complex)
+        qdc[2] = qdc[2] + 1j * _H
+        damping = _row3(p, q0, qdc, qdd0, 0.0).imag / _H
     k = (vib["Kv"] - k0) / k1
 
     phi = deflection.deflection(t, vib["phi_m"], plan.Td, plan.s)
@@ -203,7 +208,7 @@ def assemble(p: Params, t: np.ndarray, p1, p1d) -> Stance:
         "Mv": vib["Mv"],
         "Kv": vib["Kv"],
         "F0": vib["F0"],
-        "damping_coefficient_max_abs": float(np.max(np.abs(damping))),
+        "damping_coefficient_max_abs": float(np.max(np.abs(damping))),  # NaN: not evaluated
         "expansion": "first order in (phi, phi', phi'') about 0; Mv exact, Kv and Dv by complex step",
     }
     return Stance(t=t, q=q, qd=qd, qdd=qdd, phi=phi, k=k, x=hip_pos[0], z=hip_pos[1], dx=hip_vel[0], dz=hip_vel[1],

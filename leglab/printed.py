@@ -101,23 +101,31 @@ def term_comparison(p: Params, q, qd, qdd, k) -> dict[str, dict[str, np.ndarray]
 
 
 def row3(p: Params, q, qd, qdd, k) -> np.ndarray:
-    """Row 3 of Eq. 1 as printed, in closed form [N m]; equals ``generalized_forces(...)[2]``."""
+    """Row 3 of Eq. 1 as printed, in closed form [N m]; equals ``generalized_forces(...)[2]``.
+
+    The F_q row (-l3 cos phi3, -l3 sin phi3) applied to the centroid-theorem GRF
+    M_tot a_G + (0, M_tot g), with a_G = sum_i b_i (e_i'' phi_i'^2 + e_i' phi_i'') / M_tot, reduces to
+    -l3 [b1 (sin(phi1 - phi3) phi1'^2 - cos(phi1 - phi3) phi1'') + b2 (cos(phi2 + phi3) phi2''
+    - sin(phi2 + phi3) phi2'^2) - b3 phi3'' + M_tot g sin phi3].
+    """
     a = dynamics.inertia_constants(p)
     leg = p.leg
-    mt = p.total_mass
     c13, s13 = np.cos(q[0] - q[2]), np.sin(q[0] - q[2])
     c23, s23 = np.cos(q[1] + q[2]), np.sin(q[1] + q[2])
-    c3, s3 = np.cos(q[2]), np.sin(q[2])
-    # Centroid theorem: M_tot a_G = sum_i b_i (d2e_i/dphi_i^2 phi_i'^2 + de_i/dphi_i phi_i'').
-    com = kinematics_com(p)
-    ax = sum(com[i] * sgn * (np.cos(q[i]) * qdd[i] - np.sin(q[i]) * qd[i] ** 2) for i, sgn in enumerate((-1, 1, -1)))
-    az = sum(com[i] * (-np.sin(q[i]) * qdd[i] - np.cos(q[i]) * qd[i] ** 2) for i in range(3))
-    ff, fn = ax, az + mt * leg.g
+    s3 = np.sin(q[2])
+    w1, w2 = qd[0] ** 2, qd[1] ** 2
+    b = kinematics_com(p)
+    grf = (b[0] * (s13 * w1 - c13 * qdd[0]) + b[1] * (c23 * qdd[1] - s23 * w2) - b[2] * qdd[2]
+           + p.total_mass * leg.g * s3)
     return (a["A3"] * c13 * qdd[0] - a["A2"] * c23 * qdd[1] + a["M33"] * qdd[2]
-            - a["A3"] * s13 * qd[0] ** 2 + a["A2"] * s23 * qd[1] ** 2
-            + leg.ls3 * s3 * leg.m3 * leg.g
-            - leg.l3 * c3 * ff - leg.l3 * s3 * fn
-            - np.sin(q[0] + q[1]) * k * p.spring.l30**2 * (q[0] - q[2]))
+            - a["A3"] * s13 * w1 + a["A2"] * s23 * w2
+            + leg.ls3 * s3 * leg.m3 * leg.g - leg.l3 * grf
+            + spring_row3(p, q, k))
+
+
+def spring_row3(p: Params, q, k) -> np.ndarray:
+    """The M_sq part of :func:`row3` [N m] (the only part that depends on k)."""
+    return -np.sin(q[0] + q[1]) * k * p.spring.l30**2 * (q[0] - q[2])
 
 
 def kinematics_com(p: Params) -> np.ndarray:
