@@ -65,8 +65,9 @@ def build_parser(add_config_args: Callable[[argparse.ArgumentParser], None]) -> 
     parser.add_argument("--scheduler", metavar="ADDRESS", help="run the chunks on this Dask distributed scheduler")
     parser.add_argument("--chunk", type=int, default=DEFAULT_CHUNK, metavar="N",
                         help=f"grid points per chunk (default {DEFAULT_CHUNK})")
-    parser.add_argument("--feedforward", action="store_true",
-                        help="add MuJoCo's inverse-replay torques to the servos (mj_inverse per step; ~8x slower)")
+    parser.add_argument("--feedforward", action=argparse.BooleanOptionalAction, default=True,
+                        help="add MuJoCo's own inverse-replay torques (mj_inverse of each plan) to the servos; without "
+                             "it a PD servo gives no torque at t = 0 and the first ~25 ms of GRF are off (default: on)")
     return parser
 
 
