@@ -16,7 +16,8 @@ def add_config_args(parser: argparse.ArgumentParser) -> None:
                         help="override one parameter, e.g. --set leg.m=2.5 (repeatable)")
 
 
-def guarded(func: Callable[[argparse.Namespace], int], args: argparse.Namespace) -> int:
+def guarded(func: Callable[[argparse.Namespace], int], args: argparse.Namespace,
+            interrupted: str = "interrupted: nothing was written") -> int:
     """Run a command: a LeglabError is a clear message and exit 2, an interrupt exit 130."""
     try:
         return func(args)
@@ -24,5 +25,5 @@ def guarded(func: Callable[[argparse.Namespace], int], args: argparse.Namespace)
         print(f"error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print("interrupted: nothing was written", file=sys.stderr)
+        print(interrupted, file=sys.stderr)
         return 130

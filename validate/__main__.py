@@ -52,17 +52,14 @@ def main(argv: list[str] | None = None) -> int:
     if argv and argv[0] == "sweep":
         from validate.sweep import build_parser
 
-        parser = build_parser(_add_config_args)
-        args = parser.parse_args(argv[1:])
-        func = _cmd_sweep
-    else:
-        parser = argparse.ArgumentParser(prog="python -m validate", description=__doc__)
-        _add_config_args(parser)
-        parser.add_argument("--check", action="store_true",
-                            help="exit non-zero when a case expected to agree (consistent) is outside tolerance")
-        args = parser.parse_args(argv)
-        func = _cmd_run
-    return guarded(func, args)
+        args = build_parser(_add_config_args).parse_args(argv[1:])
+        where = f"{args.out}/.chunks" if args.out else "the output folder's .chunks"
+        return guarded(_cmd_sweep, args, f"interrupted: finished chunks are kept in {where}; rerun with --resume")
+    parser = argparse.ArgumentParser(prog="python -m validate", description=__doc__)
+    _add_config_args(parser)
+    parser.add_argument("--check", action="store_true",
+                        help="exit non-zero when a case expected to agree (consistent) is outside tolerance")
+    return guarded(_cmd_run, parser.parse_args(argv))
 
 
 if __name__ == "__main__":
