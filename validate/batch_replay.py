@@ -30,10 +30,11 @@ Sensordata row i is computed in step i's ``mj_forward``, i.e. at the state of ti
 the outputs are on :func:`validate.replay.sim_times` exactly like forward_replay's; one extra
 step (control held) gives the hip position at t_N + dt for the last velocity sample.
 
-Feed-forward. By default the servos run PD-only (ctrl = phi_ref + kv dphi_ref / kp): the
-stiff servos (kp = 2e4 N m/rad) track within tau / kp, after a start-up transient of a few
-milliseconds (at t = 0 the servo error, hence the torque, is zero). ``feedforward=True`` adds
-MuJoCo's own inverse dynamics of the plan (:meth:`BatchReplay.feedforward`, ``mj_inverse``
+Feed-forward. Without it (``feedforward=False``, the sweep's ``--no-feedforward``) the servos
+run PD-only (ctrl = phi_ref + kv dphi_ref / kp): the stiff servos (kp = 2e4 N m/rad) track
+within tau / kp, after a start-up transient of a few milliseconds (at t = 0 the servo error,
+hence the torque, is zero). ``feedforward=True`` (the sweep's default) adds MuJoCo's own
+inverse dynamics of the plan (:meth:`BatchReplay.feedforward`, ``mj_inverse``
 per step in Python, as :func:`validate.replay.inverse_replay`); its cost and how the verdicts
 differ are measured by ``python -m validate.bench`` (README "Speed").
 
