@@ -48,7 +48,9 @@ def verdicts(p: Params, stance: Stance) -> dict[str, Any]:
     res = constraints.evaluate_arrays(stance.t, stance.dx, stance.z, stance.Ff, stance.Fn, p.plan.mu_s)
     out: dict[str, Any] = {f"{name}_value": r["value"] for name, r in res.items()}
     out.update({f"{name}_pass": np.asarray(r["pass"]) for name, r in res.items()})
-    out["all_pass"] = constraints.all_pass(res)
+    # A plan whose stiffness is not positive and finite is not realizable by any spring.
+    out["k_positive"] = np.all(np.isfinite(stance.k) & (stance.k > 0), axis=-1)
+    out["all_pass"] = constraints.all_pass(res) & out["k_positive"]
     out["binding"] = constraints.binding(res)
     out["k_min"] = stance.k.min(axis=-1)
     out["k_max"] = stance.k.max(axis=-1)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 from typing import Callable
 
@@ -18,7 +19,12 @@ def add_config_args(parser: argparse.ArgumentParser) -> None:
 
 def guarded(func: Callable[[argparse.Namespace], int], args: argparse.Namespace,
             interrupted: str = "interrupted: nothing was written") -> int:
-    """Run a command: a LeglabError is a clear message and exit 2, an interrupt exit 130."""
+    """Run a command: a LeglabError is a clear message and exit 2, an interrupt exit 130.
+
+    SIGTERM (a killed job, a CI time-out) is turned into KeyboardInterrupt so that the staging
+    folders of :func:`leglab.artifacts.staged_output` are removed on the way out.
+    """
+    signal.signal(signal.SIGTERM, _terminate)
     try:
         return func(args)
     except LeglabError as exc:
@@ -27,3 +33,7 @@ def guarded(func: Callable[[argparse.Namespace], int], args: argparse.Namespace,
     except KeyboardInterrupt:
         print(interrupted, file=sys.stderr)
         return 130
+
+
+def _terminate(signum, frame) -> None:
+    raise KeyboardInterrupt

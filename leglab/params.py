@@ -23,6 +23,9 @@ _CHOICES = {
     ("sim", "integrator"): INTEGRATORS,
 }
 _INTEGER = {("plan", "n_samples")}
+MIN_STEPS_PER_STANCE = 20  # a MuJoCo replay needs at least this many steps over [0, te]
+MAX_STANCE_S = 10.0  # s: te and Td beyond this are not a stance (and would run for hours)
+MAX_SAMPLES = 1_000_000
 _LIST = {("plan", "phi2_coeffs_deg")}
 
 
@@ -161,6 +164,14 @@ def _check_ranges(raw: dict[str, dict[str, Any]]) -> None:
         _require(sim[k] >= 0, f"sim.{k}", sim[k], f"{k} >= 0")
     for k in ("eq_solimp", "contact_solimp"):
         _require(0 < sim[k] < 1, f"sim.{k}", sim[k], "0 < solimp < 1")
+    _require(sim["crank_length"] < leg["l2"], "sim.crank_length", sim["crank_length"],
+             f"0 < crank_length < l2 = {leg['l2']} m (the crank is parallel to the shank)")
+    _require(sim["timestep"] <= plan["te"] / MIN_STEPS_PER_STANCE, "sim.timestep", sim["timestep"],
+             f"0 < timestep <= te / {MIN_STEPS_PER_STANCE} = {plan['te'] / MIN_STEPS_PER_STANCE:g} s")
+    _require(plan["te"] <= MAX_STANCE_S, "plan.te", plan["te"], f"0 < te <= {MAX_STANCE_S} s (a stance)")
+    _require(plan["Td"] <= MAX_STANCE_S, "plan.Td", plan["Td"], f"0 < Td <= {MAX_STANCE_S} s")
+    _require(plan["n_samples"] <= MAX_SAMPLES, "plan.n_samples", plan["n_samples"], f"2 <= n_samples <= {MAX_SAMPLES}")
+    _require(abs(plan["phi10_deg"]) < 180, "plan.phi10_deg", plan["phi10_deg"], "-180 < phi10_deg < 180")
 
 
 def _from_raw(raw: Mapping[str, Any]) -> Params:

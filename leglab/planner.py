@@ -43,6 +43,11 @@ CSV_UNITS = (
     "N/m", "m", "m", "m/s", "m/s", "N", "N", "N m", "N m", "N m",
 )
 _H = 1e-20  # complex-step size: exact first derivatives without subtractive cancellation
+MAX_RHS_CALLS = 100_000  # a normal stance needs ~600 at rtol 1e-10; more means a stiff or absurd input
+
+
+class _Budget(Exception):
+    """Raised inside solve_ivp's right-hand side when MAX_RHS_CALLS is exceeded."""
 
 
 @dataclass
@@ -141,13 +146,23 @@ def integrate_phi1(p: Params, phi10, dphi10, t_eval: np.ndarray):
     phi10, dphi10 = np.broadcast_arrays(np.atleast_1d(np.asarray(phi10, float)), np.atleast_1d(np.asarray(dphi10, float)))
     n = phi10.size
 
+    calls = [0]
+
     def rhs(t: float, y: np.ndarray) -> np.ndarray:
+        calls[0] += 1
+        if calls[0] > MAX_RHS_CALLS:
+            raise _Budget(t)
         p1, p1d = y[:n], y[n:]
         forcing = vib["F0"] * np.sin(vib["omega"] * t)
         return np.concatenate([p1d, _phi1_acceleration(p, t, p1, p1d, forcing)])
 
-    sol = solve_ivp(rhs, (0.0, plan.te), np.concatenate([phi10, dphi10]), method="RK45",
-                    rtol=plan.rtol, atol=plan.atol, dense_output=True)
+    try:
+        sol = solve_ivp(rhs, (0.0, plan.te), np.concatenate([phi10, dphi10]), method="RK45",
+                        rtol=plan.rtol, atol=plan.atol, dense_output=True)
+    except _Budget as stop:
+        raise PlanError(f"phi1 ODE (RK45) needed more than {MAX_RHS_CALLS} evaluations by t = {stop.args[0]:.6g} s "
+                        f"(Td = {plan.Td} s, te = {plan.te} s, rtol = {plan.rtol}): the input is too stiff or "
+                        "out of any physical range") from None
     if not sol.success:
         raise PlanError(f"phi1 ODE (RK45) failed at t = {sol.t[-1]:.6g} s: {sol.message}")
     y = sol.sol(t_eval)
@@ -226,6 +241,11 @@ def plan_stance(p: Params, t_eval=None) -> Stance:
     t = _time_grid(p, t_eval)
     p1, p1d, sol = integrate_phi1(p, np.deg2rad(plan.phi10_deg), plan.dphi10, t)
     stance = assemble(p, t, p1[0], p1d[0])
+    bad = ~(np.isfinite(stance.k) & (stance.k > 0))
+    if bad.any():
+        i = int(np.argmax(bad))
+        raise PlanError(f"the plan needs a spring stiffness k = {stance.k[i]:.6g} N/m at t = {t[i]:.6g} s; allowed: "
+                        "k > 0 (no spring realizes it; check Td, s, phi_m and the initial state)")
     stance.meta["solver"] = {"method": "RK45", "rtol": plan.rtol, "atol": plan.atol, "nfev": int(sol.nfev),
                              "library": "scipy.integrate.solve_ivp"}
     return stance

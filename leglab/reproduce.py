@@ -20,7 +20,7 @@ import numpy as np
 from tqdm import tqdm
 
 from leglab import constraints, figures, fit, planner, tables
-from leglab.artifacts import staged_output, write_csv, write_json
+from leglab.artifacts import prepare_out_dir, staged_output, write_csv, write_json
 from leglab.defaults import FORMULATIONS
 from leglab.errors import PlanError
 from leglab.params import Params, load_params
@@ -74,6 +74,7 @@ def reproduce(out: str | Path, config: str | Path | None = None, sets: Iterable[
     """
     t_start = time.time()
     base = load_params(config, sets).replace(plan=SEC41)
+    prepare_out_dir(out)  # an unwritable --out fails now, not after the computations
     grid = GRIDS["quick" if quick else "full"]
     forms = {f: base.replace(plan={"formulation": f}) for f in FORMULATIONS}
     bar = tqdm(total=2 + 2 + 2 + 4 + 2 * (15 + 7) + 3, desc="reproduce", unit="step", leave=True)

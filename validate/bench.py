@@ -315,8 +315,21 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--json", metavar="FILE", default="artifacts/bench.json", help="where to write the figures")
     parser.add_argument("--memory-points", choices=("10000",), default="10000", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
+    from leglab.cli import guarded
+
+    return guarded(_run, args)
+
+
+def _run(args: argparse.Namespace) -> int:
     import mujoco
 
+    from leglab.artifacts import prepare_out_dir, write_json
+    from leglab.errors import ConfigError
+
+    path = Path(args.json)
+    if path.is_dir():  # checked before minutes of measuring
+        raise ConfigError(f"--json '{path}': is a folder; allowed: a file path")
+    prepare_out_dir(path.parent if str(path.parent) else ".")
     t_all = time.perf_counter()
     print("bench: planner (batched vs one at a time) ...", flush=True)
     planner = bench_planner()
@@ -342,13 +355,12 @@ def main(argv: list[str] | None = None) -> int:
         "details": {"planner": planner, "replay": rep, "sweep_10000": mem, "pd_vs_feedforward": ff},
         "bench_wall_s": time.perf_counter() - t_all,
     }
-    from leglab.artifacts import write_json
-
-    path = Path(args.json)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    write_json(tmp, doc)
-    os.replace(tmp, path)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        write_json(tmp, doc)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
     print(json.dumps({k: doc[k] for k in ("planner_batch_vs_loop", "replay_vs_raw_step", "sweep_points_per_s", "peak_memory_mb")}, indent=2))
     print(f"wrote {path}")
     return 0

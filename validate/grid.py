@@ -62,6 +62,8 @@ def parse_axis(spec: str) -> Axis:
         if stop < start:
             raise ConfigError(f"--grid {spec!r}: empty range (STOP {stop} < START {start}); allowed: STOP >= START")
         n = int(math.floor((stop - start) / step + 1e-9)) + 1
+        if n > MAX_POINTS:
+            raise ConfigError(f"--grid {spec!r}: {n} values; allowed: at most {MAX_POINTS} points in a grid")
         values = start + step * np.arange(n)
     else:
         items = [x for x in rhs.split(",") if x.strip()]
@@ -95,10 +97,19 @@ class Block:
             changes: dict[str, dict[str, float]] = {}
             for a, v in zip(other, combo):
                 sec, name = a.key.split(".")
-                changes.setdefault(sec, {})[name] = float(v)
+                changes.setdefault(sec, {})[name] = _typed(a.key, v)
             p = self.base.replace(**changes) if changes else self.base
             out.append((p, P.ravel(), D.ravel()))
         return out
+
+
+def _typed(key: str, value: float) -> float | int:
+    """Grid values are floats; integer parameters (plan.n_samples) get an int when whole."""
+    sec, name = key.split(".")
+    default = DEFAULTS[sec][name][0]
+    if isinstance(default, int) and not isinstance(default, bool) and float(value).is_integer():
+        return int(value)
+    return float(value)
 
 
 def make_block(name: str, base: Params, specs: Sequence[str]) -> Block:
@@ -113,7 +124,7 @@ def make_block(name: str, base: Params, specs: Sequence[str]) -> Block:
     for a in axes:  # every value must be a valid parameter (e.g. s = 1 is rejected here)
         sec, key = a.key.split(".")
         for v in (a.values.min(), a.values.max(), *a.values[np.isclose(a.values, 1.0)]):
-            base.replace(**{sec: {key: float(v)}})
+            base.replace(**{sec: {key: _typed(a.key, v)}})
     return block
 
 

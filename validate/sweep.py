@@ -267,17 +267,28 @@ def load_chunk(path: Path) -> dict[str, np.ndarray]:
 
 
 # --- running the chunks ---------------------------------------------------------------------
+def _client(address: str, timeout: str = "30s"):
+    """A Dask client for ``address``; an unreachable scheduler is a ConfigError, not a traceback."""
+    try:
+        from dask.distributed import Client
+    except ImportError:
+        raise ConfigError("--scheduler needs the optional Dask extra: pip install 'leglab[dask]'") from None
+    try:
+        return Client(address, timeout=timeout)
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise ConfigError(f"--scheduler {address!r}: cannot connect ({exc}); allowed: the address of a running "
+                          "Dask scheduler, e.g. tcp://127.0.0.1:8786") from None
+
+
 def _execute(jobs: list[Job], args, on_done: Callable[[Job, dict], None], bar) -> dict[str, Any]:
     """Run jobs locally (in process or a process pool) or on Dask; calls on_done as each finishes."""
     info: dict[str, Any] = {}
     if not jobs:
         return info
     if args.scheduler:
-        try:
-            from dask.distributed import Client, as_completed as dask_completed
-        except ImportError:
-            raise ConfigError("--scheduler needs the optional Dask extra: pip install 'leglab[dask]'") from None
-        with Client(args.scheduler, timeout="30s") as client:
+        with _client(args.scheduler) as client:
+            from dask.distributed import as_completed as dask_completed
+
             info["engine"] = "dask.distributed"
             info["dask_workers"] = len(client.scheduler_info().get("workers", {}))
             by_key = {}
@@ -370,6 +381,8 @@ def main(args: argparse.Namespace) -> int:
                 key = chunk_key(pd, phi[sl], dphi[sl], args.feedforward)
                 jobs.append(Job(key, block.name, gi, ci, pd, phi[sl].copy(), dphi[sl].copy(), args.threads, args.feedforward))
     n_points = sum(g.phi10_deg.size for g in groups)
+    if args.scheduler:  # reach the cluster before any folder exists
+        _client(args.scheduler, timeout="10s").close()
     prepare_out_dir(out)
     cache = out / ".chunks"
     cache.mkdir(exist_ok=True)
