@@ -197,7 +197,12 @@ class BatchReplay:
         if not hasattr(self, "_inv"):
             model = mm.build_model(self.p, "free")
             model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONSTRAINT
-            self._inv = (model, mujoco.MjData(model), mm.Index.of(model), mm.coordinate_jacobian(model))
+            idx = mm.Index.of(model)
+            # Motors silenced in this copy: qfrc_actuator is then the spring's force alone.
+            for act in (idx.motor1, idx.motor2):
+                model.actuator_gainprm[act] = 0.0
+                model.actuator_biasprm[act] = 0.0
+            self._inv = (model, mujoco.MjData(model), idx, mm.coordinate_jacobian(model))
         model, d, idx, jq = self._inv
         g, n = q.shape[1], q.shape[2]
         out = np.zeros((2, g, n))
@@ -207,12 +212,11 @@ class BatchReplay:
             qp, qv, qa = (jq @ a[:, j] for a in (q, qd, qdd))  # (nv, N)
             for i in range(n):
                 d.qpos[:], d.qvel[:], d.qacc[:] = qp[:, i], qv[:, i], qa[:, i]
-                d.ctrl[:] = 0.0
                 d.ctrl[idx.spring] = k[j, i]
                 mujoco.mj_inverse(model, d)
                 mujoco.mj_fwdActuation(model, d)
                 qfrc[i] = d.qfrc_inverse
-                spring[i] = mm.actuator_qfrc(model, d, idx.spring)
+                spring[i] = d.qfrc_actuator
             tau = (qfrc - spring) @ jq  # (N, 3)
             out[0, j], out[1, j] = tau[:, 0], tau[:, 1]
         if not np.all(np.isfinite(out)):
