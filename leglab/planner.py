@@ -43,7 +43,7 @@ CSV_UNITS = (
     "N/m", "m", "m", "m/s", "m/s", "N", "N", "N m", "N m", "N m",
 )
 _H = 1e-20  # complex-step size: exact first derivatives without subtractive cancellation
-MAX_RHS_CALLS = 100_000  # a normal stance needs ~600 at rtol 1e-10; more means a stiff or absurd input
+MAX_RHS_CALLS = 20_000  # a normal stance needs ~600 at rtol 1e-10 (a grid chunk ~1000): 20x headroom
 
 
 class _Budget(Exception):

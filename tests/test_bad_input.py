@@ -35,7 +35,9 @@ def test_a_plan_needing_negative_stiffness_is_an_error():
 
 
 def test_a_stiff_input_hits_the_solver_budget():
-    with pytest.raises(PlanError, match=r"phi1 ODE \(RK45\) needed more than 100000 evaluations"):
+    from leglab.planner import MAX_RHS_CALLS
+
+    with pytest.raises(PlanError, match=rf"phi1 ODE \(RK45\) needed more than {MAX_RHS_CALLS} evaluations"):
         plan_stance(load_params(sets=["plan.Td=1e-6"]))
 
 

@@ -20,6 +20,9 @@ from leglab.errors import SimulationError
 from leglab.params import default_params
 from leglab.planner import plan_stance
 from validate import batch_replay, replay
+from validate.tolerances import TOE_SLIP_LIMIT
+
+DEFAULT = default_params()
 
 POINTS = ((37.0, 0.0), (42.0, -0.4), (46.0, 0.3))  # (phi10 [deg], dphi10 [rad/s])
 # N: momentum balance vs constraint forces. Pinned: measured ~1e-12 N. Contact: up to 0.015 N
@@ -83,13 +86,27 @@ def test_batch_replay_equals_forward_replay(formulation: str, ground: str) -> No
                 assert bool(verdict[name]["pass"][j]) == r["pass"], name
 
 
-def test_contact_ground_adds_slip_and_liftoff() -> None:
+def test_default_plan_slips_when_the_forward_replay_says_so() -> None:
+    """The default plan (phi10 37 deg, dphi10 0) asks |Ff|/Fn > mu_s at touch-down, so on frictional
+    ground its toe must slide. Independent route: the per-step forward replay's toe drift; the
+    batch's toe_slip predicate must fail, at the time that drift first reaches TOE_SLIP_LIMIT."""
+    assert POINTS[0] == (DEFAULT.plan.phi10_deg, DEFAULT.plan.dphi10)
+    plan = plan_stance(DEFAULT, t_eval=replay.sim_times(DEFAULT))
+    assert abs(plan.Ff[0]) / plan.Fn[0] > DEFAULT.plan.mu_s  # the demand no friction cone of mu_s holds
     _, _, verdict = _batch("consistent", "contact")
-    assert {"toe_slip", "toe_contact"} <= set(verdict)
-    for j in range(len(POINTS)):
-        if not (verdict["toe_slip"]["pass"][j] and verdict["toe_contact"]["pass"][j]):
-            assert not verdict["all_pass"][j]
-        assert verdict["binding"][j] in verdict or verdict["binding"][j] == ""
+    ref = _single("consistent", "contact", 0)
+    t, drift = ref["t"], ref["toe_drift"]
+    assert drift[0] < TOE_SLIP_LIMIT and drift.max() > TOE_SLIP_LIMIT  # starts on the point, then slides
+    assert not verdict["toe_slip"]["pass"][0] and not verdict["all_pass"][0]
+    # The batch's drift equals the reference's within STATE_TOL (test above), so its first crossing
+    # lies between the reference's first crossings of LIMIT -+ STATE_TOL.
+    tol = STATE_TOL["contact"]
+    earliest = t[np.argmax(drift >= TOE_SLIP_LIMIT - tol)]
+    latest = t[np.argmax(drift >= TOE_SLIP_LIMIT + tol)]
+    first = verdict["toe_slip"]["first_violation_t"][0]
+    assert earliest <= first <= latest, (first, earliest, latest)
+    assert latest - earliest <= 3e-3  # "within a few ms": the drift crosses the limit steeply
+    assert verdict["toe_slip"]["value"][0] == pytest.approx(drift.max(), abs=tol)
 
 
 def test_divergence_raises_with_time_and_quantity() -> None:
@@ -102,23 +119,29 @@ def test_divergence_raises_with_time_and_quantity() -> None:
 
 
 def test_only_the_diverging_point_is_flagged() -> None:
-    """One point of a batch diverges (printed plan, contact ground, end of stance); the others,
-    on the same thread's MjData after it, are unaffected (rollout resets each rollout)."""
-    p = default_params().replace(plan={"formulation": "printed"})
+    """Point 1 of three gets k = 1e12 N/m (beyond MuJoCo's mjMAXVAL of 1e10 for a control) from
+    t_i0 = 0.05 s on: the step at t_i0 must warn, so the state at t_i0 + dt is the first bad one.
+    The other points, on the same thread's MjData (rollout resets each rollout), must be returned
+    exactly as a replay without point 1 gives them."""
+    p = DEFAULT
     t = replay.sim_times(p)
-    phi, dphi = np.deg2rad([37.0, 40.0, 37.0]), np.array([-1.5, 0.0, -0.2])
-    stance = plan_batch(p, phi, dphi, t)
-    try:
-        batch_replay.replay_batch(p, stance, "contact")
-    except SimulationError as exc:
-        err = exc
-    else:
-        pytest.skip("with this model no point of the batch diverges")
-    assert "point 0: t = " in str(err) and list(err.diverged) == [0]
-    for j in (1, 2):  # the good points' partial outputs equal a replay without the bad one
-        alone = batch_replay.replay_batch(p, SimpleNamespace(t=t, q=stance.q[:, j:j + 1], qd=stance.qd[:, j:j + 1],
-                                                             qdd=stance.qdd[:, j:j + 1], k=stance.k[j:j + 1]), "contact")
-        np.testing.assert_array_equal(err.partial["Fn"][j], alone["Fn"][0])
+    stance = plan_batch(p, np.deg2rad([37.0, 40.0, 42.0]), np.array([0.0, 0.0, -0.2]), t)
+    i0 = int(round(0.05 / p.sim.timestep))
+    k = stance.k.copy()
+    k[1, i0:] = 1e12
+    bad = SimpleNamespace(t=t, q=stance.q, qd=stance.qd, qdd=stance.qdd, k=k)
+    with pytest.raises(SimulationError) as info:
+        batch_replay.replay_batch(p, bad, "pinned")
+    err = info.value
+    assert f"point 1: t = {t[i0] + p.sim.timestep:.6f} s: " in str(err), str(err)
+    assert list(err.diverged) == [1] and len(err.messages) == 1 and "BADCTRL" in err.messages[0]
+    keep = [0, 2]
+    alone = batch_replay.replay_batch(p, SimpleNamespace(t=t, q=stance.q[:, keep], qd=stance.qd[:, keep],
+                                                         qdd=stance.qdd[:, keep], k=stance.k[keep]), "pinned")
+    for name, value in alone.items():
+        if name != "t":
+            np.testing.assert_array_equal(err.partial[name][keep], value, err_msg=name)
+    assert np.isfinite(err.partial["Fn"][keep]).all() and (err.partial["Fn"][keep] > 0).any()
 
 
 def test_the_plan_must_be_on_the_step_times() -> None:

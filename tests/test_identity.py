@@ -3,7 +3,8 @@
 At random states, with the toe held at rest and the rack level (the toe slides and the rack's
 hinge eliminated through Jq = d(qpos)/dq):
 mass matrix Jq^T M Jq, bias Jq^T (M Jq' q' + qfrc_bias), gravity, spring forces (both laws) and
-the points of the leg, against leglab.dynamics / leglab.kinematics (derived independently).
+the points of the leg and their Jacobians d(point)/dq (mj_jacSite and finite differences of
+site_xpos), against leglab.dynamics / leglab.kinematics (derived independently).
 The four-bar links are left out here (sim.link_mass = 0): they are not in the paper's model.
 """
 
@@ -18,6 +19,7 @@ from leglab.params import default_params
 from validate import mjmodel as mm
 
 RTOL = 1e-9
+SITES = ("toe", "ankle", "knee", "hip", "T", "H")
 
 
 def _states(n: int = 8, seed: int = 0):
@@ -94,7 +96,7 @@ def test_full_inverse_dynamics(setup) -> None:
 
 def test_points_and_velocities(setup) -> None:
     p, model, data = setup
-    sites = ("toe", "ankle", "knee", "hip", "T", "H")
+    sites = SITES
     coms = {"com1": "thigh", "com2": "shank", "com3": "foot"}
     for q, qd, _ in _states():
         mm.set_state(model, data, q, qd)
@@ -112,18 +114,40 @@ def test_points_and_velocities(setup) -> None:
             _close(data.ten_length[model.tendon("linear_spring").id], dynamics.spring_length(p, q), rtol=1e-12)
 
 
-def test_jacobian_by_finite_differences(setup) -> None:
-    """Jq from MuJoCo's site Jacobian equals the derivative of set_state's qpos."""
-    _, model, data = setup
-    h = 1e-6
-    for q, _, _ in _states(3):
+# Central differences with h = 1e-6 rad: truncation h^2/6 |d3x/dq3| <= 1e-12 * 0.5 m, rounding
+# ~eps |x| / h ~ 1e-10 m (x <= 0.5 m): 1e-9 bounds both.
+FD_STEP, FD_ATOL = 1e-6, 1e-9
+# mj_jacSite vs closed form: sums of a few products of lengths <= 0.17 m and sin/cos, eps ~ 1e-16.
+JAC_ATOL = 1e-14
+
+
+def test_site_jacobians_equal_the_analytic_jacobians(setup) -> None:
+    """d(site)/dq by two MuJoCo routes vs leglab.kinematics.jacobian (independent: MuJoCo's tree).
+
+    (a) mj_jacSite (x, z rows) times Jq = d(qpos)/dq; (b) central differences of MuJoCo's
+    site_xpos after set_state at q +- h e_j. Both must equal the analytic d(point)/dq of the
+    toe-rooted zig-zag (the toe itself: zero, it is the pivot).
+    """
+    p, model, data = setup
+    coeffs = kinematics.coefficients(p)
+    jac = np.zeros((3, model.nv))
+    for q, _, _ in _states(4):
         jq = mm.set_state(model, data, q, np.zeros(3))
-        fd = np.zeros_like(jq)
+        assert np.array_equal(jq, mm.coordinate_jacobian(model))
+        mujoco.mj_forward(model, data)  # mj_jacSite needs mj_comPos (set_state runs mj_kinematics only)
+        expected = {name: kinematics.jacobian(coeffs[name], q) for name in SITES}
+        for name in SITES:
+            mujoco.mj_jacSite(model, data, jac, None, model.site(name).id)
+            np.testing.assert_allclose((jac @ jq)[[0, 2]], expected[name], rtol=0, atol=JAC_ATOL, err_msg=name)
+        fd = {name: np.zeros((2, 3)) for name in SITES}
         for j in range(3):
             dq = np.zeros(3)
-            dq[j] = h
+            dq[j] = FD_STEP
             mm.set_state(model, data, q + dq, np.zeros(3))
-            plus = data.qpos.copy()
+            plus = {name: data.site(name).xpos[[0, 2]].copy() for name in SITES}
             mm.set_state(model, data, q - dq, np.zeros(3))
-            fd[:, j] = (plus - data.qpos) / (2 * h)
-        np.testing.assert_allclose(jq, fd, atol=1e-8)
+            for name in SITES:
+                fd[name][:, j] = (plus[name] - data.site(name).xpos[[0, 2]]) / (2 * FD_STEP)
+        for name in SITES:
+            np.testing.assert_allclose(fd[name], expected[name], rtol=0, atol=FD_ATOL, err_msg=name)
+        assert np.abs(expected["hip"]).max() > 0.05  # a real, non-degenerate Jacobian

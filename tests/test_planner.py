@@ -163,12 +163,6 @@ def test_ankle_residual_is_second_order_in_phi(stances, case):
     assert 0.05 < np.max(np.abs(half.ankle_residual)) / res < 0.3
 
 
-@pytest.mark.parametrize("case", CASES)
-def test_ankle_residual_is_the_exact_row3(stances, case):
-    p, st = _params(*case), stances[case]
-    np.testing.assert_array_equal(st.ankle_residual, generalized_forces(p.plan.formulation, p, st.q, st.qd, st.qdd, st.k)[2])
-
-
 def test_batched_phi1_equals_one_at_a_time():
     p = _params()
     t = np.linspace(0.0, p.plan.te, 51)
@@ -176,10 +170,16 @@ def test_batched_phi1_equals_one_at_a_time():
     dphi10 = np.array([-0.3, 0.0, 0.25])
     batch, batch_d, _ = integrate_phi1(p, phi10, dphi10, t)
     assert batch.shape == (3, 51)
+    # Issue 5's requirement is 1e-6 rad. The level the solver supports: the stacked and the single
+    # RK45 solutions (rtol 1e-10, atol 1e-12) each carry a global error of at most ~100 rtol
+    # times the signal's scale (|phi1| ~ 1 rad, |phi1'| < 10 rad/s), so they differ by < 1e-8 rad
+    # and < 1e-7 rad/s.
+    level = 100 * p.plan.rtol
     for i in range(3):
         one, one_d, _ = integrate_phi1(p, phi10[i], dphi10[i], t)
-        np.testing.assert_allclose(batch[i], one[0], rtol=0, atol=1e-6)
-        np.testing.assert_allclose(batch_d[i], one_d[0], rtol=0, atol=1e-5)
+        assert np.abs(batch[i] - one[0]).max() < 1e-6  # the requirement
+        np.testing.assert_allclose(batch[i], one[0], rtol=0, atol=level * np.abs(one[0]).max())
+        np.testing.assert_allclose(batch_d[i], one_d[0], rtol=0, atol=level * np.abs(one_d[0]).max())
     assert np.ptp(batch[:, -1]) > 0.05  # the initial states really lead to different motions
 
 

@@ -129,6 +129,44 @@ def test_time_series_entities_and_counts(recording):
             assert rows[f"/extras/{name}/{c.id}"] == N
 
 
+def _series(path: Path, entities: set[str]) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """entity -> (time [s], scalar values) of the temporal Scalars chunks, in time order."""
+    from rerun.chunk import RrdReader
+
+    parts: dict[str, list] = defaultdict(list)
+    for chunk in RrdReader(path).stream():
+        if chunk.is_static or chunk.entity_path not in entities:
+            continue
+        rb = chunk.to_record_batch()
+        t_ns = rb.column("time").to_numpy().astype("timedelta64[ns]").astype(np.int64)
+        values = rb.column("Scalars:scalars").flatten().to_numpy()
+        assert values.size == t_ns.size, chunk.entity_path  # one scalar per row
+        parts[chunk.entity_path].append((t_ns, values))
+    out = {}
+    for entity, chunks in parts.items():
+        t_ns = np.concatenate([c[0] for c in chunks])
+        values = np.concatenate([c[1] for c in chunks])
+        order = np.argsort(t_ns, kind="stable")
+        out[entity] = (t_ns[order] * 1e-9, values[order])
+    return out
+
+
+def test_signal_values_read_back(recording):
+    """The error series is MuJoCo - plan of the synthetic case (computed here from its inputs), on
+    the case's time axis; plan and MuJoCo series are the case's arrays."""
+    path, cases = recording
+    wanted = {f"/signals/Ff/{c.id}/{kind}" for c in cases for kind in ("plan", "mujoco", "error")}
+    series = _series(path, wanted)
+    assert set(series) == wanted
+    for c in cases:
+        expected = {"plan": c.plan["Ff"], "mujoco": c.mujoco["Ff"], "error": c.mujoco["Ff"] - c.plan["Ff"]}
+        for kind, values in expected.items():
+            t, got = series[f"/signals/Ff/{c.id}/{kind}"]
+            np.testing.assert_allclose(t, c.t, rtol=0, atol=1e-9, err_msg=kind)  # stored in ns
+            np.testing.assert_array_equal(got, values, err_msg=f"{c.id} {kind}")
+        assert np.abs(expected["error"]).max() > 0  # a real deviation was recorded
+
+
 def test_leg_entities_and_counts(recording):
     path, cases = recording
     _, rows, static = _read(path)

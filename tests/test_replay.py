@@ -15,6 +15,13 @@ from leglab.errors import ConfigError, SimulationError
 from leglab.params import Params, default_params, load_params
 from leglab.planner import plan_stance
 from validate import replay
+from validate.tolerances import CONTACT_SETTLE_TIME, TOE_SLIP_LIMIT, TOLERANCES
+
+FWD_PINNED, FWD_CONTACT = TOLERANCES[("forward", "pinned")], TOLERANCES[("forward", "contact")]
+# Without the four-bar links MuJoCo's inverse dynamics and the plan are the same equations of the
+# same rigid bodies: they agree to rounding (measured 3e-15 of the peak); 1e-9 leaves room for
+# the order of floating-point sums, not for any physics.
+ROUNDING_REL = 1e-9
 
 
 @functools.cache
@@ -41,15 +48,15 @@ def test_inverse_replay_equals_the_plan_without_links() -> None:
     p, stance = _plan(("sim.link_mass=0",))
     inv = replay.inverse_replay(p, stance)
     for name in ("tau1", "tau2", "Ff", "Fn"):
-        assert _rel(inv[name], getattr(stance, name)) < 1e-6, name
+        assert _rel(inv[name], getattr(stance, name)) < ROUNDING_REL, name
     np.testing.assert_allclose(inv["ankle_residual"], stance.ankle_residual, atol=1e-9)
 
 
 def test_inverse_replay_with_links_differs_by_their_small_inertia() -> None:
     p, stance = _plan()
     inv = replay.inverse_replay(p, stance)
-    for name in ("tau1", "tau2"):
-        assert 1e-5 < _rel(inv[name], getattr(stance, name)) < 0.01, name
+    for name in ("tau1", "tau2"):  # relative to the planned peak, as validate.compare scales torques
+        assert 1e-5 < _rel(inv[name], getattr(stance, name)) < TOLERANCES[("inverse", "pinned")][name][1], name
     links = 2 * p.sim.link_mass  # two 1 g links: their weight plus their acceleration (< 2 g)
     for name in ("Ff", "Fn"):
         assert np.abs(inv[name] - getattr(stance, name)).max() < links * 3 * p.leg.g, name
@@ -70,11 +77,11 @@ def test_rack_mass_changes_the_grf_as_physics_says() -> None:
 def test_forward_replay_pinned_meets_the_targets() -> None:
     p, stance = _plan()
     f = _forward()
-    assert np.rad2deg(np.abs(f["phi"] - stance.phi).max()) < 0.1
+    assert np.abs(f["phi"] - stance.phi).max() < FWD_PINNED["phi"][0]
     for name in ("Ff", "Fn"):
-        assert np.abs(f[name] - getattr(stance, name)).max() < 0.01 * _bw(p), name
+        assert np.abs(f[name] - getattr(stance, name)).max() < FWD_PINNED[name][1] * _bw(p), name
     for name in ("tau1", "tau2"):
-        assert _rel(f[name], getattr(stance, name)) < 0.02, name
+        assert _rel(f[name], getattr(stance, name)) < FWD_PINNED[name][1], name
     assert f["loop_closure"].max() < 1e-5
     assert f["toe_drift"].max() < 1e-4
     assert f["contact"].all()
@@ -96,8 +103,8 @@ def test_forward_replay_linear_spring() -> None:
     sets = ("spring.law=linear",)
     p, stance = _plan(sets)
     f = _forward(sets)
-    assert np.rad2deg(np.abs(f["phi"] - stance.phi).max()) < 0.1
-    assert np.abs(f["Fn"] - stance.Fn).max() < 0.01 * _bw(p)
+    assert np.abs(f["phi"] - stance.phi).max() < FWD_PINNED["phi"][0]
+    assert np.abs(f["Fn"] - stance.Fn).max() < FWD_PINNED["Fn"][1] * _bw(p)
 
 
 def test_contact_slips_where_the_plan_violates_friction() -> None:
@@ -114,18 +121,18 @@ def test_contact_with_enough_friction_holds_the_toe() -> None:
     p, stance = _plan(sets)
     assert np.abs(stance.Ff / stance.Fn).max() < p.plan.mu_s
     pinned, contact = _forward(sets), _forward(sets, "contact")
-    late = stance.t >= 0.01
+    late = stance.t >= CONTACT_SETTLE_TIME
     drift = np.hypot(contact["toe_dx"] - pinned["toe_dx"], contact["toe_dz"] - pinned["toe_dz"])
-    assert drift[late].max() < 5e-4
+    assert drift[late].max() < TOE_SLIP_LIMIT
 
 
 def test_contact_grf_matches_pinned_after_10ms() -> None:
     sets = ("plan.mu_s=1.0",)
     p, stance = _plan(sets)
     pinned, contact = _forward(sets), _forward(sets, "contact")
-    late = stance.t >= 0.01
+    late = stance.t >= CONTACT_SETTLE_TIME
     for name in ("Ff", "Fn"):
-        assert np.abs(contact[name] - pinned[name])[late].max() < 0.03 * _bw(p), name
+        assert np.abs(contact[name] - pinned[name])[late].max() < FWD_CONTACT[name][1] * _bw(p), name
 
 
 def test_divergence_raises_with_time_and_quantity() -> None:
@@ -147,4 +154,4 @@ def test_resampled_plan_is_accepted() -> None:
     f = replay.forward_replay(p, stance)
     assert len(f["t"]) == len(replay.sim_times(p))
     on_grid = plan_stance(p, t_eval=f["t"])
-    assert np.rad2deg(np.abs(f["phi"] - on_grid.phi).max()) < 0.1
+    assert np.abs(f["phi"] - on_grid.phi).max() < FWD_PINNED["phi"][0]

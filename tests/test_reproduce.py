@@ -1,8 +1,12 @@
 """The paper reproduction: Table II cells, the 3.3 deg amplitude, the phi(te) = 0 rule, the l30 fit,
 and a (reduced-grid) ``reproduce`` run writing its files.
 
-Expected values are the paper's printed numbers, typed in here from the paper (not taken from
-leglab.tables, which holds its own copy).
+Expected values are the paper's printed numbers (Tables I-III, Sec. 4.1, 4.3), typed in here from
+the paper (not taken from leglab.tables, which holds its own copy), and what follows from them by
+hand: the fitted Mv (s = 1/2 at t1 = 0), the s of each t1 column (s = pi sqrt(Mv / Kv) / Td), Mv of
+either formulation from Table I, phi(te) of Eq. 9 in closed form. Tolerances follow from the
+table's 3-decimal rounding (module constants below), the amplitude's from its 2 printed digits;
+the l30 fit is checked to be the minimum of its residual.
 """
 
 from __future__ import annotations
@@ -35,15 +39,66 @@ PAPER_T2 = np.array([
     [34.948, 27.081, 21.198, 16.901, 13.652, 11.257, 9.742],
     [32.496, 25.181, 19.711, 15.715, 12.694, 10.467, 9.059],
 ])
-# The reproduction rule (reproduce.md): one s per t1 column, the same for every Td.
-S_COLUMN = np.array([0.500, 0.568, 0.642, 0.719, 0.800, 0.881, 0.947])
-# Errors reported in reproduce.md (rule a: fitted Mv 0.0041 %; rule b: printed Mv 0.2226 %).
-TOL_FITTED_MV = 5e-5
-TOL_PRINTED_MV = 2.5e-3
+# Table I of the paper (kg, m): rack m; thigh, shank, foot (m_i, l_i, ls_i). J3 is not given:
+# the slender rod m3 l3^2 / 12 (leglab/defaults.py states the same assumption).
+TABLE1 = {"m": 2.2, "m1": 0.165, "m2": 0.4, "m3": 0.078, "l1": 0.145, "l2": 0.17, "l3": 0.107,
+          "ls1": 0.04, "ls2": 0.09, "ls3": 0.035}
+PAPER_S_T1_006 = 0.947  # Table III (Td 0.14 s, te 0.2 s: t1 = 0.06 s, the last column)
+PAPER_AMPLITUDE_DEG = 3.3  # Sec. 4.1, printed with 2 significant digits: +-0.05 deg
+
+# Derivations from the paper's cells (Kv = pi^2 Mv / (Td^2 s^2)):
+# t1 = 0: phi(te = Td) = -phi_m s sin(pi / s) = 0 => s = 1/2, so each t1 = 0 cell gives
+# Mv = Kv Td^2 / (4 pi^2); their mean is the fitted Mv.
+S_T1_0 = 0.5
+MV_FIT = float(np.mean(PAPER_T2[:, 0] * PAPER_TD**2) / (4 * np.pi**2))
+# Every other cell then implies s = pi sqrt(Mv / Kv) / Td; the reproduction rule is one s per t1
+# column, rounded to 3 digits as the paper prints s (0.947).
+S_IMPLIED = np.pi * np.sqrt(MV_FIT / PAPER_T2) / PAPER_TD[:, None]
+S_COLUMN = np.round(S_IMPLIED.mean(axis=0), 3)
+# Rounding bounds. Each cell is printed to 3 decimals: relative error <= 0.0005 / Kv. The fitted
+# Mv averages the t1 = 0 column: relative error <= max(0.0005 / Kv) over that column. Kv from
+# (Mv, s) exact, so a cell recomputed with the fitted Mv and the paper's s is off by at most
+# CELL_BOUND (first order; the second-order terms are ~1e-9).
+CELL_REL = 0.0005 / PAPER_T2
+MV_REL = float(CELL_REL[:, 0].max())
+CELL_BOUND = CELL_REL + MV_REL
+# s ~ (Mv / Kv)^(1/2): an implied s is within s (CELL_REL + MV_REL) / 2 of the column's true s,
+# the mean of a column too; the spread (std) within a column is at most s max(CELL_REL) / 2
+# (Mv is common to the column).
+S_BOUND = S_IMPLIED.mean(axis=0) * (CELL_REL.max(axis=0) + MV_REL) / 2
+S_SPREAD_BOUND = S_IMPLIED.mean(axis=0) * CELL_REL.max(axis=0) / 2
+
+
+def _table1_mv(formulation: str) -> float:
+    """Mv by hand: consistent M33 = J3 + (m + m1 + m2) l3^2 + m3 (l3 - ls3)^2 (Eq. 2, 2 J33); the
+    printed formulation adds l3 ((m + m1 + m2) l3 + m3 (l3 - ls3)) (Eq. 5's row 3, centroid theorem)."""
+    t = TABLE1
+    upper = t["m"] + t["m1"] + t["m2"]
+    j3 = t["m3"] * t["l3"] ** 2 / 12
+    m33 = j3 + upper * t["l3"] ** 2 + t["m3"] * (t["l3"] - t["ls3"]) ** 2
+    if formulation == "consistent":
+        return m33
+    return m33 + t["l3"] * (upper * t["l3"] + t["m3"] * (t["l3"] - t["ls3"]))
 
 
 def _kv(mv):
     return np.pi**2 * mv / (PAPER_TD[:, None] ** 2 * S_COLUMN[None, :] ** 2)
+
+
+def _check_cells(mv: float) -> None:
+    """Kv(mv, S_COLUMN) / paper = (mv / MV_FIT) (1 + e), |e| <= CELL_BOUND cell by cell."""
+    ratio = mv / MV_FIT
+    err = _kv(mv) / PAPER_T2 - 1
+    assert np.all(np.abs(err - (ratio - 1)) <= ratio * CELL_BOUND * (1 + 1e-6)), np.abs(err - (ratio - 1)).max()
+
+
+def test_derived_s_column_is_the_papers():
+    # The two s that are known independently of the fit: 1/2 (derivation) and 0.947 (Table III).
+    assert S_COLUMN[0] == S_T1_0 and S_COLUMN[-1] == PAPER_S_T1_006
+    # The unrounded column means lie within rounding error of 3-digit numbers (so the paper used
+    # 3-digit s), and every column's cells imply one s, within rounding.
+    assert np.all(np.abs(S_IMPLIED.mean(axis=0) - S_COLUMN) <= S_BOUND)
+    assert np.all(S_IMPLIED.std(axis=0) <= S_SPREAD_BOUND)
 
 
 def test_table2_copy_matches_paper():
@@ -53,29 +108,28 @@ def test_table2_copy_matches_paper():
 
 def test_table2_implied_s_is_one_per_column():
     fit = tables.table2_fit()
-    np.testing.assert_allclose(fit["s_column"], S_COLUMN, atol=1e-12)
-    assert fit["s_column_spread"].max() < 3e-5  # the same s for every Td of a column
+    np.testing.assert_allclose(fit["s_column"], S_COLUMN, rtol=0, atol=1e-12)
+    assert np.all(fit["s_column_spread"] <= S_SPREAD_BOUND)  # the same s for every Td of a column
 
 
 def test_table2_fitted_mv_cells():
     mv = tables.table2_fit()["Mv"]
-    assert mv == pytest.approx(0.0645345, rel=1e-5)
-    assert np.max(np.abs(_kv(mv) / PAPER_T2 - 1)) < TOL_FITTED_MV
+    assert mv == pytest.approx(MV_FIT, rel=1e-12)
+    err = _kv(mv) / PAPER_T2 - 1
+    assert np.all(np.abs(err) <= CELL_BOUND * (1 + 1e-6)), np.abs(err).max()
 
 
 def test_table2_printed_mv_cells():
     mv = planner.generalized_mass(default_params().replace(plan={"formulation": "printed"}))
-    assert mv == pytest.approx(0.064393, rel=1e-5)
-    assert np.max(np.abs(_kv(mv) / PAPER_T2 - 1)) < TOL_PRINTED_MV
+    assert mv == pytest.approx(_table1_mv("printed"), rel=1e-12)
+    _check_cells(mv)  # every cell off by the Mv ratio (-0.22 %) and rounding only
 
 
 def test_table2_consistent_mv_is_half():
     mv = planner.generalized_mass(default_params().replace(plan={"formulation": "consistent"}))
-    leg = default_params().leg
-    m33 = leg.J3 + (leg.m + leg.m1 + leg.m2) * leg.l3**2 + leg.m3 * (leg.l3 - leg.ls3) ** 2
-    assert mv == pytest.approx(m33, rel=1e-12)
-    err = _kv(mv) / PAPER_T2 - 1
-    assert np.all(np.abs(err + 0.502) < 0.001)
+    assert mv == pytest.approx(_table1_mv("consistent"), rel=1e-12)
+    assert 0.49 < mv / MV_FIT < 0.51
+    _check_cells(mv)
 
 
 def test_zero_return_rule_gives_half_at_t1_zero():
@@ -90,15 +144,18 @@ def test_zero_return_rule_differs_from_table_at_t1_positive():
     # The stated rule depends on Td; the table's s does not (and leaves phi(te) != 0).
     s14 = tables.s_zero_return(0.14, 0.20)
     s28 = tables.s_zero_return(0.28, 0.34)
-    assert abs(s14 - 0.947) > 0.04 and abs(s28 - 0.947) > 0.2
-    assert tables.phi_at_te_deg(0.14, 0.20, 0.947, 20.0) == pytest.approx(-0.565, abs=5e-4)
+    assert abs(s14 - PAPER_S_T1_006) > 0.04 and abs(s28 - PAPER_S_T1_006) > 0.2
+    # Eq. 9 in closed form at te: phi_m (sin(pi te / Td) - s sin(pi te / (Td s))) (-0.5653 deg).
+    td, te, s, phi_m = 0.14, 0.20, PAPER_S_T1_006, 20.0
+    expected = phi_m * (np.sin(np.pi * te / td) - s * np.sin(np.pi * te / (td * s)))
+    assert tables.phi_at_te_deg(td, te, s, phi_m) == pytest.approx(expected, rel=1e-12)
+    assert expected < -0.5  # the table's s leaves half a degree at lift-off
 
 
 def test_deflection_amplitude_is_3_3_deg():
     st = planner.plan_stance(default_params())
     amp = np.rad2deg(np.max(np.abs(st.phi)))
-    assert round(amp, 1) == 3.3
-    assert amp == pytest.approx(3.326, abs=5e-4)
+    assert abs(amp - PAPER_AMPLITUDE_DEG) <= 0.05  # the paper's 2 significant digits
 
 
 @pytest.fixture(scope="module")
@@ -122,13 +179,31 @@ def test_reproduce_writes_its_files(quick_run):
     assert "Table II" in (out / "reproduce.md").read_text()
 
 
+SEC43_CASES = ([(38.0, 0.2), (42.0, 0.2)], [(37.0, 0.0)])  # Sec. 4.3: initial states of each k range
+SEC43_RANGES = ([27240.0, 30240.0], [27470.0, 30650.0])  # N/m
+
+
+def _log_residual(p) -> float:
+    """sum over the 4 Sec. 4.3 endpoints of (log k_planned - log k_paper)^2, planned by plan_stance."""
+    total = 0.0
+    for cases, paper in zip(SEC43_CASES, SEC43_RANGES):
+        ks = [planner.plan_stance(p.replace(plan={"phi10_deg": a, "dphi10": b})).k for a, b in cases]
+        lo, hi = min(k.min() for k in ks), max(k.max() for k in ks)
+        total += np.log(lo / paper[0]) ** 2 + np.log(hi / paper[1]) ** 2
+    return total
+
+
 def test_default_l30_is_the_consistent_fit(quick_run):
     _, report = quick_run
     fits = report["l30_fit"]
+    # Torsional law: only k l30^2 enters row 3, so k ~ l30^-2 exactly.
     assert fits["consistent"]["k_scaling_exponent"] == pytest.approx(2.0, abs=1e-6)
     assert DEFAULTS["spring"]["l30"][0] == float(f"{fits['consistent']['l30']:.4g}")
-    # Sec. 4.3 ranges within a few percent at the fitted l30 (27.24-30.24, 27.47-30.65 kN/m).
     for f in ("printed", "consistent"):
-        for r, paper in zip(fits[f]["ranges"], ([27240.0, 30240.0], [27470.0, 30650.0])):
-            assert r["paper"] == paper
-            np.testing.assert_allclose(r["ours"], paper, rtol=0.03)
+        assert [r["paper"] for r in fits[f]["ranges"]] == list(SEC43_RANGES)
+        # The fitted l30 minimises the log residual over the 4 endpoints: +-1 % raises it.
+        p = default_params().replace(plan={"formulation": f})
+        l30 = fits[f]["l30"]
+        at = _log_residual(p.replace(spring={"l30": l30}))
+        for factor in (0.99, 1.01):
+            assert _log_residual(p.replace(spring={"l30": factor * l30})) > at, (f, factor)

@@ -12,7 +12,9 @@ import pytest
 from leglab.batch import plan_batch
 from leglab.params import default_params
 from leglab.planner import plan_stance
-from validate import sweep
+from leglab.constraints import evaluate, evaluate_stance
+from test_batch_replay import FORCE_TOL
+from validate import replay, sweep
 from validate.__main__ import main as cli
 
 TINY = ["--grid", "plan.phi10_deg=40,41", "--grid", "plan.dphi10=-0.4:0.2:0.3", "--quiet", "--chunk", "4"]
@@ -54,6 +56,39 @@ def test_tiny_sweep_writes_every_file(tiny: Path) -> None:
     assert "| 40 | -0.62..0.36 |" in text and "survives" in text
     assert not list(tiny.glob(".staging-*"))
     assert len(list((tiny / ".chunks").glob("*.npz"))) == 2
+
+
+# Plan verdicts: the sweep plans with leglab.batch (one stacked solve_ivp), the check below with
+# plan_stance; issue 5 requires them to agree to 1e-6 (rad), and Eq. 10's values are O(1)
+# functions of the plan (measured differences ~1e-12).
+PLAN_VALUE_TOL = 1e-6
+
+
+@pytest.mark.parametrize("formulation, phi10, dphi10", [("consistent", 40.0, -0.4), ("printed", 40.0, -0.4)])
+def test_sweep_row_values_are_the_single_plan_and_replay(tiny: Path, formulation: str, phi10: float, dphi10: float) -> None:
+    """One CSV row against independent recomputations: the plan's Eq. 10 by plan_stance +
+    evaluate_stance, MuJoCo's (pinned) by the per-step forward replay with feed-forward (the
+    sweep's default), judged by evaluate. Tolerance for the MuJoCo friction ratio |Ff|/Fn: the
+    batch replay's GRF equals forward_replay's within FORCE_TOL["pinned"] (measured 1e-12 N,
+    tests/test_batch_replay.py), so the ratio within (1 + ratio) FORCE_TOL / min(Fn)."""
+    (row,) = [r for r in _rows(tiny) if r["formulation"] == formulation
+              and float(r["phi10_deg"]) == phi10 and float(r["dphi10"]) == dphi10]
+    p = default_params().replace(plan={"formulation": formulation, "phi10_deg": phi10, "dphi10": dphi10})
+    assert (float(row["Td"]), float(row["te"]), float(row["s"]), float(row["mu_s"])) == (
+        p.plan.Td, p.plan.te, p.plan.s, p.plan.mu_s)
+    stance = plan_stance(p, t_eval=replay.sim_times(p))
+    plan = evaluate_stance(stance, p.plan.mu_s)
+    for name in sweep.PREDICATES:
+        assert float(row[f"plan_{name}_value"]) == pytest.approx(plan[name]["value"], abs=PLAN_VALUE_TOL), name
+        assert row[f"plan_{name}_pass"] == str(int(plan[name]["pass"])), name
+    assert row["plan_pass"] == str(int(all(r["pass"] for r in plan.values())))
+    mj = replay.forward_replay(p, stance, "pinned", feedforward=True)
+    assert mj["Fn"].min() > 0  # the ratio is finite
+    ratio = evaluate(mj["t"], mj["dx"], mj["z"], mj["Ff"], mj["Fn"], p.plan.mu_s)["friction"]
+    tol = (1 + ratio["value"]) * FORCE_TOL["pinned"] / mj["Fn"].min()
+    assert float(row["pinned_friction_value"]) == pytest.approx(ratio["value"], abs=tol)
+    if abs(ratio["value"] - p.plan.mu_s) > tol:
+        assert row["pinned_friction_pass"] == str(int(ratio["pass"]))
 
 
 def test_resume_reuses_the_chunks(tiny: Path, tmp_path: Path, monkeypatch) -> None:
@@ -102,7 +137,7 @@ def test_bad_grid_specs_fail_before_any_work(spec: str, message: str, tmp_path: 
     out = tmp_path / "never"
     assert cli(["sweep", "--grid", spec, "--out", str(out), "--quiet"]) == 2
     err = capsys.readouterr().err
-    assert message in err and "--grid" in err or "plan.s" in err, err
+    assert message in err and ("--grid" in err or "plan.s" in err), err
     assert not out.exists()
 
 
@@ -121,8 +156,11 @@ def test_batched_planner_equals_one_at_a_time(formulation: str) -> None:
     batch = plan_batch(p, np.deg2rad(phi), dphi, t)
     for j in range(phi.size):
         one = plan_stance(p.replace(plan={"phi10_deg": float(phi[j]), "dphi10": float(dphi[j])}), t_eval=t)
-        assert np.abs(batch.q[0, j] - one.q[0]).max() < 1e-6  # rad
+        assert np.abs(batch.q[0, j] - one.q[0]).max() < 1e-6  # rad: issue 5's requirement
         assert np.abs(batch.q[:, j] - one.q).max() < 1e-6
+        # The level the solver supports: two RK45 solutions at rtol 1e-10 each within ~100 rtol
+        # of the truth (|q| ~ 1 rad), so < 1e-8 rad apart (tests/test_planner.py, same bound).
+        assert np.abs(batch.q[:, j] - one.q).max() < 100 * p.plan.rtol * np.abs(one.q).max()
 
 
 def test_process_pool_gives_the_in_process_results(tiny: Path, tmp_path: Path) -> None:
