@@ -50,6 +50,14 @@ def _legend(fig, labels, colors, var_name):
     fig.legend(handles, names, loc="lower center", ncol=min(len(names), 5), fontsize=8, frameon=False)
 
 
+def _plans(cases: dict[str, list], colors):
+    """(stance, line style, colour) of every plan that exists: style per formulation, colour per case."""
+    for form, stances in cases.items():
+        for st, c in zip(stances, colors):
+            if st is not None:
+                yield st, STYLE[form], c
+
+
 def fig_cases(path_dyn: Path, path_drive: Path, cases: dict[str, list], labels: Sequence[str], var_name: str,
               title_dyn: str, title_drive: str, mu_s: float) -> None:
     """Figs. 4/6 (kinematics, body motion, GRF) and 5/7 (torques, power, k) for a set of plans.
@@ -59,22 +67,18 @@ def fig_cases(path_dyn: Path, path_drive: Path, cases: dict[str, list], labels: 
     colors = plt.cm.viridis(np.linspace(0, 0.92, len(labels)))
     fig, axes = plt.subplots(2, 4, figsize=(17, 8.5))
     ax = axes.ravel()
-    for form, stances in cases.items():
-        ls = STYLE[form]
-        for st, c in zip(stances, colors):
-            if st is None:
-                continue
-            t = st.t
-            ax[0].plot(t, np.rad2deg(st.q[0]), ls=ls, color=c)
-            ax[1].plot(t, np.rad2deg(st.q[2]), ls=ls, color=c)
-            ax[2].plot(st.x, st.z, ls=ls, color=c)
-            ax[3].plot(t, st.dx, ls=ls, color=c)
-            ax[4].plot(t, st.dz, ls=ls, color=c)
-            ax[5].plot(t, st.Ff, ls=ls, color=c)
-            ax[6].plot(t, st.Fn, ls=ls, color=c)
-            with np.errstate(all="ignore"):
-                ratio = np.where(st.Fn > 0, st.Ff / st.Fn, np.nan)
-            ax[7].plot(t, ratio, ls=ls, color=c)
+    for st, ls, c in _plans(cases, colors):
+        t = st.t
+        ax[0].plot(t, np.rad2deg(st.q[0]), ls=ls, color=c)
+        ax[1].plot(t, np.rad2deg(st.q[2]), ls=ls, color=c)
+        ax[2].plot(st.x, st.z, ls=ls, color=c)
+        ax[3].plot(t, st.dx, ls=ls, color=c)
+        ax[4].plot(t, st.dz, ls=ls, color=c)
+        ax[5].plot(t, st.Ff, ls=ls, color=c)
+        ax[6].plot(t, st.Fn, ls=ls, color=c)
+        with np.errstate(all="ignore"):
+            ratio = np.where(st.Fn > 0, st.Ff / st.Fn, np.nan)
+        ax[7].plot(t, ratio, ls=ls, color=c)
     st0 = next(s for ss in cases.values() for s in ss if s is not None)
     ax[0].plot(st0.t, np.rad2deg(st0.q[1]), color="r", lw=1, ls=":", label="phi2 (Eq. 11, input)")
     ax[0].legend(fontsize=8)
@@ -101,18 +105,14 @@ def fig_cases(path_dyn: Path, path_drive: Path, cases: dict[str, list], labels: 
 
     fig, axes = plt.subplots(2, 3, figsize=(15, 8.5))
     ax = axes.ravel()
-    for form, stances in cases.items():
-        ls = STYLE[form]
-        for st, c in zip(stances, colors):
-            if st is None:
-                continue
-            t = st.t
-            ax[0].plot(t, st.tau1, ls=ls, color=c)
-            ax[1].plot(t, st.tau2, ls=ls, color=c)
-            ax[2].plot(t, st.k / 1e3, ls=ls, color=c)
-            ax[3].plot(t, st.tau1 * st.qd[0], ls=ls, color=c)
-            ax[4].plot(t, st.tau2 * st.qd[1], ls=ls, color=c)
-            ax[5].plot(t, np.rad2deg(st.phi), ls=ls, color=c)
+    for st, ls, c in _plans(cases, colors):
+        t = st.t
+        ax[0].plot(t, st.tau1, ls=ls, color=c)
+        ax[1].plot(t, st.tau2, ls=ls, color=c)
+        ax[2].plot(t, st.k / 1e3, ls=ls, color=c)
+        ax[3].plot(t, st.tau1 * st.qd[0], ls=ls, color=c)
+        ax[4].plot(t, st.tau2 * st.qd[1], ls=ls, color=c)
+        ax[5].plot(t, np.rad2deg(st.phi), ls=ls, color=c)
     titles = [("(a) motor 1 torque tau1", "t [s]", "tau1 [N m]"), ("(a) motor 2 torque tau2", "t [s]", "tau2 [N m]"),
               ("(c) variable stiffness k (own fitted l30)", "t [s]", "k [kN/m]"),
               ("(b) motor 1 power tau1 dphi1", "t [s]", "P1 [W]"), ("(b) motor 2 power tau2 dphi2", "t [s]", "P2 [W]"),
