@@ -16,7 +16,7 @@ from leglab.artifacts import staged_output, write_json
 from leglab.params import Params, to_toml
 from leglab.planner import Stance, plan_stance
 from validate import diagnose
-from validate.cases import FORMULATIONS, REPLAYS, SIGNALS, Case
+from validate.cases import FORMULATIONS, REPLAYS, Case
 from validate.compare import fill_metrics
 from validate.tolerances import EXPECTED_TO_AGREE, TOE_SLIP_LIMIT
 
@@ -181,4 +181,4 @@ def check_failures(cases: list[Case]) -> list[str]:
     return [c.id for c in cases if c.formulation in EXPECTED_TO_AGREE and not c.passed]
 
 
-__all__ = ["run", "run_cases", "check_failures", "time_grid", "SIGNALS"]
+__all__ = ["run", "run_cases", "check_failures", "time_grid"]

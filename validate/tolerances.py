@@ -2,7 +2,7 @@
 
 A signal passes when ``max_abs_err <= tol_abs + tol_rel * scale`` (numpy.isclose style), where
 ``scale`` normalizes it: body weight for forces, the planned peak |value| for torques and the
-deflection, the hip's travel for x and z (see :func:`validate.compare.scale_for`).
+deflection, the leg length l1 + l2 + l3 for x and z (see :func:`validate.compare.scale_for`).
 Issue 3's targets: forward replay, toe pinned: phi within 0.1 deg, Ff and Fn within 1% of body
 weight, tau within 2% of their peak; frictional contact: GRF within 3% of body weight.
 """
