@@ -44,6 +44,8 @@ DEFAULTS: dict[str, dict[str, tuple[Any, str]]] = {
         "phi10_deg": (37.0, "inside Table III, initial thigh angle [deg]"),
         "dphi10": (0.0, "inside Table III, initial thigh rate [rad/s]"),
         "mu_s": (0.6, "Sec. 4.1 unified parameters, friction coefficient [-]"),
+        "mu_k": (None, "kinetic friction coefficient [-] of the contact reference; derived: equal to mu_s "
+                       "(the paper gives one coefficient)"),
         "phi2_coeffs_deg": ([2124.4, -2082.2, 503.1346, 18.6], "Eq. 11, deg, highest power first"),
         "n_samples": (401, "output samples over [0, te] (solver is adaptive, dense output)"),
         "rtol": (1e-10, "solve_ivp RK45 relative tolerance"),

@@ -63,7 +63,7 @@ class Params:
     spring: Section
     plan: Section
     sim: Section
-    derived: frozenset[str] = frozenset()  # "section.key" values computed from others (J_i)
+    derived: frozenset[str] = frozenset()  # "section.key" values computed from others (J_i, mu_k)
 
     def to_dict(self) -> dict[str, dict[str, Any]]:
         """Plain nested dict, JSON/TOML serializable (lists copied)."""
@@ -154,6 +154,8 @@ def _check_ranges(raw: dict[str, dict[str, Any]]) -> None:
     _require(spring["l30"] > 0, "spring.l30", spring["l30"], "a length > 0 m")
     for k in ("Td", "te", "mu_s", "rtol", "atol"):
         _require(plan[k] > 0, f"plan.{k}", plan[k], f"{k} > 0")
+    _require(0 <= plan["mu_k"] <= plan["mu_s"], "plan.mu_k", plan["mu_k"],
+             f"0 <= mu_k <= mu_s = {plan['mu_s']} (kinetic friction cannot exceed static)")
     s = plan["s"]
     _require(s > 0, "plan.s", s, "s > 0 and s != 1")
     if s == 1:
@@ -200,6 +202,10 @@ def _from_raw(raw: Mapping[str, Any]) -> Params:
         if leg[f"J{i}"] is None:
             leg[f"J{i}"] = leg[f"m{i}"] * leg[f"l{i}"] ** 2 / 12.0
             derived.add(f"leg.J{i}")
+    plan = merged["plan"]
+    if plan["mu_k"] is None:  # one coefficient unless told otherwise: kinetic = static
+        plan["mu_k"] = plan["mu_s"]
+        derived.add("plan.mu_k")
     _check_ranges(merged)
     return Params(**{sec: Section(sec, vals) for sec, vals in merged.items()}, derived=frozenset(derived))
 

@@ -249,3 +249,22 @@ def plan_stance(p: Params, t_eval=None) -> Stance:
     stance.meta["solver"] = {"method": "RK45", "rtol": plan.rtol, "atol": plan.atol, "nfev": int(sol.nfev),
                              "library": "scipy.integrate.solve_ivp"}
     return stance
+
+
+def drive(p: Params, t, p1, p1d) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """What a plan gives the servos and the spring at times t, from phi1(t), phi1'(t).
+
+    Returns (phi1, phi2), their rates and accelerations (each shape (2, ...)) [rad, rad/s,
+    rad/s^2] and k(t) [N/m], computed as :func:`assemble` does (phi1'' from Eq. 8's first line,
+    k from its second) but without the rest of the stance: the contact reference calls it at
+    every solver step.
+    """
+    vib = _vibration(p)
+    p2, p2d, p2dd = phi2_trajectory(p.plan.phi2_coeffs_deg, t)
+    p1dd = _phi1_acceleration(p, t, p1, p1d, vib["F0"] * np.sin(vib["omega"] * t))
+    q0, qd0, qdd0 = _zero_deflection_state(p1, p1d, p1dd, p2, p2d, p2dd)
+    qc = q0.astype(complex)
+    qc[2] = qc[2] + 1j * _H
+    k0 = _row3(p, qc, qd0, qdd0, 0.0).imag / _H
+    k1 = spring_row3(p.plan.formulation, p, qc, 1.0).imag / _H
+    return q0[:2], qd0[:2], qdd0[:2], (vib["Kv"] - k0) / k1
