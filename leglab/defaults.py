@@ -65,9 +65,20 @@ DEFAULTS: dict[str, dict[str, tuple[Any, str]]] = {
         "contact_solimp": (0.9999, "impedance of the toe-floor contact [-] (validate.timestep_study)"),
         "toe_radius": (2e-4, "toe sphere radius [m]; it rolls: the toe moves radius x foot rotation (validate.timestep_study)"),
     },
+    # The second engine (validate/drake_model.py); chosen by measurement: `python -m validate.drake_study`.
+    "drake": {
+        "time_step": (1e-4, "Drake discrete time step [s] (validate.drake_study)"),
+        "approximation": ("tamsi", "discrete contact approximation; TAMSI and Lagged treat sliding without the convex "
+                                   "formulations' gliding (Drake docs; validate.drake_study)"),
+        "stiffness": (1e6, "point-contact stiffness of the toe-floor pair [N/m] (validate.drake_study)"),
+        "dissipation": (20.0, "Hunt-Crossley dissipation of the toe-floor pair [s/m] (validate.drake_study)"),
+        "stiction": (1e-4, "friction regularization: sliding speed below which the toe counts as stuck [m/s]"),
+        "toe_radius": (2e-4, "toe sphere radius [m], as MuJoCo's sim.toe_radius"),
+    },
 }
 
 FORMULATIONS = ("consistent", "printed")
 SPRING_LAWS = ("torsional", "linear")
 GROUNDS = ("pinned", "contact")
 INTEGRATORS = ("Euler", "implicit", "implicitfast", "RK4")
+DRAKE_APPROXIMATIONS = ("tamsi", "lagged", "sap", "similar")

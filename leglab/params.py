@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
-from leglab.defaults import DEFAULTS, FORMULATIONS, GROUNDS, INTEGRATORS, SPRING_LAWS
+from leglab.defaults import DEFAULTS, DRAKE_APPROXIMATIONS, FORMULATIONS, GROUNDS, INTEGRATORS, SPRING_LAWS
 from leglab.errors import ConfigError
 
 _CHOICES = {
@@ -21,6 +21,7 @@ _CHOICES = {
     ("plan", "formulation"): FORMULATIONS,
     ("sim", "ground"): GROUNDS,
     ("sim", "integrator"): INTEGRATORS,
+    ("drake", "approximation"): DRAKE_APPROXIMATIONS,
 }
 _INTEGER = {("plan", "n_samples")}
 MIN_STEPS_PER_STANCE = 20  # a MuJoCo replay needs at least this many steps over [0, te]
@@ -63,6 +64,7 @@ class Params:
     spring: Section
     plan: Section
     sim: Section
+    drake: Section
     derived: frozenset[str] = frozenset()  # "section.key" values computed from others (J_i)
 
     def to_dict(self) -> dict[str, dict[str, Any]]:
@@ -142,7 +144,7 @@ def _require(cond: bool, key: str, value: Any, allowed: str) -> None:
 
 
 def _check_ranges(raw: dict[str, dict[str, Any]]) -> None:
-    leg, spring, plan, sim = raw["leg"], raw["spring"], raw["plan"], raw["sim"]
+    leg, spring, plan, sim, drake = raw["leg"], raw["spring"], raw["plan"], raw["sim"], raw["drake"]
     for k in ("m", "m1", "m2", "m3"):
         _require(leg[k] > 0, f"leg.{k}", leg[k], "a mass > 0 kg")
     for i in (1, 2, 3):
@@ -168,6 +170,11 @@ def _check_ranges(raw: dict[str, dict[str, Any]]) -> None:
              f"0 < crank_length < l2 = {leg['l2']} m (the crank is parallel to the shank)")
     _require(sim["timestep"] <= plan["te"] / MIN_STEPS_PER_STANCE, "sim.timestep", sim["timestep"],
              f"0 < timestep <= te / {MIN_STEPS_PER_STANCE} = {plan['te'] / MIN_STEPS_PER_STANCE:g} s")
+    for k in ("time_step", "stiffness", "stiction", "toe_radius"):
+        _require(drake[k] > 0, f"drake.{k}", drake[k], f"{k} > 0")
+    _require(drake["dissipation"] >= 0, "drake.dissipation", drake["dissipation"], "dissipation >= 0 s/m")
+    _require(drake["time_step"] <= plan["te"] / MIN_STEPS_PER_STANCE, "drake.time_step", drake["time_step"],
+             f"0 < time_step <= te / {MIN_STEPS_PER_STANCE} = {plan['te'] / MIN_STEPS_PER_STANCE:g} s")
     _require(plan["te"] <= MAX_STANCE_S, "plan.te", plan["te"], f"0 < te <= {MAX_STANCE_S} s (a stance)")
     _require(plan["Td"] <= MAX_STANCE_S, "plan.Td", plan["Td"], f"0 < Td <= {MAX_STANCE_S} s")
     _require(plan["n_samples"] <= MAX_SAMPLES, "plan.n_samples", plan["n_samples"], f"2 <= n_samples <= {MAX_SAMPLES}")

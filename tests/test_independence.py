@@ -1,10 +1,10 @@
 """Independence of the two routes (design notes sec. 1), checked on the source by its AST.
 
-- leglab/ (the analytic side) never imports mujoco: no ``import mujoco``, ``import mujoco.x``,
+- leglab/ (the analytic side) never imports mujoco nor pydrake (the second engine): no ``import mujoco``, ``import mujoco.x``,
   ``from mujoco(.x) import ...`` and no ``importlib.import_module`` / ``__import__`` of it,
   anywhere in a module (function-level imports included).
-- The MuJoCo side's replays (validate/replay.py, validate/batch_replay.py, validate/mjmodel.py,
-  and every validate module they import) take from leglab only its inputs and Eq. 10:
+- The engines' replays (MuJoCo: validate/replay.py, validate/batch_replay.py, validate/mjmodel.py;
+  Drake: validate/drake_model.py, validate/drake_replay.py; and every validate module they import) take from leglab only its inputs and Eq. 10:
   leglab.errors, leglab.params, leglab.constraints. Nothing from leglab.dynamics, leglab.printed,
   leglab.kinematics, leglab.planner, leglab.formulation, directly or through the leglab modules
   they import (a package's ``__init__`` run by Python on the way is not followed: it is not a
@@ -23,6 +23,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 REPLAY_MODULES = ("validate.replay", "validate.batch_replay", "validate.mjmodel")
+DRAKE_MODULES = ("validate.drake_model", "validate.drake_replay")
 ALLOWED_FROM_LEGLAB = {"leglab.errors", "leglab.params", "leglab.constraints"}
 FORBIDDEN = {"leglab.dynamics", "leglab.printed", "leglab.kinematics", "leglab.planner", "leglab.formulation"}
 
@@ -56,6 +57,10 @@ def _imports(source: str, module: str) -> set[str]:
 
 def _is_mujoco(name: str) -> bool:
     return name == "mujoco" or name.startswith("mujoco.")
+
+
+def _is_drake(name: str) -> bool:
+    return name == "pydrake" or name.startswith("pydrake.")
 
 
 def _leglab_names(names: set[str]) -> set[str]:
@@ -102,6 +107,14 @@ def test_checker_sees_mujoco_imports(snippet: str) -> None:
     assert any(_is_mujoco(n) for n in _imports(snippet, "leglab.x"))
 
 
+@pytest.mark.parametrize("snippet", [
+    "import pydrake", "from pydrake.multibody.plant import MultibodyPlant", "import pydrake.systems.framework as f",
+    "def f():\n    from pydrake import geometry", "__import__('pydrake.math')",
+])
+def test_checker_sees_drake_imports(snippet: str) -> None:
+    assert any(_is_drake(n) for n in _imports(snippet, "leglab.x"))
+
+
 @pytest.mark.parametrize("snippet, name", [
     ("from leglab import dynamics", "leglab.dynamics"), ("import leglab.planner as p", "leglab.planner"),
     ("from leglab.kinematics import jacobian", "leglab.kinematics"), ("from leglab import errors, printed", "leglab.printed"),
@@ -118,19 +131,20 @@ def test_checker_allows_the_inputs() -> None:
 
 
 # --- the project --------------------------------------------------------------------------------
-def test_leglab_never_imports_mujoco() -> None:
+def test_leglab_never_imports_an_engine() -> None:
     files = sorted((ROOT / "leglab").rglob("*.py"))
     assert len(files) > 10  # the whole analytic side is scanned
     for path in files:
         rel = path.relative_to(ROOT).with_suffix("")
         module = ".".join(rel.parts[:-1] if rel.name == "__init__" else rel.parts)
-        bad = sorted(n for n in _imports(path.read_text(), module) if _is_mujoco(n))
+        bad = sorted(n for n in _imports(path.read_text(), module) if _is_mujoco(n) or _is_drake(n))
         assert not bad, f"{path.relative_to(ROOT)} imports {bad}"
 
 
-def test_replays_take_from_leglab_only_inputs_and_eq10() -> None:
-    closure = _closure(REPLAY_MODULES)
-    assert set(REPLAY_MODULES) <= set(closure)
+@pytest.mark.parametrize("modules", [REPLAY_MODULES, DRAKE_MODULES], ids=["mujoco", "drake"])
+def test_replays_take_from_leglab_only_inputs_and_eq10(modules: tuple[str, ...]) -> None:
+    closure = _closure(modules)
+    assert set(modules) <= set(closure)
     # Direct imports of the replays and of the validate modules they use: only the allowed leglab modules.
     for mod, names in closure.items():
         if mod.startswith("validate."):
@@ -139,4 +153,8 @@ def test_replays_take_from_leglab_only_inputs_and_eq10() -> None:
     # Nor through the leglab modules they import (leglab.params -> leglab.defaults, ...).
     reached = {m for mod, names in closure.items() for m in _leglab_names(names)} | set(closure)
     assert not reached & FORBIDDEN, sorted(reached & FORBIDDEN)
-    assert any(_is_mujoco(n) for n in closure["validate.replay"])  # the scan reads the real files
+    # the scan reads the real files
+    assert any(_is_mujoco(n) for n in closure["validate.replay"])
+    if modules == DRAKE_MODULES:
+        assert any(_is_drake(n) for n in closure["validate.drake_model"])
+        assert any(_is_drake(n) for n in closure["validate.drake_replay"])
