@@ -21,23 +21,33 @@
 
   <option timestep="2.5e-4" integrator="Euler" cone="elliptic"/>
 
+  <!-- One colour per segment (matplotlib's "tab" palette, as in validate/'s figures). -->
+  <asset>
+    <material name="thigh" rgba="0.122 0.467 0.706 1"/>
+    <material name="shank" rgba="1 0.498 0.055 1"/>
+    <material name="foot" rgba="0.737 0.741 0.133 1"/>
+    <material name="rack" rgba="0.5 0.5 0.5 0.6"/>
+    <material name="fourbar" rgba="0.580 0.404 0.741 1"/>
+    <material name="toe" rgba="0.839 0.153 0.157 1"/>
+    <material name="spring" rgba="0.173 0.627 0.173 1"/>
+  </asset>
+
   <default>
     <default class="leg">
       <joint type="hinge" axis="0 1 0"/>
-      <geom type="capsule" size="0.008" contype="0" conaffinity="0" density="0" group="2"
-        rgba="0.6 0.6 0.7 1"/>
+      <geom type="capsule" size="0.008" contype="0" conaffinity="0" density="0" group="2"/>
       <site size="0.004" group="3" rgba="1 0.5 0 1"/>
       <default class="fourbar">
         <joint armature="1e-4"/>
-        <geom size="0.003" rgba="0.3 0.5 0.8 1"/>
+        <geom size="0.003" material="fourbar"/>
       </default>
       <default class="toe">
         <geom type="sphere" size="0.0002" contype="0" conaffinity="0" condim="3"
           friction="0.6 0 0" solref="0.0005 1" solimp="0.9999 0.9999 0.001 0.5 2"
-          group="0" rgba="0.8 0.2 0.2 1"/>
+          group="0" material="toe"/>
       </default>
       <default class="spring">
-        <site size="0.003" group="3" rgba="0.1 0.8 0.1 1"/>
+        <site size="0.003" group="3" material="spring"/>
       </default>
     </default>
     <equality solref="0.0005 1" solimp="0.9999 0.9999 0.001 0.5 2"/>
@@ -50,27 +60,27 @@
       <joint name="toe_z" type="slide" axis="0 0 1"/>
       <joint name="toe" axis="0 -1 0"/>
       <inertial pos="0 0 0.072" mass="0.078" diaginertia="7.441950e-5 7.441950e-5 7.441950e-5"/>
-      <geom name="foot" fromto="0 0 0 0 0 0.13461"/>
+      <geom name="foot" fromto="0 0 0 0 0 0.13461" material="foot"/>
       <geom name="toe" class="toe"/>
       <site name="toe"/>
       <site name="H" class="spring" pos="0 0 0.13461"/>
       <body name="shank" pos="0 0 0.107">
         <joint name="ankle"/>
         <inertial pos="0 0 0.08" mass="0.4" diaginertia="9.633333e-4 9.633333e-4 9.633333e-4"/>
-        <geom name="shank" fromto="0 0 0 0 0 0.17"/>
+        <geom name="shank" fromto="0 0 0 0 0 0.17" material="shank"/>
         <site name="ankle"/>
         <site name="D" pos="0 0 0.2"/>
         <body name="thigh" pos="0 0 0.17">
           <joint name="knee" axis="0 -1 0"/>
           <inertial pos="0 0 0.105" mass="0.165" diaginertia="2.890938e-4 2.890938e-4 2.890938e-4"/>
-          <geom name="thigh" fromto="0 0 0 0 0 0.145"/>
+          <geom name="thigh" fromto="0 0 0 0 0 0.145" material="thigh"/>
           <site name="knee"/>
           <site name="T" class="spring" pos="0 0 0.02761"/>
           <body name="rack" pos="0 0 0.145">
             <joint name="hip"/>
             <!-- The rack never rotates ("level"), so its rotational inertia does no work. -->
             <inertial pos="0 0 0" mass="2.2" diaginertia="1e-3 1e-3 1e-3"/>
-            <geom name="rack" type="box" size="0.04 0.02 0.02" rgba="0.4 0.4 0.4 0.5"/>
+            <geom name="rack" type="box" size="0.04 0.02 0.02" material="rack"/>
             <site name="hip"/>
             <!-- Motor 2's parallelogram: crank (hip to C0) parallel to the shank's knee-to-D,
                  coupler (C0 to C) parallel to the thigh, closed by the connect "loop" at C = D. -->
@@ -110,7 +120,7 @@
       <joint joint="hip" coef="-1"/>
     </fixed>
     <!-- |T - H| [m]: the linear spring, rest length l2. -->
-    <spatial name="linear_spring" width="0.002" rgba="0.1 0.8 0.1 1">
+    <spatial name="linear_spring" width="0.002" material="spring">
       <site site="T"/>
       <site site="H"/>
     </spatial>

@@ -5,7 +5,8 @@
 
   <visual>
     <headlight diffuse="0.6 0.6 0.6" ambient="0.3 0.3 0.3" specular="0 0 0"/>
-    <global azimuth="90" elevation="-10"/>
+    <!-- offwidth/offheight: room for 1280x720 offscreen renders (mujoco.Renderer). -->
+    <global azimuth="90" elevation="-10" offwidth="1280" offheight="720"/>
   </visual>
 
   <asset>
@@ -17,6 +18,8 @@
 
   <worldbody>
     <light pos="0 -1 1.5" dir="0 1 -1" directional="true"/>
+    <!-- Looking along +y at the x-z plane of the leg (x right, z up), the leg filling the view. -->
+    <camera name="side" pos="0.02 -0.95 0.2" xyaxes="1 0 0 0 0 1" fovy="35"/>
     <geom name="floor" type="plane" size="0 0 0.05" material="groundplane" contype="0"
       conaffinity="1" condim="3" friction="0.6 0 0" solref="0.0005 1"
       solimp="0.9999 0.9999 0.001 0.5 2"/>
@@ -31,7 +34,9 @@
   </equality>
 
   <keyframe>
-    <!-- phi1 = 37 deg, phi2 = 18.6 deg, phi3 = phi1 (phi = 0), toe on "ground". -->
-    <key name="stance" qpos="0 0 0.6457718 0.9704031 0.9704031 0.6457718 0.3246312 0.9704031"/>
+    <!-- phi1 = 37 deg, phi2 = 18.6 deg, phi3 = phi1 (phi = 0), toe on "ground". ctrl: the servo
+         targets phi1, phi2 [rad] and the default plan's k(0) [N/m], so the leg stands from it. -->
+    <key name="stance" qpos="0 0 0.6457718 0.9704031 0.9704031 0.6457718 0.3246312 0.9704031"
+      ctrl="0.6457718 0.3246312 27767.54"/>
   </keyframe>
 </mujoco>

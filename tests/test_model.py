@@ -200,3 +200,37 @@ def test_stiffness_is_a_control_inside_rollout() -> None:
     ctrl[:, idx.spring] = 1e4
     softer, _ = rollout.rollout(model, data, state0, ctrl[None])
     assert np.abs(softer[0, -1] - states[0, -1]).max() > 1e-6  # k(t) changed the motion
+
+
+def test_stance_keyframe_stands_for_two_seconds_from_its_own_controls() -> None:
+    """The scene as a user opens it (keyframe "stance", nothing else set) stands for 2 s.
+
+    Expected from the design: the servo targets are the keyframe's phi1, phi2 (design notes Sec. 2)
+    and the ankle spring's k is the default plan's k(0) (leglab's planner, an independent route
+    from the XML's number), so the hip stays up and no MuJoCo warning fires.
+    """
+    from leglab.planner import plan_stance
+
+    model = mujoco.MjModel.from_xml_path(str(mm.SCENE_XML))
+    model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET
+    data = mujoco.MjData(model)
+    key = model.key("stance")
+    mujoco.mj_resetDataKeyframe(model, data, key.id)
+    q = mm.q_of_qpos(model, data.qpos)
+    np.testing.assert_allclose(key.ctrl[[model.actuator("motor1").id, model.actuator("motor2").id]], q[:2], atol=1e-6)
+    k0 = float(plan_stance(default_params()).k[0])
+    assert key.ctrl[model.actuator("spring").id] == pytest.approx(k0, rel=1e-5)
+    mujoco.mj_forward(model, data)
+    hip_z0 = data.site("hip").xpos[2]
+    _step(model, data, 2.0)
+    assert data.site("hip").xpos[2] > 0.9 * hip_z0  # standing, not collapsed
+    assert abs(mm.q_of_qpos(model, data.qpos)[2] - q[2]) < np.deg2rad(20)  # the ankle holds
+
+
+def test_scene_has_a_side_camera_and_room_for_720p_renders() -> None:
+    model = mujoco.MjModel.from_xml_path(str(mm.SCENE_XML))
+    cam = model.camera("side")
+    np.testing.assert_allclose(cam.mat0.reshape(3, 3)[:, 2], [0, -1, 0], atol=1e-9)  # looks along +y
+    assert (model.vis.global_.offwidth, model.vis.global_.offheight) == (1280, 720)
+    colours = {tuple(np.round(model.mat_rgba[model.geom(g).matid[0]], 3)) for g in ("thigh", "shank", "foot", "crank")}
+    assert len(colours) == 4  # every segment its own colour

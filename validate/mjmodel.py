@@ -167,13 +167,21 @@ def _fourbar(spec: mujoco.MjSpec, p: Params) -> None:
 
 
 def _stance_key(spec: mujoco.MjSpec, p: Params) -> None:
-    """Keyframe "stance": q = (phi10, phi2(0), phi10) (phi = 0) with the toe on the ground point."""
+    """Keyframe "stance": q = (phi10, phi2(0), phi10) (phi = 0) with the toe on the ground point.
+
+    Its ctrl holds the servo targets phi10, phi2(0) [rad] and, from scene.xml, k [N/m] (the
+    default plan's k(0)), so the leg stands from the keyframe in MuJoCo's viewer.
+    """
     model = spec.compile()
     q0 = np.array([np.deg2rad(p.plan.phi10_deg), np.deg2rad(p.plan.phi2_coeffs_deg[-1]), 0.0])
     q0[2] = q0[0]
     data = mujoco.MjData(model)
     set_state(model, data, q0, np.zeros(3))
-    spec.key("stance").qpos = data.qpos.copy()
+    key = spec.key("stance")
+    key.qpos = data.qpos.copy()
+    ctrl = np.array(key.ctrl, float)
+    ctrl[[model.actuator("motor1").id, model.actuator("motor2").id]] = q0[:2]
+    key.ctrl = ctrl
 
 
 def build_model(p: Params, ground: str | None = None) -> mujoco.MjModel:

@@ -94,7 +94,7 @@ def link_effect(base: list[str]) -> str:
     lines = ["### Four-bar link mass and armature (inverse replay, vs the plan)", "",
              "| link_mass [kg] | link_armature [kg m^2] | tau1 [%pk] | tau2 [%pk] | Ff [%BW] | Fn [%BW] |",
              "|---|---|---|---|---|---|"]
-    for mass, arm in ((0.0, 0.0), (1e-3, 1e-6), (1e-3, 1e-5), (1e-3, 1e-4), (1e-3, 1e-3), (1e-2, 1e-4)):
+    for mass, arm in ((0.0, 0.0), (1e-3, 0.0), (1e-3, 1e-6), (1e-3, 1e-5), (1e-3, 1e-4), (1e-3, 1e-3), (1e-2, 1e-4)):
         p = load_params(sets=base + [f"sim.link_mass={mass}", f"sim.link_armature={arm}"])
         stance = plan_stance(p)
         inv = replay.inverse_replay(p, stance)
