@@ -2,10 +2,12 @@
 
 Lagrangian of the chain pinned at the toe (the pin does no work, so the GRF does not enter):
 
-    M(q) q'' + c(q, q') + g(q) + s(q, k) = Q,    Q = (tau1, tau2, tau_ankle)
+    M(q) q'' + c(q, q') + g(q) + s(q, k) + d(q, q') = Q,    Q = (tau1, tau2, tau_ankle)
 
 M and c equal the printed Eq. 2-3 (3x3 lower-right blocks); g = dV/dq includes the rack mass m
-at the hip; s = dVs/dq for either spring law (design notes sec. 2). Q are the generalized
+at the hip; s = dVs/dq for either spring law (design notes sec. 2); d = dR/dq' the ankle's
+damping from the Rayleigh function R = 1/2 c v^2, v = phi' (torsional, c in N m s/rad) or
+v = d|T - H|/dt (linear, c in N s/m along the spring). Q are the generalized
 forces: tau1, tau2 the motor torques [N m] (motor 2 through a parallelogram four-bar, so its
 torque is the generalized force on phi2), tau_ankle the torque the passive ankle would need
 (the passive-ankle residual; zero for a physically realizable plan).
@@ -106,6 +108,37 @@ def spring(p: Params, q, k) -> np.ndarray:
     return force * np.einsum("j...,ji...->i...", d / length, jac)
 
 
+def damper_rate(p: Params, q, qd) -> np.ndarray:
+    """v, the damper's rate: phi' [rad/s] (torsional) or d|T - H|/dt [m/s] (linear)."""
+    q, qd = np.asarray(q), np.asarray(qd)
+    if p.spring.law == "torsional":
+        return qd[2] - qd[0]
+    c = kin.coefficients(p)
+    c = c["T"] - c["H"]
+    d, dd, _ = kin.point(c, q, qd)
+    return (d[0] * dd[0] + d[1] * dd[1]) / np.sqrt(d[0] ** 2 + d[1] ** 2)
+
+
+def damping(p: Params, q, qd) -> np.ndarray:
+    """d = dR/dq' = c v dv/dq' [N m], R = 1/2 c v^2 (Rayleigh), c = ``p.spring.damping``."""
+    q, qd = np.asarray(q), np.asarray(qd)
+    c = p.spring.damping
+    if p.spring.law == "torsional":
+        f = c * (qd[2] - qd[0])
+        return np.array([-f, 0.0 * f, f])
+    pts = kin.coefficients(p)
+    cc = pts["T"] - pts["H"]
+    d = kin.point(cc, q)[0]
+    length = np.sqrt(d[0] ** 2 + d[1] ** 2)
+    grad = np.einsum("j...,ji...->i...", d / length, kin.jacobian(cc, q))  # dL/dq = dv/dq'
+    return c * np.einsum("i...,i...->...", grad, qd) * grad
+
+
+def dissipation(p: Params, q, qd) -> np.ndarray:
+    """The power the damper takes out, c v^2 = q' . d [W] (>= 0)."""
+    return p.spring.damping * damper_rate(p, q, qd) ** 2
+
+
 def energy(p: Params, q, qd, k) -> np.ndarray:
     """Total mechanical energy [J] (kinetic + gravity + spring), for conservation tests."""
     q, qd = np.asarray(q), np.asarray(qd)
@@ -123,10 +156,11 @@ def grf(p: Params, q, qd, qdd) -> np.ndarray:
 
 
 def generalized_forces(p: Params, q, qd, qdd, k) -> np.ndarray:
-    """Q = M q'' + c + g + s = (tau1, tau2, tau_ankle) [N m], shape (3, ...)."""
+    """Q = M q'' + c + g + s + d = (tau1, tau2, tau_ankle) [N m], shape (3, ...)."""
     q, qd, qdd = np.asarray(q), np.asarray(qd), np.asarray(qdd)
     inertial = np.einsum("ij...,j...->i...", mass_matrix(p, q), qdd)
-    return inertial + centrifugal(p, q, qd) + gravity(p, q) + spring(p, q, k)
+    out = inertial + centrifugal(p, q, qd) + gravity(p, q) + spring(p, q, k)
+    return out + damping(p, q, qd) if p.spring.damping else out
 
 
 def row3(p: Params, q, qd, qdd, k) -> np.ndarray:
@@ -142,7 +176,16 @@ def row3(p: Params, q, qd, qdd, k) -> np.ndarray:
     out = (a["A3"] * c13 * qdd[0] - a["A2"] * c23 * qdd[1] + a["M33"] * qdd[2]
            - a["A3"] * s13 * qd[0] ** 2 + a["A2"] * s23 * qd[1] ** 2
            - leg.g * ((leg.m + leg.m1 + leg.m2) * leg.l3 + leg.m3 * (leg.l3 - leg.ls3)) * np.sin(q[2]))
-    return out + spring_row3(p, q, k)
+    return out + spring_row3(p, q, k) + damping_row3(p, q, qd)
+
+
+def damping_row3(p: Params, q, qd):
+    """The damper's part of :func:`row3` [N m] (zero without damping)."""
+    if not p.spring.damping:
+        return 0.0
+    if p.spring.law == "torsional":
+        return p.spring.damping * (qd[2] - qd[0])
+    return damping(p, q, qd)[2]
 
 
 def spring_row3(p: Params, q, k) -> np.ndarray:

@@ -32,3 +32,8 @@ def row3(name: str, p: Params, q, qd, qdd, k) -> np.ndarray:
 def spring_row3(name: str, p: Params, q, k) -> np.ndarray:
     """The k-dependent part of :func:`row3` [N m]: row3 = (row3 at k = 0) + spring_row3."""
     return _module(name).spring_row3(p, q, k)
+
+
+def damping_row3(name: str, p: Params, q, qd) -> np.ndarray:
+    """The damper's part of :func:`row3` [N m] (zero when spring.damping = 0)."""
+    return _module(name).damping_row3(p, q, qd)

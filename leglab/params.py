@@ -152,6 +152,8 @@ def _check_ranges(raw: dict[str, dict[str, Any]]) -> None:
         _require(leg[f"J{i}"] >= 0, f"leg.J{i}", leg[f"J{i}"], "an inertia >= 0 kg m^2")
     _require(leg["g"] >= 0, "leg.g", leg["g"], "g >= 0 m/s^2")
     _require(spring["l30"] > 0, "spring.l30", spring["l30"], "a length > 0 m")
+    _require(spring["damping"] >= 0, "spring.damping", spring["damping"],
+             "damping >= 0 (N m s/rad torsional, N s/m linear; a negative one adds energy)")
     for k in ("Td", "te", "mu_s", "rtol", "atol"):
         _require(plan[k] > 0, f"plan.{k}", plan[k], f"{k} > 0")
     s = plan["s"]

@@ -9,13 +9,16 @@
        Cv = R3 |phi=0        (q3 = q1, q3' = q1', q3'' = q1'')
        Mv = dR3/dphi''       (exact: R3 is linear in q''; constant for both formulations)
        Kv = dR3/dphi |phi=0  (complex-step derivative, exact to rounding)
-       Dv = dR3/dphi' |phi=0 (zero for both formulations: row 3 has no phi3'^2 term and the
-                              printed GRF terms cancel; computed and recorded, then dropped
-                              as Eq. 7 does)
+       Dv = dR3/dphi' |phi=0 (the ankle's damping alone: row 3 has no other phi3' term, the
+                              printed GRF terms cancel; zero when spring.damping = 0, as in
+                              the paper's Eq. 7; complex step in phi3')
 
-   Eq. 8's first line, Cv + phi_m (Kv - Mv w^2) sin(w t) = 0, is linear in phi1'' and gives the
-   ODE for phi1 from (phi10, dphi10), integrated with scipy's RK45 (like the paper's ode45).
-   Its second line, Kv = pi^2 Mv / (Td^2 s^2), is linear in k and gives k(t).
+   The damped forced vibration Mv phi'' + Dv phi' + Kv phi = F(t) keeps the planned deflection
+   phi(t) of Eq. 9 when the leg's forcing also covers the damper, F = F0 sin(w t) + Dv phi'(t):
+   Eq. 8's first line becomes Cv + phi_m (Kv - Mv w^2) sin(w t) + Dv phi'(t) = 0, linear in
+   phi1'' (Dv does not depend on it), the ODE for phi1 from (phi10, dphi10), integrated with
+   scipy's RK45 (like the paper's ode45). Its second line, Kv = pi^2 Mv / (Td^2 s^2), is linear
+   in k and gives k(t), Kv's k-free part including the damper's (linear law: d/dphi of c v dv/dphi3').
 4. The exact (non-linearized) R3 at the planned state is the passive-ankle residual; rows 1-2
    are the motor torques. (Ff, Fn) by the centroid theorem; x, z the hip (the rack mass m, the
    "body mass" of Eq. 10) relative to the toe.
@@ -31,7 +34,7 @@ from scipy.integrate import solve_ivp
 
 from leglab import deflection, dynamics, kinematics
 from leglab.errors import PlanError
-from leglab.formulation import generalized_forces, row3, spring_row3
+from leglab.formulation import damping_row3, generalized_forces, row3, spring_row3
 from leglab.params import Params
 
 CSV_COLUMNS = (
@@ -105,16 +108,28 @@ def generalized_mass(p: Params) -> float:
     return float(_row3(p, q, zero, unit, 0.0) - _row3(p, q, zero, zero, 0.0))
 
 
-def _phi1_acceleration(p: Params, t, p1, p1d, forcing):
-    """phi1'' from Cv(phi1, phi1', phi1'') = -forcing, Cv being linear in phi1''.
+def damping_coefficient(p: Params, q, qd) -> np.ndarray:
+    """Dv = dR3/dphi' [N m s/rad] at (q, q') (complex step in phi3'); 0 without damping."""
+    if not p.spring.damping:
+        return np.zeros(np.shape(q[0]))
+    qdc = np.asarray(qd).astype(complex)
+    qdc[2] = qdc[2] + 1j * _H
+    return np.imag(damping_row3(p.plan.formulation, p, q, qdc)) / _H
 
-    ``t`` is a time or an array of times broadcasting against p1 (trailing axis = time).
+
+def _phi1_acceleration(p: Params, t, p1, p1d, forcing, dphi=0.0):
+    """phi1'' from Cv(phi1, phi1', phi1'') = -(forcing + Dv dphi), Cv being linear in phi1''.
+
+    ``t`` is a time or an array of times broadcasting against p1 (trailing axis = time);
+    ``dphi`` the planned phi'(t) [rad/s] whose damper force the forcing also covers.
     """
     p2, p2d, p2dd = phi2_trajectory(p.plan.phi2_coeffs_deg, t)
     q, qd, qdd0 = _zero_deflection_state(p1, p1d, 0.0, p2, p2d, p2dd)
     c0 = _row3(p, q, qd, qdd0, 0.0)
     _, _, qdd1 = _zero_deflection_state(p1, p1d, 1.0, p2, p2d, p2dd)
     a = _row3(p, q, qd, qdd1, 0.0) - c0
+    if p.spring.damping:
+        forcing = forcing + damping_coefficient(p, q, qd) * dphi
     return (-forcing - c0) / a
 
 
@@ -145,6 +160,7 @@ def integrate_phi1(p: Params, phi10, dphi10, t_eval: np.ndarray):
     vib = _vibration(p)
     phi10, dphi10 = np.broadcast_arrays(np.atleast_1d(np.asarray(phi10, float)), np.atleast_1d(np.asarray(dphi10, float)))
     n = phi10.size
+    damped = bool(p.spring.damping)
 
     calls = [0]
 
@@ -154,7 +170,8 @@ def integrate_phi1(p: Params, phi10, dphi10, t_eval: np.ndarray):
             raise _Budget(t)
         p1, p1d = y[:n], y[n:]
         forcing = vib["F0"] * np.sin(vib["omega"] * t)
-        return np.concatenate([p1d, _phi1_acceleration(p, t, p1, p1d, forcing)])
+        dphi = deflection.deflection(t, vib["phi_m"], plan.Td, plan.s, order=1) if damped else 0.0
+        return np.concatenate([p1d, _phi1_acceleration(p, t, p1, p1d, forcing, dphi)])
 
     try:
         sol = solve_ivp(rhs, (0.0, plan.te), np.concatenate([phi10, dphi10]), method="RK45",
@@ -190,7 +207,10 @@ def assemble(p: Params, t: np.ndarray, p1, p1d, diagnostics: bool = True) -> Sta
     vib = _vibration(p)
     p2, p2d, p2dd = phi2_trajectory(plan.phi2_coeffs_deg, t)
     forcing = vib["F0"] * np.sin(vib["omega"] * t)
-    p1dd = _phi1_acceleration(p, t, p1, p1d, forcing)
+    phi = deflection.deflection(t, vib["phi_m"], plan.Td, plan.s)
+    dphi = deflection.deflection(t, vib["phi_m"], plan.Td, plan.s, order=1)
+    ddphi = deflection.deflection(t, vib["phi_m"], plan.Td, plan.s, order=2)
+    p1dd = _phi1_acceleration(p, t, p1, p1d, forcing, dphi)
     q0, qd0, qdd0 = _zero_deflection_state(p1, p1d, p1dd, p2, p2d, p2dd)
 
     # Kv(k) = K0 + k K1 (R3 is linear in k): complex step in phi at phi = 0.
@@ -199,15 +219,12 @@ def assemble(p: Params, t: np.ndarray, p1, p1d, diagnostics: bool = True) -> Sta
     k0 = _row3(p, qc, qd0, qdd0, 0.0).imag / _H
     k1 = spring_row3(p.plan.formulation, p, qc, 1.0).imag / _H
     damping = np.full(1, np.nan)
-    if diagnostics:
+    if diagnostics:  # the whole row's phi3' derivative (not only the damper's): Dv as Eq. 7 has it
         qdc = qd0.astype(complex)
         qdc[2] = qdc[2] + 1j * _H
         damping = _row3(p, q0, qdc, qdd0, 0.0).imag / _H
     k = (vib["Kv"] - k0) / k1
 
-    phi = deflection.deflection(t, vib["phi_m"], plan.Td, plan.s)
-    dphi = deflection.deflection(t, vib["phi_m"], plan.Td, plan.s, order=1)
-    ddphi = deflection.deflection(t, vib["phi_m"], plan.Td, plan.s, order=2)
     phi, dphi, ddphi = (np.broadcast_to(a, np.shape(p1)) for a in (phi, dphi, ddphi))
     q, qd, qdd = q0.copy(), qd0.copy(), qdd0.copy()
     q[2] += phi
@@ -223,7 +240,8 @@ def assemble(p: Params, t: np.ndarray, p1, p1d, diagnostics: bool = True) -> Sta
         "Mv": vib["Mv"],
         "Kv": vib["Kv"],
         "F0": vib["F0"],
-        "damping_coefficient_max_abs": float(np.max(np.abs(damping))),  # NaN: not evaluated
+        "damping_coefficient_max_abs": float(np.max(np.abs(damping))),  # Dv [N m s/rad]; NaN: not evaluated
+        "spring_damping": p.spring.damping,
         "expansion": "first order in (phi, phi', phi'') about 0; Mv exact, Kv and Dv by complex step",
     }
     return Stance(t=t, q=q, qd=qd, qdd=qdd, phi=phi, k=k, x=hip_pos[0], z=hip_pos[1], dx=hip_vel[0], dz=hip_vel[1],

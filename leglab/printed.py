@@ -2,6 +2,11 @@
 comparison with the consistent one (:mod:`leglab.dynamics`).
 
     tau = M q'' + C[q'^2] + G_q (m1 g, m2 g, m3 g) + F_q (Ff, Fn) + M_sq k l30^2 (phi1 - phi3)
+          + M_sq c_r (phi1' - phi3')
+
+The last term is the ankle's damping in the style of Eq. 6 (the paper has none): the same moment
+arm and signs, c_r = spring.damping for the torsional law [N m s/rad], c_r = spring.damping l30^2
+for the linear law (as Eq. 6 turns k [N/m] into k l30^2).
 
 with (Ff, Fn) from the centroid theorem (:func:`leglab.dynamics.grf`). Where it departs from
 the consistent form (design notes sec. 3):
@@ -60,6 +65,19 @@ def spring(p: Params, q, k) -> np.ndarray:
     return np.array([arm * tau, arm * tau, -arm * tau])
 
 
+def rotational_damping(p: Params) -> float:
+    """c_r [N m s/rad]: spring.damping (torsional) or spring.damping l30^2 (linear, as Eq. 6 does k)."""
+    c = p.spring.damping
+    return c if p.spring.law == "torsional" else c * p.spring.l30**2
+
+
+def damping(p: Params, q, qd) -> np.ndarray:
+    """M_sq c_r (phi1' - phi3') [N m]: Eq. 6's arm and signs applied to the damper."""
+    q, qd = np.asarray(q), np.asarray(qd)
+    f = np.sin(q[0] + q[1]) * rotational_damping(p) * (qd[0] - qd[2])
+    return np.array([f, f, -f])
+
+
 def terms(p: Params, q, qd, qdd, k) -> dict[str, np.ndarray]:
     """Each printed term of Eq. 1 moved to the torque side, shape (3, ...) [N m]."""
     q, qd, qdd = np.asarray(q), np.asarray(qd), np.asarray(qdd)
@@ -69,6 +87,7 @@ def terms(p: Params, q, qd, qdd, k) -> dict[str, np.ndarray]:
         "gravity": gravity(p, q),
         "grf": grf_term(p, q, dynamics.grf(p, q, qd, qdd)),
         "spring": spring(p, q, k),
+        "damping": damping(p, q, qd),
     }
 
 
@@ -82,6 +101,7 @@ def consistent_terms(p: Params, q, qd, qdd, k) -> dict[str, np.ndarray]:
         "gravity": dynamics.gravity(p, q),
         "grf": np.zeros_like(inertia),
         "spring": dynamics.spring(p, q, k),
+        "damping": dynamics.damping(p, q, qd),
     }
 
 
@@ -120,7 +140,13 @@ def row3(p: Params, q, qd, qdd, k) -> np.ndarray:
     return (a["A3"] * c13 * qdd[0] - a["A2"] * c23 * qdd[1] + a["M33"] * qdd[2]
             - a["A3"] * s13 * w1 + a["A2"] * s23 * w2
             + leg.ls3 * s3 * leg.m3 * leg.g - leg.l3 * grf
-            + spring_row3(p, q, k))
+            + spring_row3(p, q, k) + damping_row3(p, q, qd))
+
+
+def damping_row3(p: Params, q, qd):
+    """The damper's part of :func:`row3` [N m], -sin(phi1 + phi2) c_r (phi1' - phi3')."""
+    c = rotational_damping(p)
+    return -np.sin(q[0] + q[1]) * c * (qd[0] - qd[2]) if c else 0.0
 
 
 def spring_row3(p: Params, q, k) -> np.ndarray:

@@ -345,10 +345,10 @@ def test_printed_terms_equal_eq4_to_eq6(pset):
 
 @pytest.mark.parametrize("law", ["torsional", "linear"])
 def test_term_comparison_differences_sum_to_printed_minus_consistent(law):
-    p = _param_set("random", law)
+    p = _param_set("random", law).replace(spring={"damping": 0.3})  # the ankle's damper on
     q, qd, qdd, k = (a.T for a in _states(np.random.default_rng(11), 20))
     comp = printed.term_comparison(p, q, qd, qdd, k)
-    assert set(comp) == {"inertia", "centrifugal", "gravity", "grf", "spring"}
+    assert set(comp) == {"inertia", "centrifugal", "gravity", "grf", "spring", "damping"}
     total = sum(v["diff"] for v in comp.values())
     expected = printed.generalized_forces(p, q, qd, qdd, k) - dynamics.generalized_forces(p, q, qd, qdd, k)
     _close(total, expected, rtol=1e-9)

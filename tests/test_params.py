@@ -118,7 +118,7 @@ def test_unknown_key():
 def test_unknown_key_in_file(tmp_path):
     cfg = tmp_path / "p.toml"
     cfg.write_text("[spring]\nk = 3\n")
-    assert _error(config=cfg) == "unknown key 'spring.k'; allowed keys in [spring]: l30, law"
+    assert _error(config=cfg) == "unknown key 'spring.k'; allowed keys in [spring]: l30, law, damping"
 
 
 def test_unknown_section():

@@ -138,6 +138,9 @@ def build_spec(p: Params, ground: str | None = None) -> mujoco.MjSpec:
         spring.target, spring.gainprm[:3] = "deflection", [0.0, -(l30**2), 0.0]
     else:
         spring.target, spring.gainprm[:3] = "linear_spring", [leg.l2, -1.0, 0.0]
+    # The ankle's damper: passive tendon damping on the spring's own path (force -c v along it;
+    # v = phi' for the fixed tendon "deflection", d|T - H|/dt for the spatial one).
+    spec.tendon(spring.target).damping = [p.spring.damping, 0.0, 0.0]
 
     if sim.link_mass > 0:
         _fourbar(spec, p)
