@@ -30,8 +30,9 @@ def guarded(func: Callable[[argparse.Namespace], int], args: argparse.Namespace,
     except LeglabError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print(interrupted, file=sys.stderr)
+    except KeyboardInterrupt as exc:
+        # An interrupt raised with a message (e.g. by validate.executors) says what was kept.
+        print(str(exc) if str(exc) else interrupted, file=sys.stderr)
         return 130
 
 
