@@ -43,6 +43,8 @@ DEFAULTS: dict[str, dict[str, tuple[Any, str]]] = {
         "phi_m_deg": (20.0, "Sec. 3.1, vibration amplitude [deg]"),
         "phi10_deg": (37.0, "inside Table III, initial thigh angle [deg]"),
         "dphi10": (0.0, "inside Table III, initial thigh rate [rad/s]"),
+        "phi0_deg": (0.0, "Eq. 9 from rest: the ankle's deflection at touch-down, 0 in the paper [deg]"),
+        "dphi0": (0.0, "Eq. 9 from rest: the ankle's deflection rate at touch-down, 0 in the paper [rad/s]"),
         "mu_s": (0.6, "Sec. 4.1 unified parameters, friction coefficient [-]"),
         "phi2_coeffs_deg": ([2124.4, -2082.2, 503.1346, 18.6], "Eq. 11, deg, highest power first"),
         "n_samples": (401, "output samples over [0, te] (solver is adaptive, dense output)"),

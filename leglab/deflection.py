@@ -4,7 +4,11 @@ With F0 = phi_m (Kv - Mv w^2) (Eq. 8) and s = w / w0, Eq. 9 from rest reads
 
     phi(t) = phi_m (sin(w t) - s sin(w t / s)),   w = pi / Td,
 
-so phi(0) = phi'(0) = 0 and its amplitude is set by phi_m, Td and s alone.
+so phi(0) = phi'(0) = 0 and its amplitude is set by phi_m, Td and s alone. A touch-down state
+phi(0) = phi0, phi'(0) = dphi0 (the paper fixes both at 0) adds the free solution of
+Mv phi'' + Kv phi = F0 sin(w t) that matches it, w0 = w / s:
+
+    phi(t) = phi_m (sin(w t) - s sin(w0 t)) + phi0 cos(w0 t) + (dphi0 / w0) sin(w0 t).
 """
 
 from __future__ import annotations
@@ -15,19 +19,24 @@ from scipy.optimize import brentq
 from leglab.errors import ConfigError
 
 
-def deflection(t, phi_m: float, Td: float, s: float, order: int = 0) -> np.ndarray:
-    """phi(t) of Eq. 9 [rad] (order 0), or its first/second time derivative (order 1, 2)."""
-    if s == 1:
+def deflection(t, phi_m, Td, s, order: int = 0, phi0=0.0, dphi0=0.0) -> np.ndarray:
+    """phi(t) of Eq. 9 [rad] (order 0), or its first/second time derivative (order 1, 2).
+
+    ``phi0`` [rad], ``dphi0`` [rad/s]: the deflection and its rate at touch-down (t = 0).
+    Every parameter may be an array broadcasting against ``t`` (one stance per row).
+    """
+    if np.any(np.asarray(s) == 1):
         raise ConfigError("s = 1.0: resonance (Eq. 9 divides by 1 - s^2); allowed: s > 0 and s != 1")
     t = np.asarray(t, dtype=float)
-    w = np.pi / Td
+    w = np.pi / np.asarray(Td, float)
     w0 = w / s
+    c, d = np.cos(w0 * t), np.sin(w0 * t)
     if order == 0:
-        return phi_m * (np.sin(w * t) - s * np.sin(w0 * t))
+        return phi_m * (np.sin(w * t) - s * d) + phi0 * c + dphi0 / w0 * d
     if order == 1:
-        return phi_m * w * (np.cos(w * t) - np.cos(w0 * t))
+        return phi_m * w * (np.cos(w * t) - c) - phi0 * w0 * d + dphi0 * c
     if order == 2:
-        return phi_m * (-(w**2) * np.sin(w * t) + s * w0**2 * np.sin(w0 * t))
+        return phi_m * (-(w**2) * np.sin(w * t) + s * w0**2 * d) - w0**2 * (phi0 * c + dphi0 / w0 * d)
     raise ValueError(f"order = {order}; allowed: 0, 1, 2")
 
 

@@ -1,7 +1,8 @@
 """The stance planner of Sec. 3 (Eq. 7-11), for either formulation.
 
 1. phi2(t) is the cubic of Eq. 11 (degrees in the paper, radians here).
-2. phi(t) is the forced-vibration deflection of Eq. 9 (:mod:`leglab.deflection`).
+2. phi(t) is the forced-vibration deflection of Eq. 9 (:mod:`leglab.deflection`), from the
+   touch-down state phi(0) = phi0, phi'(0) = dphi0 (0, 0 in the paper; the free term matches it).
 3. Row 3 of the equations of motion, R3(q, q', q'', k) = 0 (the ankle is passive), is expanded to
    first order in (phi, phi', phi'') about phi = phi' = phi'' = 0, with phi3 = phi1 + phi:
 
@@ -81,10 +82,22 @@ class Stance:
 
 
 def phi2_trajectory(coeffs_deg, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """phi2, phi2', phi2'' of Eq. 11 [rad, rad/s, rad/s^2]; coefficients in deg, highest power first."""
+    """phi2, phi2', phi2'' of Eq. 11 [rad, rad/s, rad/s^2]; coefficients in deg, highest power first.
+
+    ``coeffs_deg`` is (D,) or (D, ...) with the trailing axes broadcasting against ``t`` (one
+    polynomial per stance), evaluated by Horner's rule together with its two derivatives.
+    """
     c = np.deg2rad(np.asarray(coeffs_deg, dtype=float))
-    dc = np.polyder(c)
-    return np.polyval(c, t), np.polyval(dc, t), np.polyval(np.polyder(dc), t)
+    if c.ndim == 1:
+        dc = np.polyder(c)
+        return np.polyval(c, t), np.polyval(dc, t), np.polyval(np.polyder(dc), t)
+    t = np.asarray(t, dtype=float)
+    y = dy = ddy = np.zeros(np.broadcast_shapes(t.shape, c.shape[1:]))
+    for ci in c:  # (y, y', y'') of c0 t^n + ... by Horner, derivatives carried along
+        ddy = ddy * t + 2 * dy
+        dy = dy * t + y
+        y = y * t + ci
+    return y, dy, ddy
 
 
 def _row3(p: Params, q, qd, qdd, k) -> np.ndarray:
@@ -105,12 +118,14 @@ def generalized_mass(p: Params) -> float:
     return float(_row3(p, q, zero, unit, 0.0) - _row3(p, q, zero, zero, 0.0))
 
 
-def _phi1_acceleration(p: Params, t, p1, p1d, forcing):
+def _phi1_acceleration(p: Params, t, p1, p1d, forcing, coeffs_deg=None):
     """phi1'' from Cv(phi1, phi1', phi1'') = -forcing, Cv being linear in phi1''.
 
-    ``t`` is a time or an array of times broadcasting against p1 (trailing axis = time).
+    ``t`` is a time or an array of times broadcasting against p1 (trailing axis = time);
+    ``coeffs_deg``: Eq. 11's coefficients (default the plan's; see :func:`phi2_trajectory`).
     """
-    p2, p2d, p2dd = phi2_trajectory(p.plan.phi2_coeffs_deg, t)
+    coeffs = p.plan.phi2_coeffs_deg if coeffs_deg is None else coeffs_deg
+    p2, p2d, p2dd = phi2_trajectory(coeffs, t)
     q, qd, qdd0 = _zero_deflection_state(p1, p1d, 0.0, p2, p2d, p2dd)
     c0 = _row3(p, q, qd, qdd0, 0.0)
     _, _, qdd1 = _zero_deflection_state(p1, p1d, 1.0, p2, p2d, p2dd)
@@ -118,16 +133,24 @@ def _phi1_acceleration(p: Params, t, p1, p1d, forcing):
     return (-forcing - c0) / a
 
 
-def _vibration(p: Params) -> dict[str, float]:
+def plan_values(p: Params) -> dict[str, Any]:
+    """The stance's plan parameters in SI: Td, te [s], s [-], phi_m, phi0 [rad], dphi0 [rad/s],
+    coeffs_deg (Eq. 11, deg). A batch of different stances passes the same keys as arrays
+    shaped (G, 1) (coeffs_deg (D, G, 1)) to :func:`assemble`."""
     plan = p.plan
+    return {"Td": plan.Td, "te": plan.te, "s": plan.s, "phi_m": np.deg2rad(plan.phi_m_deg),
+            "phi0": np.deg2rad(plan.phi0_deg), "dphi0": plan.dphi0, "coeffs_deg": np.asarray(plan.phi2_coeffs_deg, float)}
+
+
+def _vibration(p: Params, values: dict[str, Any] | None = None) -> dict[str, Any]:
+    v = plan_values(p) if values is None else values
     mv = generalized_mass(p)
-    phi_m = np.deg2rad(plan.phi_m_deg)
     return {
         "Mv": mv,
-        "Kv": deflection.generalized_stiffness(mv, plan.Td, plan.s),
-        "F0": deflection.forcing_amplitude(mv, plan.Td, plan.s, phi_m),
-        "omega": np.pi / plan.Td,
-        "phi_m": phi_m,
+        "Kv": deflection.generalized_stiffness(mv, v["Td"], v["s"]),
+        "F0": deflection.forcing_amplitude(mv, v["Td"], v["s"], v["phi_m"]),
+        "omega": np.pi / np.asarray(v["Td"], float),
+        "phi_m": v["phi_m"],
     }
 
 
@@ -181,16 +204,19 @@ def _time_grid(p: Params, t_eval) -> np.ndarray:
     return np.minimum(t, te)
 
 
-def assemble(p: Params, t: np.ndarray, p1, p1d, diagnostics: bool = True) -> Stance:
+def assemble(p: Params, t: np.ndarray, p1, p1d, diagnostics: bool = True, values: dict[str, Any] | None = None) -> Stance:
     """Everything else of the stance from phi1(t), phi1'(t) (shape (..., N)), vectorized.
 
     ``diagnostics`` also evaluates Dv = dR3/dphi' (recorded, then dropped); grids skip it.
+    ``values``: per-stance plan parameters (:func:`plan_values`' keys, arrays (G, 1)) for a
+    batch of different stances, ``t`` then (G, N); default ``p.plan``'s.
     """
     plan = p.plan
-    vib = _vibration(p)
-    p2, p2d, p2dd = phi2_trajectory(plan.phi2_coeffs_deg, t)
+    v = plan_values(p) if values is None else values
+    vib = _vibration(p, v)
+    p2, p2d, p2dd = phi2_trajectory(v["coeffs_deg"], t)
     forcing = vib["F0"] * np.sin(vib["omega"] * t)
-    p1dd = _phi1_acceleration(p, t, p1, p1d, forcing)
+    p1dd = _phi1_acceleration(p, t, p1, p1d, forcing, v["coeffs_deg"])
     q0, qd0, qdd0 = _zero_deflection_state(p1, p1d, p1dd, p2, p2d, p2dd)
 
     # Kv(k) = K0 + k K1 (R3 is linear in k): complex step in phi at phi = 0.
@@ -205,9 +231,10 @@ def assemble(p: Params, t: np.ndarray, p1, p1d, diagnostics: bool = True) -> Sta
         damping = _row3(p, q0, qdc, qdd0, 0.0).imag / _H
     k = (vib["Kv"] - k0) / k1
 
-    phi = deflection.deflection(t, vib["phi_m"], plan.Td, plan.s)
-    dphi = deflection.deflection(t, vib["phi_m"], plan.Td, plan.s, order=1)
-    ddphi = deflection.deflection(t, vib["phi_m"], plan.Td, plan.s, order=2)
+    free = {"phi0": v["phi0"], "dphi0": v["dphi0"]}  # the touch-down state (0, 0 in the paper)
+    phi = deflection.deflection(t, vib["phi_m"], v["Td"], v["s"], **free)
+    dphi = deflection.deflection(t, vib["phi_m"], v["Td"], v["s"], order=1, **free)
+    ddphi = deflection.deflection(t, vib["phi_m"], v["Td"], v["s"], order=2, **free)
     phi, dphi, ddphi = (np.broadcast_to(a, np.shape(p1)) for a in (phi, dphi, ddphi))
     q, qd, qdd = q0.copy(), qd0.copy(), qdd0.copy()
     q[2] += phi
@@ -221,8 +248,8 @@ def assemble(p: Params, t: np.ndarray, p1, p1d, diagnostics: bool = True) -> Sta
         "formulation": plan.formulation,
         "spring_law": p.spring.law,
         "Mv": vib["Mv"],
-        "Kv": vib["Kv"],
-        "F0": vib["F0"],
+        "Kv": vib["Kv"] if np.ndim(vib["Kv"]) == 0 else np.asarray(vib["Kv"]).ravel(),
+        "F0": vib["F0"] if np.ndim(vib["F0"]) == 0 else np.asarray(vib["F0"]).ravel(),
         "damping_coefficient_max_abs": float(np.max(np.abs(damping))),  # NaN: not evaluated
         "expansion": "first order in (phi, phi', phi'') about 0; Mv exact, Kv and Dv by complex step",
     }

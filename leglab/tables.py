@@ -171,7 +171,8 @@ def eq10_fields(p: Params, t, p1, p1d) -> dict[str, np.ndarray]:
         q, qd, qdd = planner._zero_deflection_state(p1, p1d, p1dd, p2, p2d, p2dd)
         q, qd, qdd = q.copy(), qd.copy(), qdd.copy()
         for arr, order in ((q, 0), (qd, 1), (qdd, 2)):
-            arr[2] += deflection.deflection(t, vib["phi_m"], plan.Td, plan.s, order=order)
+            arr[2] += deflection.deflection(t, vib["phi_m"], plan.Td, plan.s, order=order,
+                                            phi0=np.deg2rad(plan.phi0_deg), dphi0=plan.dphi0)
         pos, vel, _ = kinematics.point(kinematics.coefficients(p)["hip"], q, qd)
         ff, fn = dynamics.grf(p, q, qd, qdd)
     return {"dx": vel[0], "z": pos[1], "Ff": ff, "Fn": fn}
