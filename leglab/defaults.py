@@ -34,6 +34,10 @@ DEFAULTS: dict[str, dict[str, tuple[Any, str]]] = {
         "l30": (0.02761, "fit to Sec. 4.3 k ranges (least squares in log k over the 4 endpoints), consistent formulation, "
                          "torsional law, rounded to 4 significant digits; printed formulation's fit 0.03977 [m]"),
         "law": ("torsional", "design notes sec. 2: torsional k l30^2 phi (the paper's planning)"),
+        # The paper's planning has no damping; its Sec. 5 names the friction of the stiffness-adjusting
+        # mechanism as the next step but gives no value, so 0 (the undamped ankle) is the default.
+        "damping": (0.0, "assumption: undamped ankle as in the paper's planning (Sec. 5 names the mechanism's friction "
+                         "but gives no value); N m s/rad on phi (torsional law) or N s/m along the spring (linear law)"),
     },
     "plan": {
         "formulation": ("consistent", "design notes sec. 3"),
@@ -43,6 +47,8 @@ DEFAULTS: dict[str, dict[str, tuple[Any, str]]] = {
         "phi_m_deg": (20.0, "Sec. 3.1, vibration amplitude [deg]"),
         "phi10_deg": (37.0, "inside Table III, initial thigh angle [deg]"),
         "dphi10": (0.0, "inside Table III, initial thigh rate [rad/s]"),
+        "phi0_deg": (0.0, "Eq. 9 from rest: the ankle's deflection at touch-down, 0 in the paper [deg]"),
+        "dphi0": (0.0, "Eq. 9 from rest: the ankle's deflection rate at touch-down, 0 in the paper [rad/s]"),
         "mu_s": (0.6, "Sec. 4.1 unified parameters, friction coefficient [-]"),
         "phi2_coeffs_deg": ([2124.4, -2082.2, 503.1346, 18.6], "Eq. 11, deg, highest power first"),
         "n_samples": (401, "output samples over [0, te] (solver is adaptive, dense output)"),
