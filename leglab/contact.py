@@ -1,7 +1,7 @@
 """The analytic contact reference: a plan's motion on frictional ground, by the consistent physics.
 
 The servos are ideal: phi1(t), phi2(t) are the plan's (its phi1 ODE's dense output and Eq. 11),
-and tau1, tau2 are whatever keeps them so. The spring gets the plan's k(t); the ankle is passive
+and tau1, tau2 are whatever keeps them so. The spring gets the plan's k(t) (and its damper ``spring.damping``); the ankle is passive
 (optionally it also gets the plan's own row-3 residual, ``residual=True``: then a pinned toe
 follows the plan exactly). The toe is a point on the ground line z = 0 with Coulomb friction,
 in one of four modes (:data:`MODES`), each a set of constraints on the free-toe equations
@@ -33,7 +33,7 @@ from typing import Any, Callable
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from leglab import deflection, dynamics, freetoe, kinematics, planner
+from leglab import dynamics, freetoe, kinematics, planner
 from leglab.errors import PlanError
 from leglab.params import Params
 
@@ -95,23 +95,26 @@ class _Drive:
         plan = p.plan
         _, _, self.sol = planner.integrate_phi1(p, np.deg2rad(plan.phi10_deg), plan.dphi10, np.zeros(1))
         self.p, self.residual = p, residual
-        self.phi_m = np.deg2rad(plan.phi_m_deg)
 
     def __call__(self, t: float):
         """((phi1, phi2), rates, accelerations, k [N/m], ankle torque [N m]) at t [s]."""
         p1, p1d = self.sol.sol(t)
-        a, ad, add, k = planner.drive(self.p, t, p1, p1d)
-        tau = self.plan_residual(t, a, ad, add, k) if self.residual else 0.0
+        a, ad, add, k, phi = planner.drive(self.p, t, p1, p1d)
+        tau = self.plan_residual(a, ad, add, k, phi) if self.residual else 0.0
         return a, ad, add, float(k), tau
 
-    def plan_residual(self, t: float, a, ad, add, k) -> float:
+    def plan_residual(self, a, ad, add, k, phi) -> float:
         """Row 3 of the consistent dynamics at the plan's own state (phi of Eq. 9) [N m]."""
-        plan = self.p.plan
-        phi = [deflection.deflection(t, self.phi_m, plan.Td, plan.s, order=n) for n in (0, 1, 2)]
         q = np.array([a[0], a[1], a[0] + phi[0]])
         qd = np.array([ad[0], ad[1], ad[0] + phi[1]])
         qdd = np.array([add[0], add[1], add[0] + phi[2]])
         return float(dynamics.row3(self.p, q, qd, qdd, k))
+
+    def deflection0(self) -> tuple[float, float]:
+        """The plan's touch-down deflection phi(0) [rad] and rate phi'(0) [rad/s]."""
+        p1, p1d = self.sol.sol(0.0)
+        phi = planner.drive(self.p, 0.0, p1, p1d)[4]
+        return float(phi[0]), float(phi[1])
 
 
 def solve_mode(p: Params, mode: int, toe_v: np.ndarray, q: np.ndarray, qd: np.ndarray, add12: np.ndarray,
@@ -129,7 +132,7 @@ def solve_mode(p: Params, mode: int, toe_v: np.ndarray, q: np.ndarray, qd: np.nd
     a = np.zeros((9, 9))
     b = np.zeros(9)
     a[:5, :5] = freetoe.mass_matrix(p, q)
-    b[:5] = -(freetoe.bias(p, q, qd) + freetoe.spring(p, q, k))
+    b[:5] = -(freetoe.bias(p, q, qd) + freetoe.spring(p, q, k) + freetoe.damping(p, q, qd))
     b[4] += tau_ankle
     a[0, 5] = a[1, 6] = a[2, 7] = a[3, 8] = -1.0  # F_x, F_z, tau1, tau2 on their rows
     a[5, 2] = a[6, 3] = 1.0
@@ -251,12 +254,9 @@ class _Hybrid:
 
 
 def _initial_state(drive: _Drive) -> np.ndarray:
-    """Toe at the origin at rest; phi3 = phi1 + phi with the plan's phi(0), phi'(0)."""
-    p = drive.p
-    plan = p.plan
+    """Toe at the origin at rest; phi3 = phi1 + phi with the plan's touch-down phi(0), phi'(0)."""
     a, ad, _, _, _ = drive(0.0)
-    phi0 = deflection.deflection(0.0, drive.phi_m, plan.Td, plan.s)
-    dphi0 = deflection.deflection(0.0, drive.phi_m, plan.Td, plan.s, order=1)
+    phi0, dphi0 = drive.deflection0()
     return np.array([0.0, 0.0, a[0] + phi0, 0.0, 0.0, ad[0] + dphi0])
 
 

@@ -34,6 +34,10 @@ DEFAULTS: dict[str, dict[str, tuple[Any, str]]] = {
         "l30": (0.02761, "fit to Sec. 4.3 k ranges (least squares in log k over the 4 endpoints), consistent formulation, "
                          "torsional law, rounded to 4 significant digits; printed formulation's fit 0.03977 [m]"),
         "law": ("torsional", "design notes sec. 2: torsional k l30^2 phi (the paper's planning)"),
+        # The paper's planning has no damping; its Sec. 5 names the friction of the stiffness-adjusting
+        # mechanism as the next step but gives no value, so 0 (the undamped ankle) is the default.
+        "damping": (0.0, "assumption: undamped ankle as in the paper's planning (Sec. 5 names the mechanism's friction "
+                         "but gives no value); N m s/rad on phi (torsional law) or N s/m along the spring (linear law)"),
     },
     "plan": {
         "formulation": ("consistent", "design notes sec. 3"),
@@ -43,6 +47,8 @@ DEFAULTS: dict[str, dict[str, tuple[Any, str]]] = {
         "phi_m_deg": (20.0, "Sec. 3.1, vibration amplitude [deg]"),
         "phi10_deg": (37.0, "inside Table III, initial thigh angle [deg]"),
         "dphi10": (0.0, "inside Table III, initial thigh rate [rad/s]"),
+        "phi0_deg": (0.0, "Eq. 9 from rest: the ankle's deflection at touch-down, 0 in the paper [deg]"),
+        "dphi0": (0.0, "Eq. 9 from rest: the ankle's deflection rate at touch-down, 0 in the paper [rad/s]"),
         "mu_s": (0.6, "Sec. 4.1 unified parameters, friction coefficient [-]"),
         "mu_k": (None, "kinetic friction coefficient [-] of the contact reference; derived: equal to mu_s "
                        "(the paper gives one coefficient)"),
@@ -67,9 +73,20 @@ DEFAULTS: dict[str, dict[str, tuple[Any, str]]] = {
         "contact_solimp": (0.9999, "impedance of the toe-floor contact [-] (validate.timestep_study)"),
         "toe_radius": (2e-4, "toe sphere radius [m]; it rolls: the toe moves radius x foot rotation (validate.timestep_study)"),
     },
+    # The second engine (validate/drake_model.py); chosen by measurement: `python -m validate.drake_study`.
+    "drake": {
+        "time_step": (1e-4, "Drake discrete time step [s] (validate.drake_study)"),
+        "approximation": ("tamsi", "discrete contact approximation; TAMSI and Lagged treat sliding without the convex "
+                                   "formulations' gliding (Drake docs; validate.drake_study)"),
+        "stiffness": (1e6, "point-contact stiffness of the toe-floor pair [N/m] (validate.drake_study)"),
+        "dissipation": (20.0, "Hunt-Crossley dissipation of the toe-floor pair [s/m] (validate.drake_study)"),
+        "stiction": (1e-4, "friction regularization: sliding speed below which the toe counts as stuck [m/s]"),
+        "toe_radius": (2e-4, "toe sphere radius [m], as MuJoCo's sim.toe_radius"),
+    },
 }
 
 FORMULATIONS = ("consistent", "printed")
 SPRING_LAWS = ("torsional", "linear")
 GROUNDS = ("pinned", "contact")
 INTEGRATORS = ("Euler", "implicit", "implicitfast", "RK4")
+DRAKE_APPROXIMATIONS = ("tamsi", "lagged", "sap", "similar")

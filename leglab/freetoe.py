@@ -5,15 +5,15 @@ m_j at coefficients c_j has velocity v_t + J_j(q) q' with J_j = d point / dq (2x
 the point mass m at the hip (it never rotates); segment i also has the rotational inertia J_i
 about its COM, with angular rate +-phi_i'. Lagrange's equations then read
 
-    M(q) Q'' + h(q, q') + s(q, k) = (F_x, F_z, tau1, tau2, tau_ankle),
+    M(q) Q'' + h(q, q') + s(q, k) + d(q, q') = (F_x, F_z, tau1, tau2, tau_ankle),
 
     M = sum_j m_j [[I, J_j], [J_j^T, J_j^T J_j]] + diag(0, 0, J1, J2, J3)       (5x5 [kg, kg m, kg m^2])
     h = sum_j m_j [I; J_j^T] (a0_j + g e_z),   a0_j = J_j' q' (point acceleration at q'' = 0)
 
 with (F_x, F_z) the ground reaction on the leg at the toe [N] (the toe's own coordinates are
 its position, so the GRF enters those two rows as is), tau1, tau2 the motor torques and
-tau_ankle whatever acts at the passive ankle besides the spring s = dVs/dq (zero, or a
-damping / a residual torque). The lower-right 3x3 block of M is the pinned mass matrix
+tau_ankle whatever acts at the passive ankle besides the spring s = dVs/dq and the damper
+d = dR/dq' (zero, or a residual torque). The lower-right 3x3 block of M is the pinned mass matrix
 (:func:`leglab.dynamics.mass_matrix`), h's last three rows the pinned centrifugal + gravity
 terms, and the top rows with Q''_t = 0 are the centroid theorem (all tested).
 """
@@ -66,6 +66,14 @@ def spring(p: Params, q: np.ndarray, k: float) -> np.ndarray:
     """s = dVs/dQ (5,) [N m]: the ankle spring (either law) does not touch the toe rows."""
     out = np.zeros(N_DOF)
     out[2:] = dynamics.spring(p, q, k)
+    return out
+
+
+def damping(p: Params, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+    """d = dR/dQ' (5,) [N m]: the ankle damper (Rayleigh, :func:`leglab.dynamics.damping`); zero without one."""
+    out = np.zeros(N_DOF)
+    if p.spring.damping:
+        out[2:] = dynamics.damping(p, q, qd)
     return out
 
 

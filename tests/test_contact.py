@@ -99,10 +99,13 @@ def _pinned_route(p, stance, residual):
 
     def rhs(t, y):
         p1, p1d = sol.sol(t)
-        a, ad, add, k = planner.drive(p, t, p1, p1d)
+        a, ad, add, k, phi = planner.drive(p, t, p1, p1d)
         q, qd = np.array([a[0], a[1], y[0]]), np.array([ad[0], ad[1], y[1]])
         rest = dynamics.row3(p, q, qd, np.array([add[0], add[1], 0.0]), k)  # row 3 with phi3'' = 0
-        extra = contact._Drive(p, True).plan_residual(t, a, ad, add, k) if residual else 0.0
+        extra = 0.0
+        if residual:  # the plan's own residual: row 3 at the planned phi3 = phi1 + phi
+            plan_q = np.array([a[0], a[1], a[0] + phi[0]]), np.array([ad[0], ad[1], ad[0] + phi[1]])
+            extra = dynamics.row3(p, *plan_q, np.array([add[0], add[1], add[0] + phi[2]]), k)
         return [y[1], (extra - rest) / m33]
 
     y0 = [stance.q[2, 0], stance.qd[2, 0]]
