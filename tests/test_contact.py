@@ -177,25 +177,40 @@ def test_transitions_located_to_a_microsecond():
         assert abs(crossing - t_ev) < 1e-8, (t_ev, before, after, crossing - t_ev)
 
 
-def test_work_energy_balance_while_sliding():
-    """Friction work + motor work + the spring's k(t) term = change of kinetic + potential energy,
-    segment by segment (the torques jump at a transition), by Simpson's rule."""
-    p = default_params().replace(plan={"te": 0.06})
-    (t_ev, before, after), = contact.simulate(p, t_eval=np.array([0.0])).transitions
-    assert (before, after) == ("slide+", "stick")
+@pytest.mark.parametrize("spring", [{}, {"law": "linear", "damping": 300.0}, {"damping": 0.5}],
+                         ids=["torsional", "linear-damped", "torsional-damped"])
+def test_work_energy_balance_while_sliding(spring):
+    """Friction work + motor work + the spring's k(t) term - the damper's dissipation = change of
+    kinetic + potential energy, segment by segment (the torques jump at a transition), by Simpson's rule."""
+    p = default_params().replace(plan={"te": 0.06}, spring=spring)
+    first = contact.simulate(p, t_eval=np.array([0.0]))
+    assert first.mode[0] == contact.SLIDE_FWD
+    edges = [0.0] + [t for t, _, _ in first.transitions] + [0.06]
     total_work = total_change = friction = 0.0
-    for t in (np.linspace(0.0, t_ev - 1e-9, 1601), np.linspace(t_ev, 0.06, 801)):
+    for a, b in zip(edges[:-1], edges[1:]):
+        t = np.linspace(a, b - (1e-9 if b < 0.06 else 0.0), 1601)
         r = contact.simulate(p, t_eval=t)
         energy = [freetoe.energy(p, r.q[:, i], r.qd[:, i], r.toe_z[i], np.array([r.toe_dx[i], r.toe_dz[i]]), r.k[i])
                   for i in (0, -1)]
         dk = np.gradient(r.k, t, edge_order=2)
         dvs_dk = dynamics.spring_energy(p, r.q, 1.0)  # Vs is linear in k
-        power = r.tau1 * r.qd[0] + r.tau2 * r.qd[1] + r.Ff * r.toe_dx + r.Fn * r.toe_dz + dvs_dk * dk
+        power = (r.tau1 * r.qd[0] + r.tau2 * r.qd[1] + r.Ff * r.toe_dx + r.Fn * r.toe_dz + dvs_dk * dk
+                 - dynamics.dissipation(p, r.q, r.qd))
         total_work += simpson(power, x=t)
         total_change += energy[1] - energy[0]
         friction += simpson(r.Ff * r.toe_dx, x=t)
     assert friction < -1e-3  # sliding dissipates (about -0.03 J)
-    assert abs(total_work - total_change) < 1e-7  # J, of a 2.2 J change
+    assert abs(total_work - total_change) < 1e-7  # J, of a ~2 J change
+
+
+def test_touchdown_deflection_is_the_initial_state():
+    """plan.phi0_deg, plan.dphi0 set the ankle at t = 0 (toe at rest at the origin)."""
+    p = default_params().replace(plan={"phi0_deg": 2.0, "dphi0": 0.5, "mu_s": 1e6, "n_samples": 11})
+    stance = planner.plan_stance(p)
+    r = contact.simulate(p, stance, residual=True)
+    assert r.phi[0] == pytest.approx(np.deg2rad(2.0), abs=1e-15)
+    assert r.qd[2, 0] - r.qd[0, 0] == pytest.approx(0.5, abs=1e-12)
+    np.testing.assert_allclose(r.phi, stance.phi, atol=1e-9)
 
 
 def test_kinetic_friction_changes_the_slip(default_run):
