@@ -40,6 +40,7 @@ from leglab.params import Params
 STICK, SLIDE_FWD, SLIDE_BACK, FLIGHT = 0, 1, -1, 2
 MODES = {STICK: "stick", SLIDE_FWD: "slide+", SLIDE_BACK: "slide-", FLIGHT: "flight"}  # per-sample `mode` codes
 EXTRA_COLUMNS = ("toe_x", "toe_z", "toe_dx", "toe_dz", "mode")
+METHOD = {"ideal": "DOP853", "servo": "LSODA"}  # finite servos make the system stiff (LSODA: 6x fewer steps)
 MAX_TRANSITIONS = 200  # a stance has a handful; more is chatter, reported as an error
 _STALL = 1e-12  # s: a mode that ends this soon after it began made no progress
 _ACC_ROUNDING = 1e-9  # m/s^2: a toe acceleration this small is zero (rounding of the 9x9 solve)
@@ -89,26 +90,38 @@ class ContactResult:
 
 
 class _Drive:
-    """The plan's prescribed inputs at any t: phi1, phi2 (rates, accelerations), k, ankle torque."""
+    """The plan's inputs at any t: phi1, phi2 (rates, accelerations), k, and what it implies at the ankle
+    and for the servos' feed-forward (the consistent inverse dynamics at the planned state)."""
 
-    def __init__(self, p: Params, residual: bool):
+    def __init__(self, p: Params, residual: bool, servo: tuple[float, float] | None):
         plan = p.plan
         _, _, self.sol = planner.integrate_phi1(p, np.deg2rad(plan.phi10_deg), plan.dphi10, np.zeros(1))
-        self.p, self.residual = p, residual
+        self.p, self.residual, self.servo = p, residual, servo
+        self._t, self._val = None, None
 
     def __call__(self, t: float):
-        """((phi1, phi2), rates, accelerations, k [N/m], ankle torque [N m]) at t [s]."""
+        """((phi1, phi2), rates, accelerations, k [N/m], ankle torque [N m], feed-forward (2,) [N m]) at t [s]."""
+        if t == self._t:
+            return self._val
+        self._t, self._val = t, self._inputs(t)
+        return self._val
+
+    def _inputs(self, t: float):
         p1, p1d = self.sol.sol(t)
         a, ad, add, k, phi = planner.drive(self.p, t, p1, p1d)
-        tau = self.plan_residual(a, ad, add, k, phi) if self.residual else 0.0
-        return a, ad, add, float(k), tau
+        tau_ankle, ff = 0.0, None
+        if self.residual or self.servo is not None:
+            full = self.plan_forces(a, ad, add, k, phi)
+            tau_ankle = float(full[2]) if self.residual else 0.0
+            ff = full[:2]
+        return a, ad, add, float(k), tau_ankle, ff
 
-    def plan_residual(self, a, ad, add, k, phi) -> float:
-        """Row 3 of the consistent dynamics at the plan's own state (phi of Eq. 9) [N m]."""
+    def plan_forces(self, a, ad, add, k, phi) -> np.ndarray:
+        """(tau1, tau2, ankle residual) of the consistent dynamics at the plan's own state [N m]."""
         q = np.array([a[0], a[1], a[0] + phi[0]])
         qd = np.array([ad[0], ad[1], ad[0] + phi[1]])
         qdd = np.array([add[0], add[1], add[0] + phi[2]])
-        return float(dynamics.row3(self.p, q, qd, qdd, k))
+        return dynamics.generalized_forces(self.p, q, qd, qdd, k)
 
     def deflection0(self) -> tuple[float, float]:
         """The plan's touch-down deflection phi(0) [rad] and rate phi'(0) [rad/s]."""
@@ -117,26 +130,19 @@ class _Drive:
         return float(phi[0]), float(phi[1])
 
 
-def solve_mode(p: Params, mode: int, toe_v: np.ndarray, q: np.ndarray, qd: np.ndarray, add12: np.ndarray,
-               k: float, tau_ankle: float, mu_k: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The constrained dynamics of one contact mode at one state.
+def _system(mass: np.ndarray, mode: int, mu_k: float, ideal: bool) -> np.ndarray:
+    """The 9x9 matrix of the unknowns (Q'' or a velocity jump, F_x, F_z, tau1, tau2) for one mode.
 
-    Args:
-        mode: a :data:`MODES` code; toe_v: toe velocity (x, z) [m/s] (only its sign matters, in slide);
-        q, qd: (phi1, phi2, phi3) and rates; add12: the prescribed phi1'', phi2'' [rad/s^2];
-        k: spring stiffness [N/m]; tau_ankle: ankle torque besides the spring [N m].
-
-    Returns:
-        Q'' (5,) [m/s^2, rad/s^2], GRF (F_x, F_z) on the leg [N], servo torques (tau1, tau2) [N m].
+    Rows 0-4: the equations of motion (GRF and servo torques moved to the left); rows 5-6: the
+    servos (ideal: phi1, phi2 prescribed; else their torques given); rows 7-8: the contact mode.
     """
     a = np.zeros((9, 9))
-    b = np.zeros(9)
-    a[:5, :5] = freetoe.mass_matrix(p, q)
-    b[:5] = -(freetoe.bias(p, q, qd) + freetoe.spring(p, q, k) + freetoe.damping(p, q, qd))
-    b[4] += tau_ankle
-    a[0, 5] = a[1, 6] = a[2, 7] = a[3, 8] = -1.0  # F_x, F_z, tau1, tau2 on their rows
-    a[5, 2] = a[6, 3] = 1.0
-    b[5:7] = add12
+    a[:5, :5] = mass
+    a[0, 5] = a[1, 6] = a[2, 7] = a[3, 8] = -1.0
+    if ideal:
+        a[5, 2] = a[6, 3] = 1.0
+    else:
+        a[5, 7] = a[6, 8] = 1.0
     if mode == STICK:
         a[7, 0] = a[8, 1] = 1.0
     elif mode in (SLIDE_FWD, SLIDE_BACK):
@@ -144,32 +150,51 @@ def solve_mode(p: Params, mode: int, toe_v: np.ndarray, q: np.ndarray, qd: np.nd
         a[8, 5], a[8, 6] = 1.0, mode * mu_k
     else:
         a[7, 5] = a[8, 6] = 1.0
-    x = np.linalg.solve(a, b)
+    return a
+
+
+def solve_mode(p: Params, mode: int, q: np.ndarray, qd: np.ndarray, k: float, tau_ankle: float, mu_k: float,
+               accel12: np.ndarray | None = None, torque12: np.ndarray | None = None, moments=None):
+    """The constrained dynamics of one contact mode at one state.
+
+    Args:
+        mode: a :data:`MODES` code; q, qd: (phi1, phi2, phi3) [rad] and rates [rad/s];
+        k: spring stiffness [N/m]; tau_ankle: ankle torque besides spring and damper [N m];
+        accel12: ideal servos, the prescribed phi1'', phi2'' [rad/s^2]; or torque12: the servo
+        torques [N m] (exactly one of the two); moments: :func:`leglab.freetoe.mass_moments` (cached).
+
+    Returns:
+        Q'' (5,) [m/s^2, rad/s^2], GRF (F_x, F_z) on the leg [N], servo torques (tau1, tau2) [N m].
+    """
+    ideal = accel12 is not None
+    b = np.zeros(9)
+    mass, h = freetoe.equations(p, q, qd, moments)
+    b[:5] = -(h + freetoe.spring(p, q, k) + freetoe.damping(p, q, qd))
+    b[4] += tau_ankle
+    b[5:7] = accel12 if ideal else torque12
+    x = np.linalg.solve(_system(mass, mode, mu_k, ideal), b)
     return x[:5], x[5:7], x[7:9]
 
 
-def impact(p: Params, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
+def impact(p: Params, q: np.ndarray, v: np.ndarray, ideal: bool = True) -> tuple[np.ndarray, np.ndarray, int]:
     """Plastic touch-down: the velocity after, the impulse (P_x, P_z) on the leg [N s], the mode after.
 
-    ``v`` is Q' before (5,); the servo rates phi1', phi2' are kept, the ankle gets no impulse.
+    ``v`` is Q' before (5,). Ideal servos keep phi1', phi2' (their impulses are unknowns); finite
+    servos give no impulse. The ankle gets none (spring and damper are finite).
     """
     mu_s, mu_k = p.plan.mu_s, p.plan.mu_k
     mass = freetoe.mass_matrix(p, q)
 
-    def solve(sliding: int) -> np.ndarray:
-        a = np.zeros((9, 9))
+    def solve(mode: int) -> np.ndarray:
+        a = _system(mass, mode, mu_k, ideal)
         b = np.zeros(9)
-        a[:5, :5] = mass
-        a[0, 5] = a[1, 6] = a[2, 7] = a[3, 8] = -1.0
-        a[5, 2] = a[6, 3] = 1.0
-        a[7, 1], b[7] = 1.0, -v[1]
-        if sliding:
-            a[8, 5], a[8, 6] = 1.0, sliding * mu_k
+        if mode == STICK:
+            b[7:9] = -v[:2]  # the toe stops
         else:
-            a[8, 0], b[8] = 1.0, -v[0]
+            b[7] = -v[1]  # it stops sinking; rows 8: P_x = -sign(v_x) mu_k P_z
         return np.linalg.solve(a, b)
 
-    x = solve(0)
+    x = solve(STICK)
     mode = STICK
     if abs(x[5]) > mu_s * x[6]:
         mode = SLIDE_FWD if v[0] > 0 else SLIDE_BACK
@@ -178,41 +203,59 @@ def impact(p: Params, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndar
 
 
 class _Hybrid:
-    """The mode-wise right-hand side, events and mode logic, with a one-entry cache per call."""
+    """The mode-wise right-hand side, events and mode logic, with a one-entry cache per call.
+
+    The state y = (Q, Q') (10,), Q = (toe_x, toe_z, phi1, phi2, phi3). With ideal servos the
+    phi1, phi2 entries are overridden by the plan's (their derivatives follow it too).
+    """
 
     def __init__(self, p: Params, drive: _Drive):
         self.p, self.drive = p, drive
         self.mu_s, self.mu_k = p.plan.mu_s, p.plan.mu_k
+        self.ideal = drive.servo is None
+        self.moments = freetoe.mass_moments(p)
         self.nfev = 0
         self._key: tuple | None = None
         self._val: tuple | None = None
 
+    def state(self, t: float, y: np.ndarray):
+        """(q, q') of the angles at (t, y) and the drive's inputs."""
+        inputs = self.drive(t)
+        a, ad = inputs[0], inputs[1]
+        if self.ideal:
+            return np.array([a[0], a[1], y[4]]), np.array([ad[0], ad[1], y[9]]), inputs
+        return y[2:5].copy(), y[7:10].copy(), inputs
+
     def evaluate(self, t: float, y: np.ndarray, mode: int):
-        """(Q'', GRF, tau, drive inputs) at (t, y) in ``mode``; y = (toe_x, toe_z, phi3, rates)."""
+        """(Q'', GRF, tau, (q, q'), drive inputs) at (t, y) in ``mode``."""
         key = (t, y.tobytes(), mode)
         if key == self._key:
             return self._val
         self.nfev += 1
-        a, ad, add, k, tau_ankle = self.drive(t)
-        q = np.array([a[0], a[1], y[2]])
-        qd = np.array([ad[0], ad[1], y[5]])
-        qdd, force, tau = solve_mode(self.p, mode, y[3:5], q, qd, add, k, tau_ankle, self.mu_k)
-        self._key, self._val = key, (qdd, force, tau, (a, ad, add, k, tau_ankle))
+        q, qd, inputs = self.state(t, y)
+        a, ad, add, k, tau_ankle, ff = inputs
+        if self.ideal:
+            qdd, force, tau = solve_mode(self.p, mode, q, qd, k, tau_ankle, self.mu_k, accel12=add, moments=self.moments)
+        else:
+            kp, kv = self.drive.servo
+            servo = kp * (a - q[:2]) + kv * (ad - qd[:2]) + ff
+            qdd, force, tau = solve_mode(self.p, mode, q, qd, k, tau_ankle, self.mu_k, torque12=servo, moments=self.moments)
+        self._key, self._val = key, (qdd, force, tau, (q, qd), inputs)
         return self._val
 
     def rhs(self, mode: int) -> Callable:
         def f(t, y):
-            qdd = self.evaluate(t, y, mode)[0]
-            out = np.array([y[3], y[4], y[5], qdd[0], qdd[1], qdd[4]])
+            qdd, _, _, (_, qd), _ = self.evaluate(t, y, mode)
+            out = np.concatenate([y[5:7], qd, qdd])
             # the constrained toe coordinates stay exactly where the constraint holds them
             if mode == STICK:
-                out[[0, 1, 3, 4]] = 0.0
+                out[[0, 1, 5, 6]] = 0.0
             elif mode != FLIGHT:
-                out[[1, 4]] = 0.0
+                out[[1, 6]] = 0.0
             return out
         return f
 
-    def events(self, mode: int) -> list[tuple[Callable, int]]:
+    def events(self, mode: int) -> list[tuple[Callable, int | None]]:
         """(event function, mode it leads to; None = decide at the event) for ``mode``."""
         force = lambda t, y: self.evaluate(t, y, mode)[1]  # noqa: E731
         if mode == STICK:
@@ -220,12 +263,12 @@ class _Hybrid:
                     (lambda t, y: self.mu_s * force(t, y)[1] + force(t, y)[0], SLIDE_FWD),
                     (lambda t, y: force(t, y)[1], FLIGHT)]  # the mode it leads to is checked for consistency
         if mode in (SLIDE_FWD, SLIDE_BACK):
-            return [(lambda t, y: mode * y[3], None), (lambda t, y: force(t, y)[1], FLIGHT)]
+            return [(lambda t, y: mode * y[5], None), (lambda t, y: force(t, y)[1], FLIGHT)]
         return [(lambda t, y: y[1], None)]
 
     def settle(self, t: float, y: np.ndarray) -> int:
         """The mode of a toe on the ground at rest in x: stick if friction can hold it, else a consistent slide."""
-        _, (fx, fz), _, _ = self.evaluate(t, y, STICK)
+        fx, fz = self.evaluate(t, y, STICK)[1]
         if fz > 0 and abs(fx) <= self.mu_s * fz:
             return STICK
         if fz <= 0:
@@ -238,7 +281,7 @@ class _Hybrid:
         With friction coupling the toe's tangential and normal accelerations, a slide from rest can
         be inconsistent (Painleve's case: F_z > 0 only with the toe accelerating backwards).
         """
-        acc, (_, fz), _, _ = self.evaluate(t, y, direction)
+        acc, (_, fz) = self.evaluate(t, y, direction)[:2]
         if fz > 0 and direction * acc[0] >= -_ACC_ROUNDING:
             return direction
         return self.leave(t, y)
@@ -254,13 +297,14 @@ class _Hybrid:
 
 
 def _initial_state(drive: _Drive) -> np.ndarray:
-    """Toe at the origin at rest; phi3 = phi1 + phi with the plan's touch-down phi(0), phi'(0)."""
-    a, ad, _, _, _ = drive(0.0)
+    """Toe at the origin at rest; the plan's phi1, phi2 and phi3 = phi1 + phi with its touch-down phi(0), phi'(0)."""
+    a, ad = drive(0.0)[:2]
     phi0, dphi0 = drive.deflection0()
-    return np.array([0.0, 0.0, a[0] + phi0, 0.0, 0.0, ad[0] + dphi0])
+    return np.array([0.0, 0.0, a[0], a[1], a[0] + phi0, 0.0, 0.0, ad[0], ad[1], ad[0] + dphi0])
 
 
-def simulate(p: Params, stance: Any = None, t_eval=None, residual: bool = False) -> ContactResult:
+def simulate(p: Params, stance: Any = None, t_eval=None, residual: bool = False,
+             servo: tuple[float, float] | None = None) -> ContactResult:
     """The plan of ``p`` (its formulation, Td, s, ..., k(t)) on frictional ground (mu_s, mu_k).
 
     Args:
@@ -270,12 +314,15 @@ def simulate(p: Params, stance: Any = None, t_eval=None, residual: bool = False)
         t_eval: output times [s] in [0, te]; default the stance's, else ``n_samples`` over [0, te].
         residual: apply the plan's consistent row-3 residual at the ankle (reproduces the plan
             when the toe sticks).
+        servo: None for ideal servos (phi1, phi2 exactly the plan's); or (kp [N m/rad],
+            kv [N m s/rad]): each motor gives kp (phi_ref - phi) + kv (phi_ref' - phi') + tau_ff,
+            tau_ff the consistent inverse dynamics of the plan (the engines' servo law, continuous).
     """
     plan = p.plan
     if t_eval is None:
         t_eval = stance.t if stance is not None else None
     t_out = planner._time_grid(p, t_eval)
-    drive = _Drive(p, residual)
+    drive = _Drive(p, residual, servo)
     hy = _Hybrid(p, drive)
     y = _initial_state(drive)
     mode = hy.settle(0.0, y)
@@ -289,7 +336,7 @@ def simulate(p: Params, stance: Any = None, t_eval=None, residual: bool = False)
         for fn, _ in evs:
             fn.terminal, fn.direction = True, -1
             funcs.append(fn)
-        sol = solve_ivp(hy.rhs(mode), (t0, te), y, method="DOP853", rtol=plan.rtol, atol=plan.atol,
+        sol = solve_ivp(hy.rhs(mode), (t0, te), y, method=METHOD["ideal" if hy.ideal else "servo"], rtol=plan.rtol, atol=plan.atol,
                         events=funcs, dense_output=True)
         if not sol.success:
             raise PlanError(f"contact reference ({MODES[mode]}) failed at t = {sol.t[-1]:.6g} s: {sol.message}")
@@ -301,7 +348,7 @@ def simulate(p: Params, stance: Any = None, t_eval=None, residual: bool = False)
         y = sol.y_events[fired][0].copy()
         new = evs[fired][1]
         if mode in (SLIDE_FWD, SLIDE_BACK) and new is None:  # the toe's velocity crossed zero
-            y[3] = 0.0
+            y[5] = 0.0
             if t1 - t0 < _STALL and transitions and transitions[-1][1] == "stick":
                 # it stopped as soon as it started: at the cone with mu_k = mu_s the slide's initial
                 # acceleration is zero to rounding and then turns back, so the slide was not
@@ -313,10 +360,10 @@ def simulate(p: Params, stance: Any = None, t_eval=None, residual: bool = False)
                 new = STICK
         elif mode == FLIGHT:  # touch-down
             y[1] = 0.0
-            a, ad, _, _, _ = drive(t1)
-            v = np.array([y[3], y[4], ad[0], ad[1], y[5]])
-            v_after, _, new = impact(p, np.array([a[0], a[1], y[2]]), v)
-            y[3], y[4], y[5] = v_after[0], v_after[1], v_after[4]
+            q, qd, _ = hy.state(t1, y)
+            v = np.concatenate([y[5:7], qd])
+            v_after, _, new = impact(p, q, v, hy.ideal)
+            y[5:] = v_after
             new = hy.settle(t1, y) if new == STICK else hy.slide(t1, y, new)
         elif new == FLIGHT:
             new = hy.leave(t1, y)
@@ -345,18 +392,18 @@ def _sample(p: Params, hy: _Hybrid, segments, t_out: np.ndarray, transitions) ->
             j -= 1
         _, _, mode, dense = segments[j]
         y = dense(t)
-        acc, force, tau, (a, ad, add, k, tau_ankle) = hy.evaluate(float(t), y, mode)
-        q[:, i] = a[0], a[1], y[2]
-        qd[:, i] = ad[0], ad[1], y[5]
-        qdd[:, i] = add[0], add[1], acc[4]
-        toe[:, i] = y[0], y[1], y[3], y[4]
-        cols["k"][i], cols["Ff"][i], cols["Fn"][i] = k, force[0], force[1]
-        cols["tau1"][i], cols["tau2"][i], cols["res"][i], cols["mode"][i] = tau[0], tau[1], tau_ankle, mode
+        acc, force, tau, (qa, qda), inputs = hy.evaluate(float(t), y, mode)
+        q[:, i], qd[:, i] = qa, qda
+        qdd[:, i] = acc[2:]
+        toe[:, i] = y[0], y[1], y[5], y[6]
+        cols["k"][i], cols["Ff"][i], cols["Fn"][i] = inputs[3], force[0], force[1]
+        cols["tau1"][i], cols["tau2"][i], cols["res"][i], cols["mode"][i] = tau[0], tau[1], inputs[4], mode
     hip_c = kinematics.coefficients(p)["hip"]
     hip, hip_v, _ = kinematics.point(hip_c, q, qd)
     meta = {"physics": "consistent", "plan_formulation": p.plan.formulation, "spring_law": p.spring.law,
             "mu_s": p.plan.mu_s, "mu_k": p.plan.mu_k, "residual": hy.drive.residual, "modes": MODES,
-            "solver": {"method": "DOP853", "rtol": p.plan.rtol, "atol": p.plan.atol, "nfev": hy.nfev,
+            "servo": "ideal" if hy.ideal else {"kp": hy.drive.servo[0], "kv": hy.drive.servo[1], "feedforward": True},
+            "solver": {"method": METHOD["ideal" if hy.ideal else "servo"], "rtol": p.plan.rtol, "atol": p.plan.atol, "nfev": hy.nfev,
                        "library": "scipy.integrate.solve_ivp (terminal events per transition)"},
             "segments": [(float(a), float(b), MODES[m]) for a, b, m, _ in segments]}
     return ContactResult(

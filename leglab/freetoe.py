@@ -30,36 +30,50 @@ N_DOF = 5
 TOE_X, TOE_Z, PHI1, PHI2, PHI3 = range(N_DOF)
 
 
-def _mass_points(p: Params) -> list[tuple[float, np.ndarray]]:
+def mass_moments(p: Params) -> tuple[float, np.ndarray, np.ndarray]:
+    """(M_tot [kg], sum_j m_j c_j (3,) [kg m], sum_j m_j c_j c_j^T (3, 3) [kg m^2]) over the point masses."""
     coeffs = kin.coefficients(p)
-    return [(m, coeffs[name]) for name, m in kin.segment_masses(p).items()]
+    pts = [(m, coeffs[name]) for name, m in kin.segment_masses(p).items()]
+    return (sum(m for m, _ in pts), sum(m * c for m, c in pts), sum(m * np.outer(c, c) for m, c in pts))
+
+
+def equations(p: Params, q: np.ndarray, qd: np.ndarray, moments=None) -> tuple[np.ndarray, np.ndarray]:
+    """(M (5, 5), h (5,)) at (q, q'), q = (phi1, phi2, phi3) [rad] (the toe position does not enter).
+
+    With e_i the segment unit vectors, D = (de_1, de_2, de_3) (2x3) and E = (e_1, e_2, e_3), a point
+    c has J = D diag(c) and a0 = -E diag(c) q'^2, so the sums over point masses close in the
+    moments mc = sum m c and C2 = sum m c c^T:
+
+        M = [[M_tot I, D diag(mc)], [., (D^T D) o C2 + diag(J_i)]]
+        h = [-E (mc o q'^2) + M_tot g e_z ;  -((D^T E) o C2) q'^2 + g (D^T e_z) o mc]
+    """
+    mt, mc, c2 = mass_moments(p) if moments is None else moments
+    s, c = np.sin(q), np.cos(q)
+    sign = kin._SIGN
+    d = np.array([sign * c, -s])  # de_i/dphi_i, columns
+    e = np.array([sign * s, c])  # e_i, columns
+    m = np.zeros((N_DOF, N_DOF))
+    m[0, 0] = m[1, 1] = mt
+    m[:2, 2:] = d * mc
+    m[2:, :2] = m[:2, 2:].T
+    leg = p.leg
+    m[2:, 2:] = (d.T @ d) * c2 + np.diag([leg.J1, leg.J2, leg.J3])
+    w = qd**2
+    h = np.zeros(N_DOF)
+    h[:2] = -e @ (mc * w)
+    h[1] += mt * leg.g
+    h[2:] = -((d.T @ e) * c2) @ w + leg.g * d[1] * mc
+    return m, h
 
 
 def mass_matrix(p: Params, q: np.ndarray) -> np.ndarray:
-    """M(q) (5x5) of the free-toe leg; q = (phi1, phi2, phi3) [rad] (toe position does not enter)."""
-    out = np.zeros((N_DOF, N_DOF))
-    for m, c in _mass_points(p):
-        jac = kin.jacobian(c, q)  # (2, 3)
-        out[:2, :2] += m * np.eye(2)
-        out[:2, 2:] += m * jac
-        out[2:, 2:] += m * jac.T @ jac
-    out[2:, :2] = out[:2, 2:].T
-    leg = p.leg
-    out[2:, 2:] += np.diag([leg.J1, leg.J2, leg.J3])
-    return out
+    """M(q) (5x5) of the free-toe leg [kg, kg m, kg m^2]."""
+    return equations(p, q, np.zeros(3))[0]
 
 
 def bias(p: Params, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
     """h(q, q') (5,): velocity-product and gravity terms [N, N m] (no spring)."""
-    out = np.zeros(N_DOF)
-    g = np.array([0.0, p.leg.g])
-    zero = np.zeros(3)
-    for m, c in _mass_points(p):
-        _, _, a0 = kin.point(c, q, qd, zero)
-        f = m * (a0 + g)
-        out[:2] += f
-        out[2:] += kin.jacobian(c, q).T @ f
-    return out
+    return equations(p, q, qd)[1]
 
 
 def spring(p: Params, q: np.ndarray, k: float) -> np.ndarray:

@@ -188,7 +188,7 @@ def test_work_energy_balance_while_sliding(spring):
     edges = [0.0] + [t for t, _, _ in first.transitions] + [0.06]
     total_work = total_change = friction = 0.0
     for a, b in zip(edges[:-1], edges[1:]):
-        t = np.linspace(a, b - (1e-9 if b < 0.06 else 0.0), 1601)
+        t = np.linspace(a, b - (1e-9 if b < 0.06 else 0.0), 801)
         r = contact.simulate(p, t_eval=t)
         energy = [freetoe.energy(p, r.q[:, i], r.qd[:, i], r.toe_z[i], np.array([r.toe_dx[i], r.toe_dz[i]]), r.k[i])
                   for i in (0, -1)]
@@ -261,8 +261,26 @@ def test_mu_k_follows_mu_s():
 def test_no_consistent_mode_is_an_error(monkeypatch):
     """When neither slide nor flight is consistent the reference says so (PlanError), never guesses."""
     p = default_params()
-    hy = contact._Hybrid(p, contact._Drive(p, False))
+    hy = contact._Hybrid(p, contact._Drive(p, False, None))
     y = contact._initial_state(hy.drive)
-    monkeypatch.setattr(hy, "evaluate", lambda t, y, mode: (np.array([0.0, -1.0, 0, 0, 0]), np.array([0.0, 1.0]), None, None))
+    monkeypatch.setattr(hy, "evaluate", lambda t, y, mode: (np.array([0.0, -1.0, 0, 0, 0]), np.array([0.0, 1.0]), None, None, None))
     with pytest.raises(PlanError, match="no consistent contact mode"):
         hy.leave(0.0, y)
+
+
+def test_servo_model_energy_and_stiff_limit():
+    """Finite servos (the engines' law): the work-energy balance still closes while sliding, and very
+    stiff servos approach the ideal ones (an independent limit)."""
+    p = default_params().replace(plan={"te": 0.03})
+    t = np.linspace(0.0, 0.03, 1201)
+    r = contact.simulate(p, t_eval=t, servo=(p.sim.kp, p.sim.kv))
+    assert np.all(np.abs(r.mode) == 1) and r.meta["servo"]["kp"] == p.sim.kp
+    energy = [freetoe.energy(p, r.q[:, i], r.qd[:, i], 0.0, np.array([r.toe_dx[i], 0.0]), r.k[i]) for i in (0, -1)]
+    power = (r.tau1 * r.qd[0] + r.tau2 * r.qd[1] + r.Ff * r.toe_dx
+             + dynamics.spring_energy(p, r.q, 1.0) * np.gradient(r.k, t, edge_order=2))
+    assert abs(simpson(power, x=t) - (energy[1] - energy[0])) < 1e-7
+    ideal = contact.simulate(p, t_eval=t)
+    stiff = contact.simulate(p, t_eval=t, servo=(1e6, 1e3))
+    bw = p.total_mass * p.leg.g
+    assert np.max(np.abs(stiff.Fn - ideal.Fn)[t > 0.005]) < 0.02 * bw
+    assert np.max(np.abs(stiff.Fn - ideal.Fn)[t > 0.005]) < 0.5 * np.max(np.abs(r.Fn - ideal.Fn)[t > 0.005])
