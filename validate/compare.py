@@ -8,7 +8,7 @@ import numpy as np
 
 from leglab.params import Params
 from validate.cases import Case
-from validate.tolerances import CONTACT_SETTLE_TIME, tolerance
+from validate.tolerances import CONTACT_REFERENCE_SETTLE, CONTACT_SETTLE_TIME, CONTACT_SIGNALS, tolerance
 
 
 def scale_for(signal: str, plan: np.ndarray, p: Params) -> float:
@@ -58,3 +58,26 @@ def fill_metrics(case: Case, p: Params) -> Case:
     case.signals = signal_metrics(case, p)
     case.passed = all(s["pass"] for s in case.signals.values())
     return case
+
+
+def reference_signal_metrics(t: np.ndarray, engine: dict[str, np.ndarray], reference: dict[str, np.ndarray],
+                             p: Params) -> dict[str, dict[str, Any]]:
+    """An engine's frictional-ground signals against the analytic contact reference, after the
+    settle time: RMS and max error, each relative to the signal's scale, with their limits
+    (:data:`validate.tolerances.CONTACT_SIGNALS`)."""
+    mask = np.asarray(t) >= CONTACT_REFERENCE_SETTLE
+    out: dict[str, dict[str, Any]] = {}
+    for name, (rms_rel, max_tol) in CONTACT_SIGNALS.items():
+        if name not in engine or name not in reference:
+            continue
+        ref = np.asarray(reference[name])
+        err = (np.asarray(engine[name]) - ref)[mask]
+        finite = bool(np.all(np.isfinite(err)))
+        max_abs = float(np.max(np.abs(err))) if finite else float("inf")
+        rms = float(np.sqrt(np.mean(err**2))) if finite else float("inf")
+        scale = scale_for(name, ref, p) if rms_rel is not None else 1.0
+        max_limit = max_tol * scale
+        ok = finite and max_abs <= max_limit and (rms_rel is None or rms <= rms_rel * scale)
+        out[name] = {"max_abs_err": max_abs, "rms_err": rms, "scale": scale, "max_rel_err": max_abs / scale,
+                     "rms_rel_err": rms / scale, "tol_rms_rel": rms_rel, "tol_max_abs": max_limit, "pass": bool(ok)}
+    return out

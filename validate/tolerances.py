@@ -37,3 +37,21 @@ EXPECTED_TO_AGREE = ("consistent",)  # formulations whose cases --check enforces
 def tolerance(replay: str, ground: str, signal: str) -> tuple[float, float]:
     """(tol_abs, tol_rel) for one signal of one case."""
     return TOLERANCES[(replay, ground)][signal]
+
+# Frictional ground: each engine against the analytic contact reference (leglab.contact, with the
+# engines' servo law), judged after CONTACT_REFERENCE_SETTLE. Targets of the frictional-ground
+# work: Ff and Fn within 3 % of body weight RMS and 10 % max. The torques get the same pair on
+# their peak, phi 0.2 deg, the hip x, z 1 mm (the pinned-toe forward replay's 1 mm, doubled
+# nowhere: the toe itself is judged by slip_final_m). signal -> (rms_rel, max_rel) of the scale
+# of validate.compare.scale_for, or (None, max_abs) for an absolute bound [SI].
+CONTACT_REFERENCE_SETTLE = 0.005  # s: the first 5 ms (touch-down transient of a soft contact) are left out
+CONTACT_SIGNALS: dict[str, tuple[float | None, float]] = {
+    "Ff": (0.03, 0.10), "Fn": (0.03, 0.10), "tau1": (0.03, 0.10), "tau2": (0.03, 0.10),
+    "phi": (None, math.radians(0.2)), "x": (None, 1e-3), "z": (None, 1e-3), "toe_x": (None, 2e-4),
+}
+# metrics.json contact figures, engine vs reference: key -> (tol_abs [SI], tol_rel [-]); a value
+# passes within max(tol_abs, tol_rel |reference|) ("5 % or 0.2 mm"); null agrees only with null.
+CONTACT_EVENTS: dict[str, tuple[float, float]] = {
+    "slip_onset_s": (1e-3, 0.0), "slip_end_s": (2e-3, 0.0), "slip_final_m": (2e-4, 0.05), "liftoff_s": (2e-3, 0.0),
+}
+MAX_STEPS_OFF_FLOOR = 0  # steps with the toe off the floor while the reference presses (> 5 % BW)
