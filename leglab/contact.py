@@ -37,10 +37,11 @@ from leglab import dynamics, freetoe, kinematics, planner
 from leglab.errors import PlanError
 from leglab.params import Params
 
-STICK, SLIDE_FWD, SLIDE_BACK, FLIGHT = 0, 1, -1, 2
-MODES = {STICK: "stick", SLIDE_FWD: "slide+", SLIDE_BACK: "slide-", FLIGHT: "flight"}  # per-sample `mode` codes
+STICK, SLIDE_FWD, SLIDE_BACK, FLIGHT, JAM = 0, 1, -1, 2, 3
+# per-sample `mode` codes; "jam": held beyond the cone where no mode is consistent (Painleve)
+MODES = {STICK: "stick", SLIDE_FWD: "slide+", SLIDE_BACK: "slide-", FLIGHT: "flight", JAM: "jam"}
 EXTRA_COLUMNS = ("toe_x", "toe_z", "toe_dx", "toe_dz", "mode")
-METHOD = {"ideal": "DOP853", "servo": "LSODA"}  # finite servos make the system stiff (LSODA: 6x fewer steps)
+METHOD = {"ideal": "DOP853", "servo": "BDF"}  # finite servos make the system stiff (BDF: 3x fewer evaluations)
 MAX_TRANSITIONS = 200  # a stance has a handful; more is chatter, reported as an error
 _STALL = 1e-12  # s: a mode that ends this soon after it began made no progress
 _ACC_ROUNDING = 1e-9  # m/s^2: a toe acceleration this small is zero (rounding of the 9x9 solve)
@@ -214,6 +215,7 @@ class _Hybrid:
         self.mu_s, self.mu_k = p.plan.mu_s, p.plan.mu_k
         self.ideal = drive.servo is None
         self.moments = freetoe.mass_moments(p)
+        self.jams: list[float] = []  # times the toe jammed (no consistent mode; it sticks)
         self.nfev = 0
         self._key: tuple | None = None
         self._val: tuple | None = None
@@ -234,12 +236,13 @@ class _Hybrid:
         self.nfev += 1
         q, qd, inputs = self.state(t, y)
         a, ad, add, k, tau_ankle, ff = inputs
+        held = STICK if mode == JAM else mode
         if self.ideal:
-            qdd, force, tau = solve_mode(self.p, mode, q, qd, k, tau_ankle, self.mu_k, accel12=add, moments=self.moments)
+            qdd, force, tau = solve_mode(self.p, held, q, qd, k, tau_ankle, self.mu_k, accel12=add, moments=self.moments)
         else:
             kp, kv = self.drive.servo
             servo = kp * (a - q[:2]) + kv * (ad - qd[:2]) + ff
-            qdd, force, tau = solve_mode(self.p, mode, q, qd, k, tau_ankle, self.mu_k, torque12=servo, moments=self.moments)
+            qdd, force, tau = solve_mode(self.p, held, q, qd, k, tau_ankle, self.mu_k, torque12=servo, moments=self.moments)
         self._key, self._val = key, (qdd, force, tau, (q, qd), inputs)
         return self._val
 
@@ -248,7 +251,7 @@ class _Hybrid:
             qdd, _, _, (_, qd), _ = self.evaluate(t, y, mode)
             out = np.concatenate([y[5:7], qd, qdd])
             # the constrained toe coordinates stay exactly where the constraint holds them
-            if mode == STICK:
+            if mode in (STICK, JAM):
                 out[[0, 1, 5, 6]] = 0.0
             elif mode != FLIGHT:
                 out[[1, 6]] = 0.0
@@ -262,6 +265,9 @@ class _Hybrid:
             return [(lambda t, y: self.mu_s * force(t, y)[1] - force(t, y)[0], SLIDE_BACK),
                     (lambda t, y: self.mu_s * force(t, y)[1] + force(t, y)[0], SLIDE_FWD),
                     (lambda t, y: force(t, y)[1], FLIGHT)]  # the mode it leads to is checked for consistency
+        if mode == JAM:  # until friction is back inside the cone (then an ordinary stick), or lift-off
+            return [(lambda t, y: abs(force(t, y)[0]) - self.mu_s * force(t, y)[1], STICK),
+                    (lambda t, y: force(t, y)[1], FLIGHT)]
         if mode in (SLIDE_FWD, SLIDE_BACK):
             return [(lambda t, y: mode * y[5], None), (lambda t, y: force(t, y)[1], FLIGHT)]
         return [(lambda t, y: y[1], None)]
@@ -276,21 +282,28 @@ class _Hybrid:
         return self.slide(t, y, SLIDE_BACK if fx > 0 else SLIDE_FWD)  # against the friction it needed
 
     def slide(self, t: float, y: np.ndarray, direction: int) -> int:
-        """Slide ``direction`` if that is consistent (F_z > 0 and the toe accelerates that way), else lift off.
+        """Slide ``direction`` if that is consistent (F_z > 0 and, from rest, the toe accelerates that way), else lift off.
 
         With friction coupling the toe's tangential and normal accelerations, a slide from rest can
         be inconsistent (Painleve's case: F_z > 0 only with the toe accelerating backwards).
         """
         acc, (_, fz) = self.evaluate(t, y, direction)[:2]
-        if fz > 0 and direction * acc[0] >= -_ACC_ROUNDING:
+        from_rest = y[5] == 0.0  # a moving toe may decelerate; one at rest must start the slide's way
+        if fz > 0 and (not from_rest or direction * acc[0] >= -_ACC_ROUNDING):
             return direction
         return self.leave(t, y)
 
     def leave(self, t: float, y: np.ndarray) -> int:
-        """Flight, if the free toe does not accelerate into the ground; else no consistent mode."""
+        """Flight, if the free toe does not accelerate into the ground; else, with the toe at rest, stick
+        (jammed); else no consistent mode (PlanError)."""
         acc = self.evaluate(t, y, FLIGHT)[0]
         if acc[1] >= -_ACC_ROUNDING:
             return FLIGHT
+        if y[5] == 0.0:
+            # Painleve's inconsistent case with the toe at rest: an impulsive friction force keeps
+            # it there (Lecornu's "dynamic jamming"), so it sticks beyond the cone for a while
+            self.jams.append(float(t))
+            return JAM
         raise PlanError(f"contact reference: no consistent contact mode at t = {t:.6g} s (stick needs |Ff| > mu_s Fn, "
                         f"slide and flight are inconsistent: Painleve's case, mu_s = {self.mu_s}, mu_k = {self.mu_k}); "
                         "allowed: a plan whose contact has a consistent mode (e.g. a lower mu_k)")
@@ -367,6 +380,8 @@ def simulate(p: Params, stance: Any = None, t_eval=None, residual: bool = False,
             new = hy.settle(t1, y) if new == STICK else hy.slide(t1, y, new)
         elif new == FLIGHT:
             new = hy.leave(t1, y)
+        elif mode == JAM:  # back inside the cone
+            new = hy.settle(t1, y)
         else:  # stick -> slide at the friction cone
             new = hy.slide(t1, y, new)
         transitions.append((t1, MODES[mode], MODES[new]))
@@ -405,7 +420,7 @@ def _sample(p: Params, hy: _Hybrid, segments, t_out: np.ndarray, transitions) ->
             "servo": "ideal" if hy.ideal else {"kp": hy.drive.servo[0], "kv": hy.drive.servo[1], "feedforward": True},
             "solver": {"method": METHOD["ideal" if hy.ideal else "servo"], "rtol": p.plan.rtol, "atol": p.plan.atol, "nfev": hy.nfev,
                        "library": "scipy.integrate.solve_ivp (terminal events per transition)"},
-            "segments": [(float(a), float(b), MODES[m]) for a, b, m, _ in segments]}
+            "segments": [(float(a), float(b), MODES[m]) for a, b, m, _ in segments], "jams": hy.jams}
     return ContactResult(
         t=np.asarray(t_out), q=q, qd=qd, qdd=qdd, phi=q[2] - q[0], k=cols["k"],
         x=toe[0] + hip[0], z=toe[1] + hip[1], dx=toe[2] + hip_v[0], dz=toe[3] + hip_v[1],

@@ -33,7 +33,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     for c in cases:
         name, s = max(c.signals.items(), key=lambda kv: kv[1]["max_rel_err"])
         print(f"{c.id:<28} {'pass' if c.passed else 'FAIL':<6} {c.expectation:<9} {name} {100 * s['max_rel_err']:.3g}%")
-    print("expected 'slip': the plan breaks Eq. 10's friction limit, so the case passes when MuJoCo's toe slips")
+    print("expected 'reference': on frictional ground the case passes when MuJoCo agrees with the analytic contact "
+          "reference (leglab.contact) of the same plan")
     print(f"\nwrote {out}/ (metrics.json, report.md, figures/, validation.rrd, config.toml, model_*.xml)")
     failed = check_failures(cases)
     if args.check and failed:

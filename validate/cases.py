@@ -43,10 +43,18 @@ class Case:
     plan_constraints: dict[str, Any] = field(default_factory=dict)  # Eq. 10 on the plan
     ankle_residual_max: float | None = None
     diagnosis: dict[str, Any] = field(default_factory=dict)
-    # "agree": the signals must match the plan; "slip": the plan breaks Eq. 10's friction or
-    # normal-force condition, so on frictional ground physics must show the toe slip or lift.
+    # "agree": the signals must match the plan (toe pinned); "reference": on frictional ground they
+    # must match the analytic contact reference, the physics of that plan (sticking or sliding).
     expectation: str = "agree"
     passed: bool = False
+    # frictional ground (validate.contact_check): the reference's signals on ``t``, the contact
+    # figures per route (metrics.json ``contact``), each engine's checks, the reference's settings
+    reference: dict[str, np.ndarray] = field(default_factory=dict)
+    contact: dict[str, Any] = field(default_factory=dict)
+    contact_checks: dict[str, Any] = field(default_factory=dict)
+    contact_meta: dict[str, Any] = field(default_factory=dict)
+    contact_series: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)  # quantity -> route -> (N,)
+    plan_signals: dict[str, dict[str, Any]] = field(default_factory=dict)  # frictional ground: vs the plan, for information
 
     @property
     def id(self) -> str:

@@ -78,6 +78,8 @@ def reference_signal_metrics(t: np.ndarray, engine: dict[str, np.ndarray], refer
         scale = scale_for(name, ref, p) if rms_rel is not None else 1.0
         max_limit = max_tol * scale
         ok = finite and max_abs <= max_limit and (rms_rel is None or rms <= rms_rel * scale)
+        # tol_abs / tol_rel: the max bound in the pinned cases' form (tol_abs + tol_rel x scale)
         out[name] = {"max_abs_err": max_abs, "rms_err": rms, "scale": scale, "max_rel_err": max_abs / scale,
-                     "rms_rel_err": rms / scale, "tol_rms_rel": rms_rel, "tol_max_abs": max_limit, "pass": bool(ok)}
+                     "rms_rel_err": rms / scale, "tol_rms_rel": rms_rel, "tol_abs": max_limit, "tol_rel": 0.0,
+                     "pass": bool(ok)}
     return out

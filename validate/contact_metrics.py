@@ -3,7 +3,7 @@
 Definitions (SI units; the toe's displacement is along the ground, from where it touched down):
 
 - ``slip_onset_s``: the first time the toe has moved more than TOE_SLIP_LIMIT (0.5 mm);
-- ``slip_end_s``: the reference's last slide -> stick transition; for an engine, the first time
+- ``slip_end_s``: the reference's last slide -> stick transition (before lift-off); for an engine, the first time
   after onset that the toe's speed falls below STOP_SPEED (1 mm/s) and stays there for STOP_HOLD
   (10 ms); null when sliding never stops;
 - ``slip_final_m``: the toe's displacement at lift-off, or at te when it does not lift off;
@@ -48,10 +48,11 @@ def _maxima(t, Ff, Fn, end: float) -> tuple[float, float]:
 def reference_metrics(ref: Any, te: float) -> dict[str, Any]:
     """The summary of a :class:`leglab.contact.ContactResult` (its own transition list for end and lift-off)."""
     t, toe = np.asarray(ref.t), np.asarray(ref.toe_x)
-    ends = [tt for tt, a, b in ref.transitions if a.startswith("slide") and b == "stick"]
     lifts = [tt for tt, _, b in ref.transitions if b == "flight"]
     liftoff = lifts[0] if lifts else None
     end = liftoff if liftoff is not None else te
+    # the stance's sliding ends at its last slide -> stick before lift-off (a touch-down after it is another story)
+    ends = [tt for tt, a, b in ref.transitions if a.startswith("slide") and b == "stick" and tt <= end]
     max_fn, max_ff = _maxima(t, np.asarray(ref.Ff), np.asarray(ref.Fn), end)
     return {"slip_onset_s": _first(t, np.abs(toe) > TOE_SLIP_LIMIT), "slip_end_s": ends[-1] if ends else None,
             "slip_final_m": _at(t, toe, end), "liftoff_s": liftoff, "max_Fn_N": max_fn, "max_abs_Ff_N": max_ff}

@@ -120,6 +120,9 @@ def write_figures(cases: Sequence[Case], out_dir: Path) -> list[Path]:
     fig = _leg_figure(cases)
     if fig is not None:
         written.append(_save(fig, fig_dir / LEG_FIGURE))
+    from validate.contact_views import write_contact_figure  # frictional ground: the three routes
+
+    written += write_contact_figure(cases, fig_dir)
     return written
 
 
@@ -227,7 +230,7 @@ def _signal_figure(cases: Sequence[Case], signal: str):
         for c in mine:
             style = replay_style(c)
             mj, _ = display(signal, c.mujoco[signal])
-            pl, _ = display(signal, c.plan[signal])
+            pl, _ = display(signal, c.reference.get(signal, c.plan[signal]))  # frictional ground: vs the reference
             ax.plot(c.t, mj, color=_rgb(style["rgb"]), lw=1.3, label=str(style["label"]), zorder=3)
             err = mj - pl
             ax_err.plot(c.t, err, color=_rgb(style["rgb"]), lw=1.2, label=_error_label(c, signal, err, unit))

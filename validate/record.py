@@ -41,6 +41,7 @@ from pathlib import Path
 import numpy as np
 
 from leglab.errors import LeglabError
+from validate.contact_views import contact_tab, log_contact
 from validate.cases import UNITS, Case
 from validate.figures import (
     FOURBAR_RGB,
@@ -96,6 +97,7 @@ def write_recording(path: Path, cases: Sequence[Case], report_md: str, recording
         for c in sorted(cases, key=_case_order):
             _log_signals(rec, c)
             _log_extras(rec, c)
+        log_contact(rec, cases)
         scale = _grf_scale(cases)
         for c in _leg_cases(cases):
             _log_leg(rec, c, scale)
@@ -347,6 +349,9 @@ def build_blueprint(cases: Sequence[Case]):
     if extras:
         tabs.append(rrb.Grid(*[rrb.TimeSeriesView(origin=f"/extras/{k}", name=k) for k in extras], name="diagnostics"))
 
+    contact = contact_tab(cases)
+    if contact is not None:
+        tabs.append(contact)
     main = rrb.Horizontal(rrb.Vertical(*left, row_shares=[3, 2] if legs else None),
                           rrb.Tabs(*tabs, name="signals") if tabs else rrb.TextDocumentView(origin="/report"),
                           column_shares=[2, 3])

@@ -116,6 +116,9 @@ def render(p: Params, cases: Sequence[Case], settings: dict[str, Any], figures: 
                 "The torque [N m] the ankle would need, beyond what the spring gives, for MuJoCo to follow "
                 "the planned motion exactly: how far each plan is from being physically realizable.", ""]
         out += _table(["case", "max |residual| [N m]"], res_rows) + [""]
+    from validate.contact_views import report_lines
+
+    out += report_lines(cases)
     out += ["## Eq. 10 on the plan and on MuJoCo's output", ""]
     out += constraints_table(cases) + [""]
     out += ["## Diagnosis", ""]

@@ -18,6 +18,7 @@ from leglab.planner import Stance, plan_stance
 from validate import diagnose
 from validate.cases import FORMULATIONS, REPLAYS, Case
 from validate.compare import fill_metrics
+from validate.contact_check import judge_case
 from validate.tolerances import EXPECTED_TO_AGREE, TOE_SLIP_LIMIT
 
 PLAN_POINTS = ("toe", "ankle", "knee", "hip", "T", "H")
@@ -73,13 +74,12 @@ def _forward_case(p: Params, stance: Stance, ground: str, replay: Callable[..., 
         case.constraints["toe_contact"] = {"rule": "the toe presses on the floor throughout", "value": float(lifted.mean()),
                                            "limit": 0.0, "pass": not bool(lifted.any()),
                                            "first_violation_t": _first(stance.t, lifted)}
-        held = case.plan_constraints["friction"]["pass"] and case.plan_constraints["normal_force"]["pass"]
-        if not held:
-            case.expectation = "slip"
+        case.expectation = "reference"
     fill_metrics(case, p)
-    if case.expectation == "slip":
-        # Judged on the verdict, not the signals: does MuJoCo's toe slip or lift as the plan implies?
-        case.passed = not (case.constraints["toe_slip"]["pass"] and case.constraints["toe_contact"]["pass"])
+    if ground == "contact":  # judged against the physics of the plan, sticking or sliding
+        case.plan_signals = case.signals
+        judge_case(case, p, stance, {"mujoco": sim})
+        case.signals = case.contact_checks["mujoco"]["signals"]
     return case
 
 
@@ -118,13 +118,22 @@ def headline(cases: list[Case]) -> list[str]:
         if c.constraints:
             eq10 = f"; Eq. 10 in MuJoCo: {'pass' if all(r['pass'] for r in c.constraints.values()) else 'fail'}"
         expect = ""
-        if c.expectation == "slip":
-            slip = c.constraints["toe_slip"]
-            seen = f"slip from t = {slip['first_violation_t']:.4g} s" if not slip["pass"] else "no slip"
-            expect = f" (plan breaks the friction limit: slip expected, MuJoCo shows {seen})"
+        if c.contact:
+            expect = " (vs the contact reference: " + "; ".join(
+                f"{name} {_contact_line(c.contact[name])}" for name in c.contact) + ")"
         lines.append(f"`{c.id}`: {'pass' if c.passed else 'FAIL'}{expect}, worst {worst[0]} at "
                      f"{100 * worst[1]['max_rel_err']:.3g}% of scale{eq10}")
     return lines
+
+
+def _contact_line(fig: dict[str, Any]) -> str:
+    """"slides from 8 ms, 5.65 mm, sticks 41 ms, no lift-off, Fn max 64.6 N"."""
+    fmt = lambda v, k=1e3, u="ms": "-" if v is None else f"{k * v:.3g} {u}"  # noqa: E731
+    line = (f"slip from {fmt(fig['slip_onset_s'])}, {fmt(fig['slip_final_m'], 1e3, 'mm')}, ends {fmt(fig['slip_end_s'])}, "
+            f"lift-off {fmt(fig['liftoff_s'])}, Fn max {fig['max_Fn_N']:.3g} N")
+    if "steps_off_floor" in fig:
+        line += f", {fig['steps_off_floor']} steps off the floor"
+    return line
 
 
 def case_record(c: Case) -> dict[str, Any]:
@@ -132,7 +141,9 @@ def case_record(c: Case) -> dict[str, Any]:
     return {"id": c.id, "formulation": c.formulation, "replay": c.replay, "ground": c.ground,
             "signals": c.signals, "ankle_residual_max": c.ankle_residual_max, "constraints": c.constraints,
             "plan_constraints": c.plan_constraints, "expectation": c.expectation, "pass": c.passed,
-            "diagnosis": {k: v for k, v in c.diagnosis.items()} if c.diagnosis else None}
+            "diagnosis": {k: v for k, v in c.diagnosis.items()} if c.diagnosis else None,
+            **({"contact": c.contact, "contact_checks": c.contact_checks, "contact_reference": c.contact_meta,
+                "signals_vs_plan": c.plan_signals} if c.contact else {})}
 
 
 def mujoco_settings(p: Params) -> dict[str, Any]:
