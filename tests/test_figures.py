@@ -1,11 +1,11 @@
-"""validate.figures: one non-empty PNG per compared signal plus the leg figure, written atomically."""
+"""validate.figures: one non-empty PNG per compared signal plus the leg and verdict figures, written atomically."""
 
 from __future__ import annotations
 
 import numpy as np
 
 from test_record import synthetic_cases  # the synthetic cases shared with the recording test
-from validate.figures import LEG_FIGURE, compared_signals, display, leg_polylines, write_figures
+from validate.figures import LEG_FIGURE, VERDICT_FIGURE, compared_signals, display, leg_polylines, write_figures
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
@@ -15,7 +15,7 @@ def test_one_png_per_signal_plus_leg(tmp_path):
     paths = write_figures(cases, tmp_path)
     signals = compared_signals(cases)
     assert signals == ["Ff", "Fn", "tau1", "tau2", "phi", "x", "z"]
-    assert [p.name for p in paths] == [f"{s}.png" for s in signals] + [LEG_FIGURE]
+    assert [p.name for p in paths] == [f"{s}.png" for s in signals] + [LEG_FIGURE, VERDICT_FIGURE]
     for p in paths:
         assert p.parent == tmp_path / "figures"
         data = p.read_bytes()
@@ -27,7 +27,7 @@ def test_one_png_per_signal_plus_leg(tmp_path):
 def test_inverse_only_cases_have_no_leg_figure(tmp_path):
     cases = [c for c in synthetic_cases(60) if c.replay == "inverse"]
     paths = write_figures(cases, tmp_path)
-    assert [p.name for p in paths] == ["Ff.png", "Fn.png", "tau1.png", "tau2.png"]
+    assert [p.name for p in paths] == ["Ff.png", "Fn.png", "tau1.png", "tau2.png", VERDICT_FIGURE]
 
 
 def test_helpers():

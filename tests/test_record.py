@@ -217,15 +217,16 @@ def test_default_blueprint_lays_out_leg_signals_and_report(recording):
             queries.append(cols["ViewContents:query"][0])
     for c in cases:
         if c.replay == "forward":
-            assert views[f"/leg/{c.id}"] == "2D"
+            assert views[f"/leg/{c.id}"] == "3D"  # world x-z plane, z up
     assert views["/report"] == "TextDocument"
+    assert views["/leg_key"] == "2D"
     for sig in ("Ff", "Fn", "tau1", "tau2", "phi", "x", "z"):
         assert views[f"/signals/{sig}"] == "TimeSeries"
     shown = {q[2:] for query in queries for q in query if q.startswith("+ ")}
     # Every MuJoCo and error series is in some view; one plan line per formulation and signal.
     for c in cases:
         for sig in c.compared:
-            assert f"/signals/{sig}/{c.id}/mujoco" in shown and f"/signals/{sig}/{c.id}/error" in shown
+            assert f"/signals/{sig}/{c.id}/mujoco" in shown and f"/signals/{sig}/{c.id}/log_error" in shown
     plans = [p for p in shown if p.endswith("/plan")]
     assert len(plans) == len({(c.formulation, s) for c in cases for s in c.compared})
 
@@ -238,3 +239,70 @@ def test_disabled_rerun_is_an_error(tmp_path, monkeypatch):
     with pytest.raises(LeglabError, match="RERUN"):
         write_recording(tmp_path / "validation.rrd", synthetic_cases(20), REPORT)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_log_error_is_log10_of_error_over_allowed(recording):
+    """log_error = log10(|MuJoCo - plan| / (tol_abs + tol_rel x scale)), floored at -4: computed
+    here from the synthetic case's inputs and tolerances."""
+    path, cases = recording
+    wanted = {f"/signals/Fn/{c.id}/log_error" for c in cases}
+    series = _series(path, wanted)
+    for c in cases:
+        s = c.signals["Fn"]
+        allowed = s["tol_abs"] + s["tol_rel"] * s["scale"]
+        with np.errstate(divide="ignore"):
+            expected = np.maximum(np.log10(np.abs(c.mujoco["Fn"] - c.plan["Fn"]) / allowed), -4.0)
+        np.testing.assert_allclose(series[f"/signals/Fn/{c.id}/log_error"][1], expected, rtol=0, atol=1e-12)
+
+
+def test_grf_arrows_have_one_fixed_scale(recording):
+    """Every case's GRF arrow is (Ff, 0, Fn) x 0.002 m/N (1 cm = 5 N), whatever the forces' peaks."""
+    from rerun.chunk import RrdReader
+
+    path, cases = recording
+    by_id = {c.id: c for c in cases}
+    seen = 0
+    for chunk in RrdReader(path).stream():
+        e = chunk.entity_path
+        if chunk.is_static or not (e.startswith("/leg/") and e.endswith("/mujoco/grf")):
+            continue
+        c = by_id[e[len("/leg/"):-len("/mujoco/grf")]]
+        rb = chunk.to_record_batch()
+        t_ns = rb.column("time").to_numpy().astype("timedelta64[ns]").astype(np.int64)
+        vec = np.array(rb.column("Arrows3D:vectors").flatten().to_pylist(), float).reshape(-1, 3)
+        i = np.searchsorted(np.round(np.asarray(c.t) * 1e9).astype(np.int64), t_ns)
+        np.testing.assert_allclose(vec, 0.002 * np.column_stack([c.mujoco["Ff"][i], 0 * i, c.mujoco["Fn"][i]]), atol=1e-9)
+        seen += 1
+    assert seen >= 4
+
+
+def test_time_panel_opens_slow_and_loops(recording):
+    from rerun.chunk import RrdReader
+
+    path, _ = recording
+    reader = RrdReader(path)
+    fields = {}
+    for chunk in reader.stream(store=reader.blueprints()[0]):
+        rb = chunk.to_record_batch()
+        for i, f in enumerate(rb.schema):
+            if f.name.startswith("TimePanelBlueprint:"):
+                fields[f.name.split(":")[1]] = rb.column(i).to_pylist()[0]
+    assert fields["playback_speed"] == [0.1]
+    assert fields["timeline"] == ["time"]
+    assert fields["loop_mode"] and fields["play_state"]
+
+
+def test_figures_are_images_and_the_report_points_to_them(tmp_path):
+    from matplotlib.figure import Figure
+    from rerun.chunk import RrdReader
+
+    from validate.record import write_recording
+
+    png = tmp_path / "Ff.png"
+    Figure(figsize=(2, 1)).savefig(png)
+    path = tmp_path / "validation.rrd"
+    write_recording(path, synthetic_cases(20), REPORT + "\n![Ff](figures/Ff.png)\n", figures=[png])
+    static = {c.entity_path: c.to_record_batch().to_pydict() for c in RrdReader(path).stream() if c.is_static}
+    assert static["/figures/Ff"]["EncodedImage:blob"][0][0][:8] == list(png.read_bytes()[:8])
+    text = static["/report"]["TextDocument:text"][0][0]
+    assert "![" not in text and "`Ff`" in text  # rerun's markdown shows no images: the link names the tab

@@ -57,7 +57,8 @@ def test_printed_formulation_disagrees_with_physics(default_run):
     # replaying the printed plan must not reproduce its torques.
     cases = {c["id"]: c for c in _metrics(default_run)["cases"]}
     inv = cases["printed/inverse/pinned"]
-    assert not inv["pass"]
+    assert inv["expectation"] == "differ" and inv["pass"]  # as the project finds: it differs
+    assert not all(s["pass"] for s in inv["signals"].values())
     assert inv["diagnosis"]["ranked_terms"]  # the report names the printed terms that differ
 
 
@@ -87,7 +88,28 @@ def test_files_and_report(default_run):
         assert f"`{cid}`" in report
     assert "integrator" in report and "timestep" in report
     pngs = list((default_run / "figures").glob("*.png"))
-    assert len(pngs) == 8 and all(p.stat().st_size > 10_000 for p in pngs)
+    assert len(pngs) == 9 and all(p.stat().st_size > 10_000 for p in pngs)  # 7 signals, leg, verdicts
+    assert "reproduce.md" in report  # the paper's numbers are linked
+
+
+def test_no_row_contradicts_its_cases_verdict(default_run):
+    """A case expected to agree and passing has only "pass" rows; cases that are expected to
+    differ or slip say "within"/"off", never pass/FAIL, so the headline cannot be contradicted."""
+    report = (default_run / "report.md").read_text()
+    cases = {c["id"]: c for c in _metrics(default_run)["cases"]}
+    rows = [line.split("|")[1:-1] for line in report.splitlines() if line.startswith("| `")]
+    statuses: dict[str, set] = {}
+    for cells in rows:
+        cells = [x.strip() for x in cells]
+        if len(cells) == 11 and cells[0].strip("`") in cases:
+            statuses.setdefault(cells[0].strip("`"), set()).add(cells[-1])
+    assert set(statuses) == set(cases)
+    for cid, found in statuses.items():
+        c = cases[cid]
+        if c["expectation"] == "agree":
+            assert found == ({"pass"} if c["pass"] else found | {"FAIL"}), (cid, found)
+        else:
+            assert found <= {"within", "off"}, (cid, found)
 
 
 def test_recording_reads_back(default_run):

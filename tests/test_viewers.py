@@ -101,7 +101,8 @@ def test_mujoco_offscreen_render_shows_the_leg_where_its_geoms_project(backend: 
 def _rerun_screenshot(rrd: Path, png: Path) -> subprocess.CompletedProcess:
     rerun = shutil.which("rerun") or str(Path(sys.executable).with_name("rerun"))
     env = dict(os.environ, WGPU_BACKEND="vulkan", VK_ICD_FILENAMES=str(LAVAPIPE_ICD), RERUN_ANALYTICS="0")
-    cmd = ["xvfb-run", "-a", "-s", "-screen 0 1600x1000x24", rerun, str(rrd), "--window-size", "1600x1000",
+    # --port auto: a new viewer even when another one (e.g. a user's) holds the default port.
+    cmd = ["xvfb-run", "-a", "-s", "-screen 0 1600x1000x24", rerun, str(rrd), "--port", "auto", "--window-size", "1600x1000",
            "--screenshot-to", str(png)]
     return subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=120, cwd=png.parent)
 

@@ -29,11 +29,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
     params = load_params(args.config, args.sets)
     out = Path(args.out) if args.out else _default_out("validate")
     cases, _ = run(params, out, progress=not args.quiet)
-    print(f"\n{'case':<28} {'status':<6} {'expected':<9} worst signal (max err / scale)")
+    from validate.verdict import EXPECTATION_TEXT, short
+
+    print(f"\n{'case':<28} {'expected':<9} {'verdict':<22} worst signal (max err / scale)")
     for c in cases:
         name, s = max(c.signals.items(), key=lambda kv: kv[1]["max_rel_err"])
-        print(f"{c.id:<28} {'pass' if c.passed else 'FAIL':<6} {c.expectation:<9} {name} {100 * s['max_rel_err']:.3g}%")
-    print("expected 'slip': the plan breaks Eq. 10's friction limit, so the case passes when MuJoCo's toe slips")
+        print(f"{c.id:<28} {c.expectation:<9} {short(c):<22} {name} {100 * s['max_rel_err']:.3g}%")
+    for key in sorted({c.expectation for c in cases}):
+        print(f"expected '{key}': {EXPECTATION_TEXT.get(key, key)}")
     print(f"\nwrote {out}/ (metrics.json, report.md, figures/, validation.rrd, config.toml, model_*.xml)")
     failed = check_failures(cases)
     if args.check and failed:

@@ -42,6 +42,7 @@ SPRING_RGB = (44, 160, 44)
 GRF_RGB = (214, 39, 40)
 LEG_INSTANTS = 5  # instants drawn in leg.png
 LEG_FIGURE = "leg.png"
+VERDICT_FIGURE = "verdicts.png"
 DPI = 110
 
 
@@ -120,7 +121,45 @@ def write_figures(cases: Sequence[Case], out_dir: Path) -> list[Path]:
     fig = _leg_figure(cases)
     if fig is not None:
         written.append(_save(fig, fig_dir / LEG_FIGURE))
+    fig = _verdict_figure(cases)
+    if fig is not None:
+        written.append(_save(fig, fig_dir / VERDICT_FIGURE))
     return written
+
+
+def _verdict_figure(cases: Sequence[Case]):
+    """Every case at one glance: per signal max |MuJoCo - plan| / allowed (log colour), and the verdict."""
+    from matplotlib.colors import TwoSlopeNorm
+
+    from validate.verdict import short
+
+    judged = [c for c in cases if c.signals]
+    if not judged:
+        return None
+    signals = compared_signals(judged)
+    ratio = np.full((len(judged), len(signals)), np.nan)
+    for i, c in enumerate(judged):
+        for j, sig in enumerate(signals):
+            s = c.signals.get(sig)
+            allowed = allowed_error(c, sig) if s else None
+            if s and allowed:
+                ratio[i, j] = float(s["max_abs_err"]) / allowed
+    fig = _new_figure(1.1 * len(signals) + 5.5, 0.55 * len(judged) + 1.9)
+    ax = fig.add_subplot()
+    with np.errstate(divide="ignore"):
+        logr = np.log10(ratio)
+    im = ax.imshow(np.clip(logr, -2, 2), cmap="RdYlGn_r", norm=TwoSlopeNorm(0.0, -2.0, 2.0), aspect="auto")
+    for i in range(len(judged)):
+        for j in range(len(signals)):
+            if np.isfinite(ratio[i, j]):
+                ax.text(j, i, f"{ratio[i, j]:.2g}", ha="center", va="center", fontsize=8)
+    ax.set_xticks(range(len(signals)), signals)
+    ax.set_yticks(range(len(judged)), [f"{c.id} (expected: {c.expectation})\n{short(c)}" for c in judged], fontsize=8)
+    ax.tick_params(top=True, labeltop=True, bottom=False, labelbottom=False)
+    cb = fig.colorbar(im, ax=ax, shrink=0.9)
+    cb.set_label("log10(max |MuJoCo - plan| / allowed)", fontsize=8)
+    ax.set_title("Every case: max error / allowed error per signal (<= 1 passes); verdict against the expectation", fontsize=9)
+    return fig
 
 
 # ----------------------------------------------------------------------------------------------
@@ -331,18 +370,25 @@ def _draw_grf(ax, case: Case, src: Mapping[str, np.ndarray], points, i: int, sca
                             "shrinkA": 0, "shrinkB": 0, "mutation_scale": 11})
 
 
+def _instants(c: Case) -> np.ndarray:
+    return np.unique(np.linspace(0, len(c.t) - 1, LEG_INSTANTS).round().astype(int))
+
+
 def _leg_figure(cases: Sequence[Case]):
-    """Rows: formulations (forward pinned case if any). Columns: instants across the stance."""
+    """Rows: every forward case (both grounds, where the slip is). Columns: instants across the stance."""
+    from validate.record_style import GRF_M_PER_N
+
     forms = [f for f in FORMULATIONS] + sorted({c.formulation for c in cases} - set(FORMULATIONS))
-    rows = [(f, c) for f in forms if (c := pick_leg_case(cases, f)) is not None]
+    forward = [c for c in cases if c.replay == "forward" and c.points_mujoco]
+    rows = [(f, c) for f in forms for c in sorted((c for c in forward if c.formulation == f), key=replay_rank)]
     if not rows:
         return None
     drawn = [c for _, c in rows]
     x0, x1, z0, z1 = _leg_bounds(drawn)
-    scale = grf_scale(drawn, z1 - min(z0, 0.0))
+    scale = GRF_M_PER_N  # fixed, the same as the rerun recording's
     pad = 0.08 * max(x1 - x0, z1 - z0)
-    # Room for the GRF arrows at the toe.
-    arrow_tips = [np.asarray(pts["toe"], float) + scale * np.column_stack([src["Ff"], src["Fn"]])
+    # Room for the GRF arrows at the toe, at the instants drawn.
+    arrow_tips = [(np.asarray(pts["toe"], float) + scale * np.column_stack([src["Ff"], src["Fn"]]))[_instants(c)]
                   for c in drawn for pts, src in ((c.points_mujoco, c.mujoco), (c.points_plan, c.plan))
                   if "toe" in pts and "Ff" in src and "Fn" in src]
     if arrow_tips:
@@ -356,7 +402,7 @@ def _leg_figure(cases: Sequence[Case]):
     plan_color = _rgb(PLAN_RGB)
     grf_color = _rgb(GRF_RGB)
     for r, (form, c) in enumerate(rows):
-        idx = np.unique(np.linspace(0, len(c.t) - 1, LEG_INSTANTS).round().astype(int))
+        idx = _instants(c)
         for k, ax in enumerate(axes[r]):
             if k >= len(idx):
                 ax.set_axis_off()
@@ -374,7 +420,9 @@ def _leg_figure(cases: Sequence[Case]):
             ax.grid(True, alpha=0.25)
             ax.set_title(f"t = {c.t[i]:.3f} s", fontsize=9)
             if k == 0:
-                ax.set_ylabel(f"{c.id}\nz [m]", fontsize=9)
+                from validate.verdict import short
+
+                ax.set_ylabel(f"{c.id}\n{short(c)}\nz [m]", fontsize=8.5)
             if r == len(rows) - 1:
                 ax.set_xlabel("x [m]", fontsize=9)
     from matplotlib.lines import Line2D
@@ -384,7 +432,7 @@ def _leg_figure(cases: Sequence[Case]):
         Line2D([], [], color=plan_color, lw=1.2, ls="--", marker="o", ms=2.6, mfc="white", label="plan leg (incl. spring)"),
         Line2D([], [], color=_rgb(FOURBAR_RGB), lw=1.2, label="MuJoCo four-bar (hip-crank-coupler-knee)"),
         Line2D([], [], color=_rgb(SPRING_RGB), lw=1.6, label="MuJoCo ankle spring T-H"),
-        Line2D([], [], color=grf_color, lw=2.0, label="GRF at the toe, MuJoCo"),
+        Line2D([], [], color=grf_color, lw=2.0, label=f"GRF at the toe, MuJoCo (1 cm = {_fmt(0.01 / scale)} N)"),
         Line2D([], [], color=plan_color, lw=1.1, ls="--", label="GRF at the toe, plan"),
     ]
     fig.legend(handles=handles, loc="outside lower center", ncol=3, fontsize=8, frameon=False)

@@ -1,69 +1,59 @@
 """The rerun recording of a validation run (rerun-sdk 0.41): ``validation.rrd``.
 
-What the file holds (timeline ``time``, a duration in seconds from touch-down; SI units):
+What the file holds (timeline ``time``, a duration in seconds from touch-down; display units are
+in every series' name, angles in degrees):
 
-- ``/leg/{case_id}/mujoco/{segments,fourbar,spring,points,grf}`` for every forward case: the leg
-  as MuJoCo moved it. ``segments`` is the chain toe-ankle-knee-hip, ``fourbar`` motor 2's
-  parallelogram hip-crank-coupler-knee, ``spring`` the ankle spring T-H (line strips), ``points``
-  every named point (names on hover), ``grf`` the ground reaction force at the toe (an arrow, scaled
-  as its label says). ``/leg/{case_id}/plan/...`` is the planned leg (no four-bar), drawn
-  thin and light grey over the thick blue MuJoCo leg; ``/leg/{case_id}/ground`` the floor line
-  (static).
-- ``/signals/{signal}/{case_id}/{plan,mujoco,error}`` for every compared signal: plan, MuJoCo
-  and MuJoCo - plan as scalar series, each styled once (static ``SeriesLines``).
+- ``/leg/{case_id}/...`` for every forward case: the leg as MuJoCo moved it and as planned, the
+  GRF at one fixed scale, the ground and a legend (:mod:`validate.record_leg`), in a 3D view of
+  the x-z plane looked at along +y (x right, z up; hovering shows world coordinates).
+- ``/signals/{signal}/{case_id}/{plan,mujoco,error}``: plan, MuJoCo and MuJoCo - plan, and
+  ``log_error`` = log10(|MuJoCo - plan| / allowed) (allowed = tol_abs + tol_rel x scale of
+  validate/tolerances.py; 0 is the tolerance, below 0 passes, floored at -4), so that a small
+  error stays readable beside a large one. The default views show plan, MuJoCo and log_error;
+  ``error`` is in the file for the linear view.
 - ``/extras/{name}/{case_id}``: the per-case diagnostics series (tracking error, loop closure,
-  toe displacement, contact state ...), when a case has them.
-- ``/report``: the run's report.md as a markdown ``TextDocument``.
+  toe displacement, contact state ...).
+- ``/report``: report.md as a markdown ``TextDocument``. rerun 0.41's markdown view shows no
+  images (neither relative links nor data: URIs; checked in the viewer), so the figures are
+  logged as ``EncodedImage`` under ``/figures/{name}``, each in its own tab beside the report,
+  and the report's image links are replaced by a pointer to those tabs.
 
-Default blueprint (:func:`build_blueprint`): left, a tab per forward case with its leg
-(``Spatial2DView``, named with the case's pass/FAIL) above the report (``TextDocumentView``);
-right, a tab per signal with, per formulation side by side, plan and MuJoCo (top) and
-MuJoCo - plan (bottom) (``TimeSeriesView``), and a "diagnostics" tab of the extras. The time
-panel is open on the ``time`` timeline, so the leg animates with the play button.
+Styling is static and comes from lookup tables (:mod:`validate.record_style`): a colour per
+(formulation, route), so a new route or signal is one table entry. The default blueprint
+(:func:`build_blueprint`): left, every case's leg at once (a grid) above the report and the
+figures (tabs); right, a tab per signal (per formulation: values above, log error below) and a
+diagnostics tab. Legends sit in the top left corner of each plot, above the data (the y range
+leaves room for them). The time panel (collapsed to its play bar) opens paused at touch-down
+(t = 0), plays at 0.1x speed (the 0.2 s stance takes 2 s) and loops over the whole recording.
 
-Rerun's 2D views draw +y downwards (2D views ignore view coordinates, rerun issue #1387), so
-the leg is logged at (x, -z): up on the screen is up in the world; hovered coordinates show -z.
-
-All time-varying data goes through ``send_columns`` (one call per entity, whole arrays); only the
-static styling and the report go through ``log``. The file is written under a temporary name and
-moved into place, so it appears only when complete. The recording id is fixed, the data and the
-blueprint are a function of the cases alone; rerun's chunk and row ids (time-based) and the
-blueprint's store, view and container ids (random) are not under our control, so two runs do
-not give identical bytes.
+All time-varying data goes through ``send_columns`` (whole arrays). The file is written under a
+temporary name and moved into place. The recording id is fixed; rerun's chunk, row and blueprint
+ids are not, so two runs do not give identical bytes.
 """
 
 from __future__ import annotations
 
 import os
-from collections.abc import Mapping, Sequence
+import re
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 
 from leglab.errors import LeglabError
-from validate.cases import UNITS, Case
-from validate.figures import (
-    FOURBAR_RGB,
-    GRF_RGB,
-    LEG_CHAINS,
-    SPRING_RGB,
-    compared_signals,
-    grf_scale,
-    leg_polylines,
-    replay_rank,
-    replay_style,
-)
+from validate import record_leg, verdict
+from validate.cases import Case
+from validate.figures import allowed_error, compared_signals, replay_rank
+from validate.record_style import LOG_ERROR_FLOOR, display, rgb, route
 
 APPLICATION_ID = "leglab"
-TIMELINE = "time"
-# The viewer is dark: the plan is drawn light grey (black in the PNG figures).
-PLAN_RGB = (230, 230, 230)
-PLAN_LEG_RGB = (200, 200, 200)
-MUJOCO_LEG_RGB = (31, 119, 180)
-GROUND_RGB = (128, 128, 128)
+TIMELINE = record_leg.TIMELINE
+PLAYBACK_SPEED = 0.1  # the 0.2 s stance plays in 2 s
+LEGEND_ROOM = 0.55  # fraction of a plot's data span added above it, where the legend sits
 
 
-def write_recording(path: Path, cases: Sequence[Case], report_md: str, recording_id: str = "leglab-validation") -> None:
+def write_recording(path: Path, cases: Sequence[Case], report_md: str, recording_id: str = "leglab-validation",
+                    figures: Sequence[Path] = ()) -> None:
     """Write the run's rerun recording (with its default blueprint) to ``path``.
 
     Args:
@@ -71,16 +61,21 @@ def write_recording(path: Path, cases: Sequence[Case], report_md: str, recording
         cases: the compared cases; forward cases with points get an animated leg.
         report_md: the report (markdown), shown as a text panel.
         recording_id: fixed so that re-runs open as the same recording.
+        figures: PNG files shown as images, one tab each beside the report.
 
     Raises:
-        LeglabError: a case's arrays do not match its time base, the folder does not exist, or
-            rerun logging is disabled (``RERUN=off``). Nothing is written then.
+        LeglabError: a case's arrays do not match its time base, the folder does not exist, a
+            figure is missing, or rerun logging is disabled (``RERUN=off``). Nothing is written then.
     """
     import rerun as rr
 
     cases = list(cases)
     for c in cases:
         _check_case(c)
+    figures = [Path(f) for f in figures]
+    missing = [str(f) for f in figures if not f.is_file()]
+    if missing:
+        raise LeglabError(f"recording '{path}': figure(s) {missing} do not exist; allowed: existing PNG files")
     path = Path(path)
     if not path.parent.is_dir():
         raise LeglabError(f"recording '{path}': folder '{path.parent}' does not exist; allowed: a path in an existing folder")
@@ -90,15 +85,18 @@ def write_recording(path: Path, cases: Sequence[Case], report_md: str, recording
         raise LeglabError(f"recording '{path}': rerun logging is disabled (environment RERUN={os.environ.get('RERUN', '')!r}); "
                           "unset RERUN or set RERUN=on to write the recording")
     try:
-        rec.save(tmp, default_blueprint=build_blueprint(cases))
+        rec.save(tmp, default_blueprint=build_blueprint(cases, [f.stem for f in figures]))
         rec.send_recording_name("leglab validation: plan vs MuJoCo")
-        rec.log("/report", rr.TextDocument(report_md, media_type=rr.MediaType.MARKDOWN), static=True)
+        rec.log("/report", rr.TextDocument(viewer_markdown(report_md), media_type=rr.MediaType.MARKDOWN), static=True)
+        for f in figures:
+            rec.log(f"/figures/{f.stem}", rr.EncodedImage(path=f), static=True)
         for c in sorted(cases, key=_case_order):
             _log_signals(rec, c)
             _log_extras(rec, c)
-        scale = _grf_scale(cases)
         for c in _leg_cases(cases):
-            _log_leg(rec, c, scale)
+            record_leg.log_leg(rec, c)
+        if _leg_cases(cases):
+            record_leg.log_key(rec)
         rec.flush()
         rec.disconnect()  # closes the file and writes its footer
         if not tmp.is_file():
@@ -111,16 +109,17 @@ def write_recording(path: Path, cases: Sequence[Case], report_md: str, recording
             tmp.unlink(missing_ok=True)
 
 
+def viewer_markdown(md: str) -> str:
+    """report.md for rerun's text view: image links point to the figure tabs instead."""
+    return re.sub(r"!\[([^\]]*)\]\(([^)]*)\)", lambda m: f"*(figure `{Path(m.group(2)).stem}`: see its tab beside this report)*", md)
+
+
 # ----------------------------------------------------------------------------------------------
 # checks and ordering
 
 
 def _check_case(c: Case) -> None:
-    """What the recording draws must be on the case's time base: compared signals, GRF, points.
-
-    Other entries of ``plan``/``mujoco`` are not drawn and not checked; extras that are not
-    numeric (N,) series are skipped when logging.
-    """
+    """What the recording draws must be on the case's time base: compared signals, GRF, points."""
     n = len(np.asarray(c.t))
     bad = []
     used = set(c.compared) | ({"Ff", "Fn"} if c.points_mujoco else set())
@@ -168,32 +167,47 @@ def _time(c: Case):
     return [rr.TimeColumn(TIMELINE, duration=np.asarray(c.t, float))]
 
 
-def _short(c: Case) -> str:
-    return f"{c.replay} {c.ground}"
-
-
-def _log_series(rec, entity: str, values: np.ndarray, c: Case, name: str, rgb, width: float) -> None:
+def _log_series(rec, entity: str, values: np.ndarray, c: Case, name: str, colour, width: float) -> None:
     import rerun as rr
 
-    rec.log(entity, rr.SeriesLines(names=name, colors=[rgb], widths=width), static=True)
+    rec.log(entity, rr.SeriesLines(names=name, colors=[colour], widths=width), static=True)
     rec.send_columns(entity, indexes=_time(c), columns=rr.Scalars.columns(scalars=np.asarray(values, float)))
 
 
+def log_error(c: Case, signal: str) -> np.ndarray:
+    """log10(|MuJoCo - plan| / allowed) [-], floored at LOG_ERROR_FLOOR; 0 = at the tolerance.
+
+    ``allowed`` = tol_abs + tol_rel x scale (validate/tolerances.py); without tolerances (no
+    metrics yet) the plan's peak |value| stands in.
+    """
+    err = np.abs(np.asarray(c.mujoco[signal], float) - np.asarray(c.plan[signal], float))
+    allowed = allowed_error(c, signal) if c.signals.get(signal) else None
+    if not allowed or not np.isfinite(allowed) or allowed <= 0:
+        allowed = float(np.nanmax(np.abs(c.plan[signal]))) or 1.0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out = np.log10(err / allowed)
+    return np.clip(np.nan_to_num(out, nan=LOG_ERROR_FLOOR, neginf=LOG_ERROR_FLOOR), LOG_ERROR_FLOOR, None)
+
+
 def _log_signals(rec, c: Case) -> None:
-    rgb = replay_style(c)["rgb"]
+    colour = rgb(c.formulation, route(c))
     for sig in c.compared:
         if sig not in c.plan or sig not in c.mujoco:
             continue
-        plan = np.asarray(c.plan[sig], float)
-        mj = np.asarray(c.mujoco[sig], float)
+        unit, factor = display(sig)
+        plan = factor * np.asarray(c.plan[sig], float)
+        mj = factor * np.asarray(c.mujoco[sig], float)
         base = f"/signals/{sig}/{c.id}"
-        _log_series(rec, f"{base}/plan", plan, c, f"plan ({c.formulation})", PLAN_RGB, 3.0)
-        _log_series(rec, f"{base}/mujoco", mj, c, f"MuJoCo {_short(c)}", rgb, 1.5)
-        _log_series(rec, f"{base}/error", mj - plan, c, f"MuJoCo - plan, {_short(c)}", rgb, 1.5)
+        _log_series(rec, f"{base}/plan", plan, c, f"{sig} [{unit}] plan ({c.formulation})", rgb(c.formulation, "plan"), 3.0)
+        _log_series(rec, f"{base}/mujoco", mj, c, f"{sig} [{unit}] MuJoCo {route(c)} ({c.formulation})", colour, 1.5)
+        _log_series(rec, f"{base}/error", mj - plan, c, f"{sig} MuJoCo - plan [{unit}] {route(c)} ({c.formulation})",
+                    colour, 1.5)
+        _log_series(rec, f"{base}/log_error", log_error(c, sig), c, f"{sig} log10 [-] {route(c)} ({c.formulation})",
+                    colour, 1.5)
 
 
 def _extra_series(c: Case) -> dict[str, np.ndarray]:
-    """The case's extras that are numeric (or boolean) series on its time base, as floats."""
+    """The case's extras that are numeric (or boolean) series on its time base, as floats (SI)."""
     out = {}
     for name, arr in sorted(c.extras.items()):
         values = np.asarray(arr)
@@ -204,151 +218,85 @@ def _extra_series(c: Case) -> dict[str, np.ndarray]:
 
 def _log_extras(rec, c: Case) -> None:
     for name, values in _extra_series(c).items():
-        _log_series(rec, f"/extras/{name}/{c.id}", values, c, f"{c.formulation} {_short(c)}", replay_style(c)["rgb"], 1.5)
-
-
-# ----------------------------------------------------------------------------------------------
-# the leg
-
-
-def _screen(xz: np.ndarray) -> np.ndarray:
-    """World (x, z) -> rerun 2D (x, -z): rerun's 2D views point +y down."""
-    xz = np.asarray(xz, float)
-    return np.stack([xz[..., 0], -xz[..., 1]], axis=-1)
-
-
-def _grf_scale(cases: Sequence[Case]) -> float:
-    """Metres of arrow per newton: a 1-2-5 number so the largest GRF is ~half the leg's height."""
-    legs = _leg_cases(cases)
-    if not legs:
-        return 0.0
-    z = np.concatenate([np.asarray(p, float)[:, 1] for c in legs for p in c.points_mujoco.values()])
-    return grf_scale(legs, float(np.nanmax(z) - min(float(np.nanmin(z)), 0.0)))
-
-
-def _log_leg(rec, c: Case, scale: float) -> None:
-    import rerun as rr
-
-    root = f"/leg/{c.id}"
-    # (who, points, forces, colour, line width [ui points], draw order): the plan is drawn thin
-    # over the thick MuJoCo leg, so that both stay visible where they agree.
-    sources = [("mujoco", c.points_mujoco, c.mujoco, MUJOCO_LEG_RGB, 3.0, 1.0),
-               ("plan", c.points_plan, c.plan, PLAN_LEG_RGB, 1.2, 2.0)]
-    for who, points, forces, rgb, width, order in sources:
-        if not points:
-            continue
-        pts = {k: _screen(v) for k, v in points.items()}
-        for part, chain in LEG_CHAINS.items():
-            runs = leg_polylines(pts, chain)
-            if not runs:
-                continue
-            part_rgb = rgb if who == "plan" or part == "segments" else (FOURBAR_RGB if part == "fourbar" else SPRING_RGB)
-            _send_strips(rec, f"{root}/{who}/{part}", c, pts, runs)
-            rec.log(f"{root}/{who}/{part}", rr.LineStrips2D.from_fields(
-                colors=[part_rgb], radii=rr.Radius.ui_points(width if part == "segments" else 0.6 * width),
-                draw_order=order + (0.1 if part == "segments" else 0.0)), static=True)
-        _send_points(rec, f"{root}/{who}/points", c, pts, rgb, 4.0 if who == "mujoco" else 2.5, order + 0.2)
-        if "toe" in pts and "Ff" in forces and "Fn" in forces and scale > 0:
-            f = np.column_stack([np.asarray(forces["Ff"], float), np.asarray(forces["Fn"], float)])
-            vectors = np.nan_to_num(_screen(scale * f))
-            rec.send_columns(f"{root}/{who}/grf", indexes=_time(c),
-                             columns=rr.Arrows2D.columns(vectors=vectors, origins=np.nan_to_num(pts["toe"])))
-            label = f"GRF {'MuJoCo' if who == 'mujoco' else 'plan'} (1 cm = {0.01 / scale:.3g} N)"
-            rec.log(f"{root}/{who}/grf", rr.Arrows2D.from_fields(
-                colors=[GRF_RGB if who == "mujoco" else PLAN_LEG_RGB], labels=[label], show_labels=who == "mujoco",
-                radii=rr.Radius.ui_points(2.0 if who == "mujoco" else 1.2), draw_order=order + 0.3), static=True)
-    x0, x1, z0, z1 = _bounds(c, scale)
-    rec.log(f"{root}/ground", rr.LineStrips2D([[[x0, 0.0], [x1, 0.0]]], colors=[GROUND_RGB],
-                                              radii=rr.Radius.ui_points(1.0), labels=["ground z = 0"]), static=True)
-
-
-def _send_strips(rec, entity: str, c: Case, pts: Mapping[str, np.ndarray], runs: list[list[str]]) -> None:
-    """One row per sample holding the chain's polylines; a row with a non-finite point holds none."""
-    import rerun as rr
-
-    arrays = [np.stack([pts[name] for name in run], axis=1) for run in runs]  # each (n, len(run), 2)
-    oks = [np.isfinite(a).all(axis=(1, 2)) for a in arrays]
-    strips = [a[i] for i in range(len(c.t)) for a, ok in zip(arrays, oks) if ok[i]]
-    lengths = np.sum(oks, axis=0).astype(np.int64)
-    if not strips:
-        return  # nothing finite to draw
-    rec.send_columns(entity, indexes=_time(c), columns=rr.LineStrips2D.columns(strips=strips).partition(lengths))
-
-
-def _send_points(rec, entity: str, c: Case, pts: Mapping[str, np.ndarray], rgb, radius: float, order: float) -> None:
-    """Every named point, labelled; non-finite points are left out of their row."""
-    import rerun as rr
-
-    names = list(pts)
-    xy = np.stack([pts[k] for k in names], axis=1)  # (n, k, 2)
-    ok = np.isfinite(xy).all(axis=-1)  # (n, k)
-    labels = np.broadcast_to(np.array(names, dtype=object), ok.shape)
-    columns = [*rr.Points2D.columns(positions=xy[ok], labels=list(labels[ok])).partition(ok.sum(axis=1))]
-    rec.send_columns(entity, indexes=_time(c), columns=columns)
-    rec.log(entity, rr.Points2D.from_fields(colors=[rgb], radii=rr.Radius.ui_points(radius),
-                                            show_labels=False, draw_order=order), static=True)
-
-
-def _bounds(c: Case, scale: float) -> tuple[float, float, float, float]:
-    """World x0, x1, z0, z1 covering both legs, the GRF arrows and the ground, with a margin."""
-    xz = [np.asarray(v, float) for v in (*c.points_mujoco.values(), *c.points_plan.values())]
-    if scale > 0 and "toe" in c.points_mujoco and "Ff" in c.mujoco and "Fn" in c.mujoco:
-        f = np.column_stack([c.mujoco["Ff"], c.mujoco["Fn"]]).astype(float)
-        xz.append(np.asarray(c.points_mujoco["toe"], float) + scale * f)
-    allxz = np.concatenate(xz)
-    x0, x1 = float(np.nanmin(allxz[:, 0])), float(np.nanmax(allxz[:, 0]))
-    z0, z1 = min(float(np.nanmin(allxz[:, 1])), 0.0), float(np.nanmax(allxz[:, 1]))
-    pad = 0.1 * max(x1 - x0, z1 - z0, 1e-3)
-    return x0 - pad, x1 + pad, z0 - pad, z1 + pad
+        unit, factor = display(name)
+        _log_series(rec, f"/extras/{name}/{c.id}", factor * values, c, f"{name} [{unit}] {route(c)} ({c.formulation})",
+                    rgb(c.formulation, route(c)), 1.5)
 
 
 # ----------------------------------------------------------------------------------------------
 # blueprint
 
 
-def build_blueprint(cases: Sequence[Case]):
-    """Default layout: leg views (tabs, one per forward case) over the report | signal tabs.
+def _finite_range(arrays: Sequence[np.ndarray]) -> tuple[float, float]:
+    vals = np.concatenate([np.asarray(a, float).ravel() for a in arrays]) if arrays else np.zeros(1)
+    vals = vals[np.isfinite(vals)]
+    if not vals.size:
+        return 0.0, 1.0
+    lo, hi = float(vals.min()), float(vals.max())
+    if hi - lo < 1e-12:
+        lo, hi = lo - 0.5 * max(abs(lo), 1e-9), hi + 0.5 * max(abs(hi), 1e-9)
+    return lo, hi
 
-    Each signal tab shows, per formulation, plan and every replay of MuJoCo (top) and MuJoCo - plan
-    (bottom); one plan line per formulation (the plans of its cases are the same trajectory).
-    A last tab holds the per-case diagnostics series, when there are any.
-    """
+
+def _plot(origin: str, name: str, contents: list[str], arrays: Sequence[np.ndarray], room: float = LEGEND_ROOM):
+    """A time series view whose y range leaves the top for the legend (top left corner)."""
+    import rerun.blueprint as rrb
+
+    lo, hi = _finite_range(arrays)
+    span = hi - lo
+    return rrb.TimeSeriesView(origin=origin, name=name, contents=contents,
+                              axis_y=rrb.ScalarAxis(range=(lo - 0.05 * span, hi + room * span)),
+                              plot_legend=rrb.PlotLegend(corner="lefttop", visible=True))
+
+
+def build_blueprint(cases: Sequence[Case], figure_names: Sequence[str] = ()):
+    """Default layout: every leg (grid) over report and figures (tabs) | a tab per signal."""
     import rerun.blueprint as rrb
 
     cases = list(cases)
-    scale = _grf_scale(cases)
     legs = []
     for c in _leg_cases(cases):
-        x0, x1, z0, z1 = _bounds(c, scale)
-        status = "pass" if c.passed else "FAIL"
-        legs.append(rrb.Spatial2DView(
-            origin=f"/leg/{c.id}", name=f"leg {c.id} ({status})",
-            visual_bounds=rrb.VisualBounds2D(x_range=[x0, x1], y_range=[-z1, -z0])))
-    left = [rrb.Tabs(*legs, name="leg")] if legs else []
-    left.append(rrb.TextDocumentView(origin="/report", name="report"))
+        legs.append(rrb.Spatial3DView(
+            origin=f"/leg/{c.id}", name=f"{c.formulation} {c.ground}: {verdict.short(c)}", line_grid=False,
+            eye_controls=rrb.EyeControls3D(kind="orbital", **record_leg.eye(c))))
+    docs = [rrb.TextDocumentView(origin="/report", name="report")]
+    docs += [rrb.Spatial2DView(origin=f"/figures/{n}", name=f"figure {n}") for n in figure_names]
+    kx, ky = record_leg.key_bounds()
+    key = rrb.Spatial2DView(origin=record_leg.KEY_ENTITY, name="leg key",
+                            visual_bounds=rrb.VisualBounds2D(x_range=kx, y_range=ky))
+    left = [rrb.Horizontal(rrb.Grid(*legs, grid_columns=2, name="legs"), key, column_shares=[4, 1])] if legs else []
+    left.append(rrb.Tabs(*docs, name="report and figures"))
 
     tabs = []
     for sig in compared_signals(cases):
-        unit = UNITS.get(sig, "-")
+        unit, factor = display(sig)
         values, errors = [], []
         for form in _formulations(cases):
             mine = _signal_cases(cases, sig, form)
             if not mine:
                 continue
             base = [f"/signals/{sig}/{c.id}" for c in mine]
-            values.append(rrb.TimeSeriesView(
-                origin=f"/signals/{sig}", name=f"{sig} [{unit}], {form}: plan vs MuJoCo",
-                contents=[f"+ {base[0]}/plan", *[f"+ {b}/mujoco" for b in base]]))
-            errors.append(rrb.TimeSeriesView(
-                origin=f"/signals/{sig}", name=f"{sig} error [{unit}], {form}: MuJoCo - plan",
-                contents=[f"+ {b}/error" for b in base]))
-        tabs.append(rrb.Vertical(rrb.Horizontal(*values), rrb.Horizontal(*errors), row_shares=[3, 2], name=sig))
+            values.append(_plot(f"/signals/{sig}", f"{sig} [{unit}], {form}: plan vs MuJoCo",
+                                [f"+ {base[0]}/plan", *[f"+ {b}/mujoco" for b in base]],
+                                [factor * np.asarray(mine[0].plan[sig], float)]
+                                + [factor * np.asarray(c.mujoco[sig], float) for c in mine]))
+            logs = [log_error(c, sig) for c in mine]
+            errors.append(_plot(f"/signals/{sig}", f"{sig}, {form}: log10(|MuJoCo - plan| / allowed) [-] (0 = tolerance)",
+                                [f"+ {b}/log_error" for b in base], logs + [np.array([0.0])], room=0.8))
+        tabs.append(rrb.Vertical(rrb.Horizontal(*values), rrb.Horizontal(*errors), row_shares=[1, 1], name=f"{sig} [{unit}]"))
     extras = sorted({k for c in cases for k in _extra_series(c)})
     if extras:
-        tabs.append(rrb.Grid(*[rrb.TimeSeriesView(origin=f"/extras/{k}", name=k) for k in extras], name="diagnostics"))
+        views = []
+        for k in extras:
+            unit, factor = display(k)
+            mine = [c for c in sorted(cases, key=_case_order) if k in _extra_series(c)]
+            views.append(_plot(f"/extras/{k}", f"{k} [{unit}]", ["+ $origin/**"],
+                               [factor * _extra_series(c)[k] for c in mine]))
+        tabs.append(rrb.Grid(*views, name="diagnostics"))
 
     main = rrb.Horizontal(rrb.Vertical(*left, row_shares=[3, 2] if legs else None),
                           rrb.Tabs(*tabs, name="signals") if tabs else rrb.TextDocumentView(origin="/report"),
-                          column_shares=[2, 3])
-    return rrb.Blueprint(main, rrb.BlueprintPanel(expanded=False), rrb.SelectionPanel(expanded=False),
-                         rrb.TimePanel(expanded=True, timeline=TIMELINE))
+                          column_shares=[1, 1])
+    time_panel = rrb.TimePanel(state="collapsed", timeline=TIMELINE, playback_speed=PLAYBACK_SPEED, play_state="paused",
+                               loop_mode="all")
+    return rrb.Blueprint(main, rrb.BlueprintPanel(state="collapsed"), rrb.SelectionPanel(state="collapsed"), time_panel)

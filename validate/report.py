@@ -10,6 +10,9 @@ import numpy as np
 from leglab.params import Params, sources
 from validate.cases import UNITS, Case
 from validate.tolerances import CONTACT_SETTLE_TIME
+from validate.verdict import EXPECTATION_TEXT, row_status, short
+
+REPRODUCTION = "../reproduce/reproduce.md"  # python -m leglab reproduce's default output, beside artifacts/validate-*
 
 
 def _fmt(v: Any) -> str:
@@ -31,27 +34,48 @@ def _table(header: Sequence[str], rows: Sequence[Sequence[Any]]) -> list[str]:
 
 
 def agreement_table(cases: Sequence[Case]) -> list[str]:
-    """One row per case and signal: errors, normalized error, tolerances, status."""
+    """One row per case and signal: errors, normalized error, tolerances, status.
+
+    Status: pass/FAIL where the case is expected to agree; within/off where it is not (a slip or a
+    formulation that differs from physics), so no row contradicts its case's verdict.
+    """
     rows = []
     for c in cases:
         for name, s in c.signals.items():
-            rows.append([f"`{c.id}`", name, UNITS.get(name, ""), s["max_abs_err"], s["rms_err"], s["scale"],
-                         s["max_rel_err"], s["tol_abs"], s["tol_rel"], s["pass"]])
-    return _table(["case", "signal", "unit", "max abs err", "RMS err", "scale", "max rel err", "tol abs",
+            rows.append([f"`{c.id}`", c.expectation, name, UNITS.get(name, ""), s["max_abs_err"], s["rms_err"], s["scale"],
+                         s["max_rel_err"], s["tol_abs"], s["tol_rel"], row_status(c, bool(s["pass"]))])
+    return _table(["case", "expected", "signal", "unit", "max abs err", "RMS err", "scale", "max rel err", "tol abs",
                    "tol rel", "status"], rows)
 
 
+def plan_constraints_table(cases: Sequence[Case]) -> list[str]:
+    """Does the plan itself meet Eq. 10? One row per formulation and predicate (leglab's numbers)."""
+    rows, seen = [], set()
+    for c in cases:
+        if c.formulation in seen or not c.plan_constraints:
+            continue
+        seen.add(c.formulation)
+        for name, r in c.plan_constraints.items():
+            rows.append([c.formulation, name, r.get("rule"), r.get("value"), "meets" if r.get("pass") else "BREAKS",
+                         r.get("first_violation_t")])
+    return _table(["plan", "predicate", "rule", "value", "the plan", "first violation [s]"], rows)
+
+
 def constraints_table(cases: Sequence[Case]) -> list[str]:
-    """Eq. 10 judged on the plan and on MuJoCo's output, per case."""
+    """Eq. 10 on MuJoCo's output beside the plan's own verdict: does MuJoCo disagree with the plan?"""
     rows = []
     for c in cases:
         if not c.constraints:
             continue
         for name, r in c.constraints.items():
-            pr = c.plan_constraints.get(name, {})
-            rows.append([f"`{c.id}`", name, r["rule"], pr.get("value"), pr.get("pass"), r["value"], r["pass"],
-                         r["first_violation_t"]])
-    return _table(["case", "predicate", "rule", "plan value", "plan", "MuJoCo value", "MuJoCo",
+            pr = c.plan_constraints.get(name)
+            if pr is None:
+                same = "-"
+            else:
+                same = "same verdict" if bool(pr["pass"]) == bool(r["pass"]) else "DISAGREES"
+            rows.append([f"`{c.id}`", name, r["rule"], None if pr is None else ("meets" if pr["pass"] else "breaks"),
+                         r["value"], "meets" if r["pass"] else "breaks", same, r["first_violation_t"]])
+    return _table(["case", "predicate", "rule", "plan", "MuJoCo value", "MuJoCo", "MuJoCo vs plan",
                    "first violation in MuJoCo [s]"], rows)
 
 
@@ -104,19 +128,29 @@ def render(p: Params, cases: Sequence[Case], settings: dict[str, Any], figures: 
         "",
     ]
     out += [f"- {line}" for line in summary.get("headline", [])]
+    out += ["", "What each expectation means (the project's findings, not a hope): "
+            + "; ".join(f"**{k}**: {EXPECTATION_TEXT.get(k, k)}" for k in dict.fromkeys(c.expectation for c in cases))
+            + ". `--check` enforces the consistent formulation's cases. The printed formulation's diagnosis "
+            "(below) says how much of its difference each printed term explains.", "",
+            f"The paper's own numbers beside ours: `python -m leglab reproduce` writes "
+            f"[reproduce.md]({REPRODUCTION}) (Tables II-III, Sec. 4.3, Figs. 2, 4-7; paper values drawn in the same figures)."]
     out += ["", "## Agreement", "",
             f"A signal passes when max |MuJoCo - plan| <= tol_abs + tol_rel * scale; scale = body weight "
             f"({p.total_mass * p.leg.g:.4g} N) for Ff, Fn; planned peak for tau1, tau2, phi; leg length for x, z. "
             f"Contact cases are compared after the first {1000 * CONTACT_SETTLE_TIME:.0f} ms. Units SI (phi in rad).", ""]
     out += agreement_table(cases)
-    out += ["", "Case verdicts: " + ", ".join(f"`{c.id}` {'pass' if c.passed else 'FAIL'}" for c in cases), ""]
+    out += ["", "Case verdicts: " + ", ".join(f"`{c.id}` {short(c)}" for c in cases), ""]
     res_rows = [[f"`{c.id}`", c.ankle_residual_max] for c in cases if c.ankle_residual_max is not None]
     if res_rows:
         out += ["### Passive-ankle residual (inverse replay)", "",
                 "The torque [N m] the ankle would need, beyond what the spring gives, for MuJoCo to follow "
                 "the planned motion exactly: how far each plan is from being physically realizable.", ""]
         out += _table(["case", "max |residual| [N m]"], res_rows) + [""]
-    out += ["## Eq. 10 on the plan and on MuJoCo's output", ""]
+    out += ["## Eq. 10: does the plan break it?", "",
+            "leglab's Eq. 10 on each formulation's plan (Ff, Fn from the plan's own dynamics).", ""]
+    out += plan_constraints_table(cases) + [""]
+    out += ["## Eq. 10: does MuJoCo disagree with the plan?", "",
+            "The same predicates on what MuJoCo produced in each forward replay, beside the plan's verdict.", ""]
     out += constraints_table(cases) + [""]
     out += ["## Diagnosis", ""]
     for c in cases:

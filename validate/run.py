@@ -52,7 +52,7 @@ def _inverse_case(p: Params, stance: Stance, replay: Callable[..., dict]) -> Cas
     case.plan_constraints = constraints.evaluate_stance(stance, p.plan.mu_s)
     if p.plan.formulation == "printed":
         case.diagnosis = diagnose.diagnose_torques(p, stance, sim)
-    return fill_metrics(case, p)
+    return _judge(fill_metrics(case, p))
 
 
 def _forward_case(p: Params, stance: Stance, ground: str, replay: Callable[..., dict]) -> Case:
@@ -80,6 +80,16 @@ def _forward_case(p: Params, stance: Stance, ground: str, replay: Callable[..., 
     if case.expectation == "slip":
         # Judged on the verdict, not the signals: does MuJoCo's toe slip or lift as the plan implies?
         case.passed = not (case.constraints["toe_slip"]["pass"] and case.constraints["toe_contact"]["pass"])
+        return case
+    return _judge(case)
+
+
+def _judge(case: Case) -> Case:
+    """A formulation that is not the chain's physics is expected to differ from MuJoCo
+    (validate/verdict.py): its case is as expected when some signal is outside tolerance."""
+    if case.formulation not in EXPECTED_TO_AGREE and case.expectation == "agree":
+        case.expectation = "differ"
+        case.passed = not all(s["pass"] for s in case.signals.values())
     return case
 
 
@@ -110,19 +120,24 @@ def run_cases(p: Params, progress: bool = True) -> tuple[list[Case], dict[str, S
 
 
 def headline(cases: list[Case]) -> list[str]:
-    """One line per case: status and the worst normalized error."""
+    """One line per case: what is expected, the verdict, the worst normalized error."""
+    from validate.verdict import short
+
     lines = []
     for c in cases:
         worst = max(c.signals.items(), key=lambda kv: kv[1]["max_rel_err"])
         eq10 = ""
         if c.constraints:
-            eq10 = f"; Eq. 10 in MuJoCo: {'pass' if all(r['pass'] for r in c.constraints.values()) else 'fail'}"
-        expect = ""
+            eq10 = f"; Eq. 10 in MuJoCo: {'met' if all(r['pass'] for r in c.constraints.values()) else 'broken'}"
+        detail = ""
         if c.expectation == "slip":
             slip = c.constraints["toe_slip"]
             seen = f"slip from t = {slip['first_violation_t']:.4g} s" if not slip["pass"] else "no slip"
-            expect = f" (plan breaks the friction limit: slip expected, MuJoCo shows {seen})"
-        lines.append(f"`{c.id}`: {'pass' if c.passed else 'FAIL'}{expect}, worst {worst[0]} at "
+            detail = f" (the plan breaks the friction limit; MuJoCo shows {seen})"
+        elif c.expectation == "differ" and c.diagnosis.get("explained"):
+            expl = ", ".join(f"{row} {100 * v:.0f} %" for row, v in c.diagnosis["explained"].items())
+            detail = f" (the printed terms explain {expl} of MuJoCo - plan)"
+        lines.append(f"`{c.id}` (expected: {c.expectation}): **{short(c)}**{detail}; worst {worst[0]} at "
                      f"{100 * worst[1]['max_rel_err']:.3g}% of scale{eq10}")
     return lines
 
@@ -163,7 +178,7 @@ def write_outputs(out: Path, p: Params, cases: list[Case], elapsed: float) -> di
     summary = {"headline": headline(cases)}
     report = render(p, cases, settings, [f.relative_to(out) for f in figures], summary)
     (out / "report.md").write_text(report)
-    write_recording(out / "validation.rrd", cases, report)
+    write_recording(out / "validation.rrd", cases, report, figures=figures)
     return metrics
 
 
@@ -177,7 +192,8 @@ def run(p: Params, out: Path, progress: bool = True) -> tuple[list[Case], dict[s
 
 
 def check_failures(cases: list[Case]) -> list[str]:
-    """Cases expected to agree (the consistent formulation) that fall outside their tolerances."""
+    """Cases of the consistent formulation (expected to agree, or to slip where the plan breaks
+    Eq. 10) that did not turn out as expected."""
     return [c.id for c in cases if c.formulation in EXPECTED_TO_AGREE and not c.passed]
 
 
