@@ -59,11 +59,16 @@ def _plans(cases: dict[str, list], colors):
 
 
 def fig_cases(path_dyn: Path, path_drive: Path, cases: dict[str, list], labels: Sequence[str], var_name: str,
-              title_dyn: str, title_drive: str, mu_s: float) -> None:
+              title_dyn: str, title_drive: str, mu_s: float, paper_k_range: tuple[float, float] | None = None,
+              paper_amplitude_deg: float | None = None, paper_normal: Sequence[str] = ()) -> None:
     """Figs. 4/6 (kinematics, body motion, GRF) and 5/7 (torques, power, k) for a set of plans.
 
     ``cases[formulation]`` is a list of Stance (or None where the plan failed), one per label.
+    The paper's own numbers are drawn in the same axes: ``paper_k_range`` [N/m] (Sec. 4.3, a
+    band in the k panel), ``paper_amplitude_deg`` (Sec. 4.1, +- lines in the phi panel) and
+    ``paper_normal`` (the labels the paper calls normal motion, marked in the legend).
     """
+    labels = [f"{lab} (paper: normal)" if lab in paper_normal else lab for lab in labels]
     colors = plt.cm.viridis(np.linspace(0, 0.92, len(labels)))
     fig, axes = plt.subplots(2, 4, figsize=(17, 8.5))
     ax = axes.ravel()
@@ -123,6 +128,15 @@ def fig_cases(path_dyn: Path, path_drive: Path, cases: dict[str, list], labels: 
         a.set_ylabel(yl)
         a.grid(alpha=0.3)
         a.axhline(0, color="k", lw=0.5)
+    if paper_k_range is not None:
+        lo, hi = paper_k_range
+        ax[2].axhspan(lo / 1e3, hi / 1e3, color="0.8", zorder=0, label=f"paper Sec. 4.3: {lo / 1e3:.2f}-{hi / 1e3:.2f} kN/m")
+        ax[2].legend(fontsize=8, loc="best")
+    if paper_amplitude_deg is not None:
+        for sign in (1, -1):
+            ax[5].axhline(sign * paper_amplitude_deg, color="k", ls=":", lw=1.2,
+                          label=f"paper Sec. 4.1: amplitude {paper_amplitude_deg} deg" if sign > 0 else None)
+        ax[5].legend(fontsize=8, loc="best")
     fig.suptitle(title_drive)
     _legend(fig, labels, colors, var_name)
     fig.tight_layout(rect=(0, 0.05, 1, 0.97))

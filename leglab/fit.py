@@ -49,6 +49,17 @@ def _endpoints(ranges) -> tuple[np.ndarray, np.ndarray]:
     return ours, paper
 
 
+def spring_term(p: Params) -> str:
+    """The spring term the formulation's planner actually uses (what the fit's k means).
+
+    The printed planner does not use ``spring.law``: it has its own term, Eq. 6's M_sq k l30^2
+    (phi1 - phi3) with the arm sin(phi1 + phi2) (leglab/printed.py).
+    """
+    if p.plan.formulation == "printed":
+        return "printed M_sq (Eq. 6): k l30^2 (phi1 - phi3) x sin(phi1 + phi2) arm; spring.law not used"
+    return p.spring.law
+
+
 def fit_l30(p: Params, max_iter: int = 20) -> dict[str, Any]:
     """Fit l30 for ``p.plan.formulation`` and ``p.spring.law``; return the fit and the ranges."""
     l_ref = float(p.spring.l30)
@@ -74,7 +85,7 @@ def fit_l30(p: Params, max_iter: int = 20) -> dict[str, Any]:
         rel = np.array(r["ours"]) / np.array(r["paper"]) - 1
         r["rel_err"] = rel.tolist()
         r["verdict"] = "reproduced" if np.all(np.abs(rel) < RANGE_TOL) else ("close" if np.all(np.abs(rel) < 0.05) else "not reproduced")
-    return {"formulation": p.plan.formulation, "law": p.spring.law, "l30": l30, "l30_ref": l_ref,
+    return {"formulation": p.plan.formulation, "law": spring_term(p), "l30": l30, "l30_ref": l_ref,
             "ranges_at_ref": ref, "ranges": ranges, "log_residuals": resid.tolist(),
             "rms_rel_residual": float(np.sqrt(np.mean(np.expm1(resid) ** 2))),
             "k_scaling_exponent": scale_exp, "iterations": history,

@@ -19,7 +19,7 @@ from typing import Any, Iterable
 import numpy as np
 from tqdm import tqdm
 
-from leglab import constraints, figures, fit, planner, tables
+from leglab import constraints, figures, fit, paper_figures, planner, tables
 from leglab.artifacts import prepare_out_dir, staged_output, write_csv, write_json
 from leglab.defaults import FORMULATIONS
 from leglab.errors import PlanError
@@ -87,6 +87,7 @@ def reproduce(out: str | Path, config: str | Path | None = None, sets: Iterable[
     fit2 = t2["fit"]
     leg = base.leg
     j3_match = fit2["Mv"] - (mv["printed"] - leg.J3)
+    report["table2_zero_return_td"] = tables.zero_return_td(fit2)
     report["Mv"] = {"table_fit": fit2["Mv"], "table_fit_spread_rel": fit2["Mv_spread_rel"], **mv,
                     "J3_default": leg.J3, "J3_that_matches_table_with_printed": j3_match,
                     "printed_minus_consistent": mv["printed"] - mv["consistent"],
@@ -208,13 +209,19 @@ def reproduce(out: str | Path, config: str | Path | None = None, sets: Iterable[
         figures.fig_cases(stage / "fig4_phi10_dynamics.png", stage / "fig5_phi10_drive.png", cases4,
                           [f"{v:g} deg" for v in FIG4_PHI10], "phi10",
                           "Fig. 4: dynamics with phi10 varying (dphi10 = 0.2 rad/s; Td 0.14, te 0.2, s 0.947)",
-                          "Fig. 5: driven output and variable stiffness with phi10 varying (dphi10 = 0.2 rad/s)", 0.6)
+                          "Fig. 5: driven output and variable stiffness with phi10 varying (dphi10 = 0.2 rad/s)", 0.6,
+                          paper_k_range=fit.SEC43[0][2], paper_amplitude_deg=PAPER_AMPLITUDE_DEG,
+                          paper_normal=["38 deg", "40 deg"])
         figures.fig_cases(stage / "fig6_dphi10_dynamics.png", stage / "fig7_dphi10_drive.png", cases6,
                           [f"{v:g} rad/s" for v in FIG6_DPHI10], "dphi10",
                           "Fig. 6: dynamics with dphi10 varying (phi10 = 37 deg; Td 0.14, te 0.2, s 0.947)",
-                          "Fig. 7: driven output and variable stiffness with dphi10 varying (phi10 = 37 deg)", 0.6)
+                          "Fig. 7: driven output and variable stiffness with dphi10 varying (phi10 = 37 deg)", 0.6,
+                          paper_k_range=fit.SEC43[1][2], paper_amplitude_deg=PAPER_AMPLITUDE_DEG, paper_normal=["0 rad/s"])
+        paper_figures.table2_figure(stage / "table2.png", t2, mv)
+        paper_figures.table3_figure(stage / "table3.png", t3)
         fig_files.update({"fig4": "fig4_phi10_dynamics.png", "fig5": "fig5_phi10_drive.png",
-                          "fig6": "fig6_dphi10_dynamics.png", "fig7": "fig7_dphi10_drive.png"})
+                          "fig6": "fig6_dphi10_dynamics.png", "fig7": "fig7_dphi10_drive.png",
+                          "table2": "table2.png", "table3": "table3.png"})
         bar.update(1)
         report["figures"] = fig_files
         report["table2"] = _table2_json(t2)
@@ -334,9 +341,12 @@ def _markdown(report, t2, t3, s32, fits, defaults, grid, s_col, s_root) -> str:
     a("2. **t1 > 0**: with that Mv every cell implies s = pi sqrt(Mv/Kv)/Td. The implied s is the same for every Td of a column "
       f"(std over Td at most {fit2['s_column_spread'].max():.1e}), so Table II uses **one s per t1 column**, independent of Td: "
       + ", ".join(f"t1 = {t:.2f}: s = {s:.3f}" for t, s in zip(tables.TABLE2_T1, fit2["s_column"])) + ".")
+    ztd = report["table2_zero_return_td"]
     a(f"3. **The stated rule phi(te) = 0 does not give these s** except at t1 = 0: its root depends on Td (table below, rule d). "
-      "The table's s are the phi(te) = 0 roots at a single Td of about 0.145-0.153 s (e.g. s = 0.947 is the root for te - Td = 0.06 at Td = 0.153 s), "
-      "i.e. they appear to have been computed once and re-used for every Td. With the table's s, phi(te) is not zero: "
+      "One s per column, reused for every Td, holds; \"computed at one Td\" does not: the Td at which each column's s is the phi(te) = 0 root drifts, "
+      + ", ".join(f"t1 = {t:.2f}: {td:.4f} s" for t, td in zip(tables.TABLE2_T1[1:], ztd["td_per_column"][1:]))
+      + f", and the best single Td ({ztd['best_td']:.4f} s, roots reused for every Td) still leaves {100 * ztd['best_max_rel_err']:.1f} % max error over the 105 cells "
+      "(fitted Mv). How the paper chose each column's s is not recoverable from the table. With the table's s, phi(te) is not zero: "
       f"e.g. {t2['phi_te_deg_table_s'][0, 6]:+.3f} deg at Td 0.14, te 0.2, s 0.947 and {t2['phi_te_deg_table_s'][14, 6]:+.3f} deg at Td 0.28, te 0.34.")
     a(f"4. Table III uses s = 0.924 for Td 0.15, te 0.21, but Table II's column t1 = 0.06 has s = {s_col:.3f} and phi(te) = 0 gives s = {s_root:.4f} there: the tables disagree with each other.")
     a(f"5. **Mv and the formulations.** Consistent Mv = M33 = J3 + (m+m1+m2) l3^2 + m3 (l3-ls3)^2 = {mv['consistent']:.6f} kg m^2. "
@@ -426,22 +436,26 @@ def _markdown(report, t2, t3, s32, fits, defaults, grid, s_col, s_root) -> str:
       f"(checked: exponent {fits['consistent']['k_scaling_exponent']:.6f}). l30 is fitted by least squares in log k over the four range endpoints "
       "(27.24, 30.24, 27.47, 30.65 kN/m); the first range is the union of the k(t) ranges of phi10 = 38 and 42 deg at dphi10 = 0.2 rad/s, "
       "the second that of phi10 = 37 deg at dphi10 = 0. The range *ratio* max/min does not depend on l30, so the residual measures the shape.\n")
-    a("| formulation | fitted l30 [m] | range 1 (paper 27.24-30.24 kN/m) | range 2 (paper 27.47-30.65 kN/m) | rms endpoint error |\n|---|---|---|---|---|")
+    a("| formulation | spring term | fitted l30 [m] | range 1 (paper 27.24-30.24 kN/m) | range 2 (paper 27.47-30.65 kN/m) | rms endpoint error |\n|---|---|---|---|---|---|")
     for f in FORMULATIONS:
         r1, r2 = fits[f]["ranges"]
-        a(f"| {f} | {fits[f]['l30']:.5f} | {r1['ours'][0] / 1e3:.2f}-{r1['ours'][1] / 1e3:.2f} ({100 * r1['rel_err'][0]:+.2f} %, {100 * r1['rel_err'][1]:+.2f} %) | "
+        a(f"| {f} | {fits[f]['law']} | {fits[f]['l30']:.5f} | {r1['ours'][0] / 1e3:.2f}-{r1['ours'][1] / 1e3:.2f} ({100 * r1['rel_err'][0]:+.2f} %, {100 * r1['rel_err'][1]:+.2f} %) | "
           f"{r2['ours'][0] / 1e3:.2f}-{r2['ours'][1] / 1e3:.2f} ({100 * r2['rel_err'][0]:+.2f} %, {100 * r2['rel_err'][1]:+.2f} %) | {100 * fits[f]['rms_rel_residual']:.2f} % |")
     l30_default = float(f"{fits['consistent']['l30']:.4g}")
     a(f"\n**Default:** the consistent formulation's fit, rounded to 4 significant digits ({l30_default} m), is the documented default "
       "`spring.l30` in `leglab/defaults.py`. The figures use each formulation's own fit for k(t).\n")
 
     a("## Figures\n")
-    a("Solid lines: printed formulation; dashed: consistent. Colours: the varied initial state (legend at the bottom).\n")
+    a("Solid lines: printed formulation; dashed: consistent. Colours: the varied initial state (legend at the bottom). "
+      "The paper's own numbers are drawn in the same axes: the Sec. 4.3 stiffness range (grey band, Figs. 5 and 7, k panel), "
+      "the Sec. 4.1 amplitude 3.3 deg (dotted, phi panel), the cases the text calls normal (legend), Table II's cells and Table III's ranges.\n")
     for key, cap in (("fig2", "Fig. 2: deflection phi(t) for several s at Td 0.15 s, te 0.21 s (the phi(te) = 0 root and Table III's s marked)"),
                      ("fig4", "Fig. 4: phi10 in 18..68 deg at dphi10 = 0.2 rad/s: joint angles, body trajectory and velocity, GRFs"),
                      ("fig5", "Fig. 5: same cases: motor torques, power tau dphi, k(t)"),
                      ("fig6", "Fig. 6: dphi10 in -1.2..2.6 rad/s at phi10 = 37 deg: joint angles, body trajectory and velocity, GRFs"),
-                     ("fig7", "Fig. 7: same cases: motor torques, power, k(t)")):
+                     ("fig7", "Fig. 7: same cases: motor torques, power, k(t)"),
+                     ("table2", "Table II: the paper's 105 Kv cells (dots) beside pi^2 Mv/(Td^2 s^2) with the printed Mv, and the error per cell"),
+                     ("table3", "Table III: the paper's dphi10 ranges (black) beside ours per formulation")):
         a(f"- [{cap}]({report['figures'][key]})\n\n  ![{key}]({report['figures'][key]})\n")
     for key, lab in (("fig4_5", "phi10"), ("fig6_7", "dphi10")):
         fc = report["figure_cases"][key]

@@ -335,3 +335,30 @@ def sec32(base: Params, formulation: str, combos, phi_grid_deg: np.ndarray, dgri
     return {"formulation": formulation, "combos": [list(map(float, c)) for c in combos], "per_Td": per_td, "statements": verdicts,
             "grid": {"phi10_deg": [float(phi_grid_deg[0]), float(phi_grid_deg[-1]), len(phi_grid_deg)],
                      "dphi10": [float(dgrid[0]), float(dgrid[-1]), len(dgrid)], "n_t": n_t}}
+
+
+def zero_return_td(fit: dict[str, Any] | None = None) -> dict[str, Any]:
+    """Is each Table II s a phi(te) = 0 root at some Td? Per t1 column, the Td whose root
+    s_zero_return(Td, Td + t1) equals the column's s, and the single Td whose roots fit every
+    column best (max |Kv error| over the 105 cells, fitted Mv).
+
+    Returns ``td_per_column`` [s] (NaN at t1 = 0, where s = 1/2 for every Td), ``best_td`` [s] and
+    ``best_max_rel_err`` [-].
+    """
+    from scipy.optimize import brentq, minimize_scalar
+
+    fit = fit or table2_fit()
+    tds = []
+    for t1, s in zip(TABLE2_T1, fit["s_column"]):
+        if t1 == 0:
+            tds.append(float("nan"))
+            continue
+        tds.append(float(brentq(lambda td: s_zero_return(td, td + t1) - s, 0.14, 0.30, xtol=1e-7)))
+
+    def max_err(td_star: float) -> float:
+        s = np.array([s_zero_return(td_star, td_star + t1) for t1 in TABLE2_T1])
+        kv = np.pi**2 * fit["Mv"] / (TABLE2_TD[:, None] ** 2 * s[None, :] ** 2)
+        return float(np.max(np.abs(kv / TABLE2_KV - 1)))
+
+    best = minimize_scalar(max_err, bounds=(0.14, 0.17), method="bounded", options={"xatol": 1e-6})
+    return {"td_per_column": tds, "best_td": float(best.x), "best_max_rel_err": float(best.fun)}

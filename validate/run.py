@@ -77,6 +77,13 @@ def _forward_case(p: Params, stance: Stance, ground: str, replay: Callable[..., 
         if not held:
             case.expectation = "slip"
     fill_metrics(case, p)
+    if p.plan.formulation not in EXPECTED_TO_AGREE:
+        phi_dev = float(np.degrees(np.max(np.abs(mujoco["phi"] - stance.phi))))
+        case.diagnosis.setdefault("notes", []).append(
+            "The servos' feed-forward is MuJoCo's inverse dynamics of the planned motion, including the planned phi3; "
+            f"the passive ankle does not follow it (MuJoCo's phi is up to {phi_dev:.3g} deg off the plan's), so the "
+            "feed-forward carries torques for a motion that does not happen and the servos correct them. This raises the "
+            "GRF a little beyond the physics of the same phi1(t), phi2(t) (README: the printed friction demand).")
     if case.expectation == "slip":
         # Judged on the verdict, not the signals: does MuJoCo's toe slip or lift as the plan implies?
         case.passed = not (case.constraints["toe_slip"]["pass"] and case.constraints["toe_contact"]["pass"])
