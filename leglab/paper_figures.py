@@ -77,7 +77,7 @@ def table3_figure(path: Path, t3: dict[str, list[dict[str, Any]]]) -> None:
 
     handles = [Line2D([], [], color="k", lw=5, label="paper, Table III")]
     handles += [Line2D([], [], color=FORM_COLOR.get(f, "0.5"), lw=3, label=f"ours, {f} (x: none)") for f in forms]
-    ax.legend(handles=handles, fontsize=8, loc="lower right")
+    ax.legend(handles=handles, fontsize=8, loc="upper left")  # the top left is free of bars
     ax.grid(alpha=0.3, axis="x")
     ax.set_title("Table III: the paper's dphi10 ranges vs ours (mu_s = 0.6)", fontsize=10)
     fig.tight_layout()

@@ -11,6 +11,7 @@ import ctypes.util
 import json
 import os
 import shutil
+import socket
 import subprocess
 import sys
 from pathlib import Path
@@ -101,8 +102,12 @@ def test_mujoco_offscreen_render_shows_the_leg_where_its_geoms_project(backend: 
 def _rerun_screenshot(rrd: Path, png: Path) -> subprocess.CompletedProcess:
     rerun = shutil.which("rerun") or str(Path(sys.executable).with_name("rerun"))
     env = dict(os.environ, WGPU_BACKEND="vulkan", VK_ICD_FILENAMES=str(LAVAPIPE_ICD), RERUN_ANALYTICS="0")
-    # --port auto: a new viewer even when another one (e.g. a user's) holds the default port.
-    cmd = ["xvfb-run", "-a", "-s", "-screen 0 1600x1000x24", rerun, str(rrd), "--port", "auto", "--window-size", "1600x1000",
+    # A free port of our own, never the default 9876: a viewer on the default port receives what any
+    # other `rerun FILE` on the machine sends it, and one already there would take our file.
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        port = sock.getsockname()[1]
+    cmd = ["xvfb-run", "-a", "-s", "-screen 0 1600x1000x24", rerun, str(rrd), "--port", str(port), "--window-size", "1600x1000",
            "--screenshot-to", str(png)]
     return subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=120, cwd=png.parent)
 

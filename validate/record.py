@@ -219,7 +219,8 @@ def _extra_series(c: Case) -> dict[str, np.ndarray]:
 def _log_extras(rec, c: Case) -> None:
     for name, values in _extra_series(c).items():
         unit, factor = display(name)
-        _log_series(rec, f"/extras/{name}/{c.id}", factor * values, c, f"{name} [{unit}] {route(c)} ({c.formulation})",
+        # Short names (the view names the quantity): the legend of a small diagnostics plot stays small.
+        _log_series(rec, f"/extras/{name}/{c.id}", factor * values, c, f"{c.formulation} {c.replay[:3]}. {c.ground} [{unit}]",
                     rgb(c.formulation, route(c)), 1.5)
 
 
@@ -291,7 +292,7 @@ def build_blueprint(cases: Sequence[Case], figure_names: Sequence[str] = ()):
             unit, factor = display(k)
             mine = [c for c in sorted(cases, key=_case_order) if k in _extra_series(c)]
             views.append(_plot(f"/extras/{k}", f"{k} [{unit}]", ["+ $origin/**"],
-                               [factor * _extra_series(c)[k] for c in mine]))
+                               [factor * _extra_series(c)[k] for c in mine], room=1.3))
         tabs.append(rrb.Grid(*views, name="diagnostics"))
 
     main = rrb.Horizontal(rrb.Vertical(*left, row_shares=[3, 2] if legs else None),
