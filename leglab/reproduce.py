@@ -7,7 +7,9 @@ Writes into ``out`` (staged: files appear only when the whole run succeeded):
 - ``reproduce.md``: the same for a reader without the code;
 - ``table2.csv``, ``table3.csv``, ``sec32.csv``;
 - ``fig2_deflection.png``, ``fig4_phi10_dynamics.png``, ``fig5_phi10_drive.png``,
-  ``fig6_dphi10_dynamics.png``, ``fig7_dphi10_drive.png``.
+  ``fig6_dphi10_dynamics.png``, ``fig7_dphi10_drive.png`` (the paper's stated numbers drawn in:
+  Sec. 4.3 k ranges, the 3.3 deg amplitude, the cases the text calls normal);
+- ``table2.png``, ``table3.png``: the paper's Table II cells and Table III ranges beside ours.
 """
 
 from __future__ import annotations
