@@ -39,11 +39,14 @@ def agreement_table(cases: Sequence[Case]) -> list[str]:
     Status: pass/FAIL where the case is expected to agree; within/off where it is not (a slip or a
     formulation that differs from physics), so no row contradicts its case's verdict.
     """
+    from validate.record_style import display
+
     rows = []
     for c in cases:
         for name, s in c.signals.items():
-            rows.append([f"`{c.id}`", c.expectation, name, UNITS.get(name, ""), s["max_abs_err"], s["rms_err"], s["scale"],
-                         s["max_rel_err"], s["tol_abs"], s["tol_rel"], row_status(c, bool(s["pass"]))])
+            unit, f = display(name)  # angles in degrees, as everywhere a user reads them
+            rows.append([f"`{c.id}`", c.expectation, name, unit, f * s["max_abs_err"], f * s["rms_err"], f * s["scale"],
+                         s["max_rel_err"], f * s["tol_abs"], s["tol_rel"], row_status(c, bool(s["pass"]))])
     return _table(["case", "expected", "signal", "unit", "max abs err", "RMS err", "scale", "max rel err", "tol abs",
                    "tol rel", "status"], rows)
 
@@ -137,7 +140,8 @@ def render(p: Params, cases: Sequence[Case], settings: dict[str, Any], figures: 
     out += ["", "## Agreement", "",
             f"A signal passes when max |MuJoCo - plan| <= tol_abs + tol_rel * scale; scale = body weight "
             f"({p.total_mass * p.leg.g:.4g} N) for Ff, Fn; planned peak for tau1, tau2, phi; leg length for x, z. "
-            f"Contact cases are compared after the first {1000 * CONTACT_SETTLE_TIME:.0f} ms. Units SI (phi in rad).", ""]
+            f"Contact cases are compared after the first {1000 * CONTACT_SETTLE_TIME:.0f} ms. Units SI, angles in degrees "
+            "(metrics.json: SI, rad).", ""]
     out += agreement_table(cases)
     out += ["", "Case verdicts: " + ", ".join(f"`{c.id}` {short(c)}" for c in cases), ""]
     res_rows = [[f"`{c.id}`", c.ankle_residual_max] for c in cases if c.ankle_residual_max is not None]
