@@ -36,7 +36,7 @@ def table2_figure(path: Path, t2: dict[str, Any], mv: dict[str, float]) -> None:
         ax.plot(td, kv_p, "-", color=cmap[j], lw=1.4, label=f"t1 = {t1:.2f} s, s = {s:.3f}")
         ax_err.plot(td, 100 * (kv_p / tables.TABLE2_KV[:, j] - 1), "-o", ms=2.5, color=cmap[j])
     kv_c = np.pi**2 * mv["consistent"] / (td**2 * s_col[-1] ** 2)
-    ax.plot(td, kv_c, "--", color=FORM_COLOR["consistent"], lw=1.4, label=f"consistent Mv, t1 = 0.06 s")
+    ax.plot(td, kv_c, "--", color=FORM_COLOR["consistent"], lw=1.4, label="consistent Mv, t1 = 0.06 s")
     ax.plot([], [], "o", color="k", ms=3.5, label="paper, Table II")
     ax.set_yscale("log")
     ax.set_xlabel("Td [s]")

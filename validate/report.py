@@ -8,7 +8,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from leglab.params import Params, sources
-from validate.cases import UNITS, Case
+from validate.cases import Case
 from validate.tolerances import CONTACT_SETTLE_TIME
 from validate.verdict import EXPECTATION_TEXT, row_status, short
 
