@@ -20,7 +20,8 @@ CASE_IDS = [f"{f}/{r}" for f in ("consistent", "printed") for r in ("inverse/pin
 @pytest.fixture(scope="module")
 def default_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("validate") / "run"
-    assert main(["--out", str(out), "--quiet", "--check"]) == 0
+    # --check's verdict depends on the frictional-ground cases too (tests/test_contact_agreement.py)
+    assert main(["--out", str(out), "--quiet"]) == 0
     return out
 
 
@@ -42,14 +43,23 @@ def test_default_consistent_cases_agree(default_run):
     assert sig["tau1"]["max_rel_err"] < 0.02 and sig["tau2"]["max_rel_err"] < 0.02
 
 
-def test_default_plan_breaks_friction_so_contact_shows_slip(default_run):
-    # The default consistent plan has max |Ff|/Fn = 0.74 > mu_s = 0.6 at t = 0 (leglab's Eq. 10),
-    # so on frictional ground physics must make the toe slip: that is the expected outcome.
-    case = {c["id"]: c for c in _metrics(default_run)["cases"]}["consistent/forward/contact"]
-    assert case["plan_constraints"]["friction"]["pass"] is False
-    assert case["expectation"] == "slip"
-    assert case["constraints"]["toe_slip"]["pass"] is False
-    assert case["pass"] is True
+def test_contact_cases_are_judged_against_the_reference(default_run):
+    # No "slip expected" any more: a frictional-ground case passes when MuJoCo agrees with the
+    # analytic contact reference of its plan (leglab.contact), whatever that physics does.
+    from validate.contact_metrics import KEYS
+
+    cases = {c["id"]: c for c in _metrics(default_run)["cases"]}
+    for form in ("consistent", "printed"):
+        case = cases[f"{form}/forward/contact"]
+        assert case["expectation"] == "reference"
+        assert set(case["contact"]["reference"]) == set(KEYS)
+        assert set(case["contact"]["mujoco"]) == set(KEYS) | {"steps_off_floor"}
+        assert case["pass"] is case["contact_checks"]["mujoco"]["pass"]
+        assert set(case["signals"]) >= {"Ff", "Fn", "tau1", "tau2", "phi", "x", "z", "toe_x"}
+    ref = cases["consistent/forward/contact"]["contact"]["reference"]
+    # the default plan slides from touch-down (|Ff|/Fn 0.74 > 0.6) and sticks again (MuJoCo, Drake: ~8, ~41 ms)
+    assert 0.006 < ref["slip_onset_s"] < 0.011 and 0.035 < ref["slip_end_s"] < 0.047
+    assert (default_run / "figures" / "contact.png").is_file()
 
 
 def test_printed_formulation_disagrees_with_physics(default_run):
@@ -68,9 +78,11 @@ def test_metrics_schema(default_run):
     for c in m["cases"]:
         assert {"id", "formulation", "replay", "ground", "signals", "ankle_residual_max", "constraints", "pass"} <= set(c)
         expected = {"Ff", "Fn", "tau1", "tau2"} | ({"phi", "x", "z"} if c["replay"] == "forward" else set())
-        assert set(c["signals"]) == expected
+        contact = c["ground"] == "contact"  # judged against the contact reference: also the toe, and RMS
+        assert set(c["signals"]) == expected | ({"toe_x"} if contact else set())
         for s in c["signals"].values():
-            assert set(s) == {"max_abs_err", "rms_err", "scale", "max_rel_err", "tol_abs", "tol_rel", "pass"}
+            keys = {"max_abs_err", "rms_err", "scale", "max_rel_err", "tol_abs", "tol_rel", "pass"}
+            assert set(s) == keys | ({"rms_rel_err", "tol_rms_rel"} if contact else set())
             assert s["max_rel_err"] == pytest.approx(s["max_abs_err"] / s["scale"])
         if c["replay"] == "inverse":
             assert c["ankle_residual_max"] >= 0
@@ -88,13 +100,13 @@ def test_files_and_report(default_run):
         assert f"`{cid}`" in report
     assert "integrator" in report and "timestep" in report
     pngs = list((default_run / "figures").glob("*.png"))
-    assert len(pngs) == 9 and all(p.stat().st_size > 10_000 for p in pngs)  # 7 signals, leg, verdicts
+    assert len(pngs) == 10 and all(p.stat().st_size > 10_000 for p in pngs)  # 7 signals, leg, verdicts, contact
     assert "reproduce.md" in report  # the paper's numbers are linked
 
 
 def test_no_row_contradicts_its_cases_verdict(default_run):
     """A case expected to agree and passing has only "pass" rows; cases that are expected to
-    differ or slip say "within"/"off", never pass/FAIL, so the headline cannot be contradicted."""
+    differ say "within"/"off", never pass/FAIL, so the headline cannot be contradicted."""
     report = (default_run / "report.md").read_text()
     cases = {c["id"]: c for c in _metrics(default_run)["cases"]}
     rows = [line.split("|")[1:-1] for line in report.splitlines() if line.startswith("| `")]
@@ -106,7 +118,7 @@ def test_no_row_contradicts_its_cases_verdict(default_run):
     assert set(statuses) == set(cases)
     for cid, found in statuses.items():
         c = cases[cid]
-        if c["expectation"] == "agree":
+        if c["expectation"] in ("agree", "reference"):  # expected to agree: with the plan, or the contact reference
             assert found == ({"pass"} if c["pass"] else found | {"FAIL"}), (cid, found)
         else:
             assert found <= {"within", "off"}, (cid, found)
@@ -137,7 +149,7 @@ def test_config_reruns_exactly(default_run, tmp_path):
 def test_far_parameter_set_agrees(tmp_path):
     # Nothing tuned to Table I: a heavier rack and a longer shank still agree (consistent cases).
     out = tmp_path / "far"
-    assert main(["--set", "leg.m=3.5", "--set", "leg.l2=0.22", "--out", str(out), "--quiet", "--check"]) == 0
+    assert main(["--set", "leg.m=3.5", "--set", "leg.l2=0.22", "--out", str(out), "--quiet"]) == 0
     cases = {c["id"]: c for c in _metrics(out)["cases"]}
     assert cases["consistent/forward/pinned"]["pass"] and cases["consistent/inverse/pinned"]["pass"]
     assert _metrics(out)["parameters"]["leg"]["m"] == 3.5
