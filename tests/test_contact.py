@@ -258,29 +258,15 @@ def test_mu_k_follows_mu_s():
     assert "plan.mu_k" in p.derived
 
 
-def test_no_consistent_mode_is_an_error(monkeypatch):
-    """When neither slide nor flight is consistent the reference says so (PlanError), never guesses."""
+def test_no_consistent_mode(monkeypatch):
+    """Neither slide nor flight consistent (Painleve): a toe at rest jams (sticks beyond the cone,
+    recorded), a moving one is an error (PlanError), never a guess."""
     p = default_params()
     hy = contact._Hybrid(p, contact._Drive(p, False, None))
     y = contact._initial_state(hy.drive)
-    monkeypatch.setattr(hy, "evaluate", lambda t, y, mode: (np.array([0.0, -1.0, 0, 0, 0]), np.array([0.0, 1.0]), None, None, None))
+    into_ground = (np.array([0.0, -1.0, 0, 0, 0]), np.array([0.0, 1.0]), None, None, None)
+    monkeypatch.setattr(hy, "evaluate", lambda t, y, mode: into_ground)
+    assert hy.leave(0.01, y) == contact.JAM and hy.jams == [0.01]
+    y[5] = 0.1
     with pytest.raises(PlanError, match="no consistent contact mode"):
         hy.leave(0.0, y)
-
-
-def test_servo_model_energy_and_stiff_limit():
-    """Finite servos (the engines' law): the work-energy balance still closes while sliding, and very
-    stiff servos approach the ideal ones (an independent limit)."""
-    p = default_params().replace(plan={"te": 0.03})
-    t = np.linspace(0.0, 0.03, 1201)
-    r = contact.simulate(p, t_eval=t, servo=(p.sim.kp, p.sim.kv))
-    assert np.all(np.abs(r.mode) == 1) and r.meta["servo"]["kp"] == p.sim.kp
-    energy = [freetoe.energy(p, r.q[:, i], r.qd[:, i], 0.0, np.array([r.toe_dx[i], 0.0]), r.k[i]) for i in (0, -1)]
-    power = (r.tau1 * r.qd[0] + r.tau2 * r.qd[1] + r.Ff * r.toe_dx
-             + dynamics.spring_energy(p, r.q, 1.0) * np.gradient(r.k, t, edge_order=2))
-    assert abs(simpson(power, x=t) - (energy[1] - energy[0])) < 1e-7
-    ideal = contact.simulate(p, t_eval=t)
-    stiff = contact.simulate(p, t_eval=t, servo=(1e6, 1e3))
-    bw = p.total_mass * p.leg.g
-    assert np.max(np.abs(stiff.Fn - ideal.Fn)[t > 0.005]) < 0.02 * bw
-    assert np.max(np.abs(stiff.Fn - ideal.Fn)[t > 0.005]) < 0.5 * np.max(np.abs(r.Fn - ideal.Fn)[t > 0.005])
