@@ -64,6 +64,18 @@ DEFAULTS: dict[str, dict[str, tuple[Any, str]]] = {
         "contact_solref": (5e-4, "time constant of the toe-floor contact [s]"),
         "contact_solimp": (0.9999, "impedance of the toe-floor contact [-] (validate.timestep_study)"),
         "toe_radius": (2e-4, "toe sphere radius [m]; it rolls: the toe moves radius x foot rotation (validate.timestep_study)"),
+        # Frictional ground (ground = "contact"): chosen by `python -m validate.contact_study`
+        # (table in models/README.md, "Frictional ground").
+        "contact_model": ("slides", "toe-floor model on frictional ground: 'slides' = one-sided limit on the toe's z slide and "
+                                    "Coulomb friction mu Fn (Fn of the previous step) as the x slide's frictionloss; 'geom' = "
+                                    "MuJoCo's toe-sphere/floor contact, whose convex cone lifts a sliding toe (validate.contact_study)"),
+        "contact_dampratio": (1.0, "damping ratio of the toe-floor normal constraint [-] (critical; validate.contact_study)"),
+        "cone": ("elliptic", "friction cone of the 'geom' contact model (validate.contact_study)"),
+        "impratio": (1.0, "MuJoCo's friction-to-normal impedance ratio (MuJoCo default; validate.contact_study)"),
+        "noslip_iterations": (0, "MuJoCo noslip solver iterations (MuJoCo default 0: off; validate.contact_study)"),
+        "solver_iterations": (100, "MuJoCo constraint solver iterations (MuJoCo default)"),
+        "solver_tolerance": (1e-8, "MuJoCo constraint solver tolerance (MuJoCo default)"),
+        "toe_geom": ("sphere", "toe geom of the 'geom' contact model: sphere (radius toe_radius) or box (half-size toe_radius)"),
     },
 }
 
@@ -71,3 +83,6 @@ FORMULATIONS = ("consistent", "printed")
 SPRING_LAWS = ("torsional", "linear")
 GROUNDS = ("pinned", "contact")
 INTEGRATORS = ("Euler", "implicit", "implicitfast", "RK4")
+CONTACT_MODELS = ("slides", "geom")
+CONES = ("elliptic", "pyramidal")
+TOE_GEOMS = ("sphere", "box")

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
-from leglab.defaults import DEFAULTS, FORMULATIONS, GROUNDS, INTEGRATORS, SPRING_LAWS
+from leglab.defaults import CONES, CONTACT_MODELS, DEFAULTS, FORMULATIONS, GROUNDS, INTEGRATORS, SPRING_LAWS, TOE_GEOMS
 from leglab.errors import ConfigError
 
 _CHOICES = {
@@ -21,8 +21,12 @@ _CHOICES = {
     ("plan", "formulation"): FORMULATIONS,
     ("sim", "ground"): GROUNDS,
     ("sim", "integrator"): INTEGRATORS,
+    ("sim", "contact_model"): CONTACT_MODELS,
+    ("sim", "cone"): CONES,
+    ("sim", "toe_geom"): TOE_GEOMS,
 }
 _INTEGER = {("plan", "n_samples")}
+_COUNT = {("sim", "noslip_iterations"): 0, ("sim", "solver_iterations"): 1}  # integer keys -> minimum
 MIN_STEPS_PER_STANCE = 20  # a MuJoCo replay needs at least this many steps over [0, te]
 MAX_STANCE_S = 10.0  # s: te and Td beyond this are not a stance (and would run for hours)
 MAX_SAMPLES = 1_000_000
@@ -129,6 +133,11 @@ def _check_value(sec: str, key: str, value: Any) -> Any:
         if not isinstance(value, list) or not value:
             raise ConfigError(f"{name} = {_fmt(value)}: not a list; allowed: a non-empty list of numbers")
         return [_check_number(f"{name}[{i}]", v) for i, v in enumerate(value)]
+    if (sec, key) in _COUNT:
+        low = _COUNT[(sec, key)]
+        if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= 100_000:
+            raise ConfigError(f"{name} = {_fmt(value)}: allowed: an integer, {low} <= {key} <= 100000")
+        return value
     if (sec, key) in _INTEGER:
         if isinstance(value, bool) or not isinstance(value, int) or value < 2:
             raise ConfigError(f"{name} = {_fmt(value)}: allowed: an integer >= 2")
@@ -162,6 +171,9 @@ def _check_ranges(raw: dict[str, dict[str, Any]]) -> None:
         _require(sim[k] > 0, f"sim.{k}", sim[k], f"{k} > 0")
     for k in ("link_mass", "link_armature"):
         _require(sim[k] >= 0, f"sim.{k}", sim[k], f"{k} >= 0")
+    for k in ("contact_dampratio", "impratio"):
+        _require(sim[k] > 0, f"sim.{k}", sim[k], f"{k} > 0")
+    _require(sim["solver_tolerance"] >= 0, "sim.solver_tolerance", sim["solver_tolerance"], "solver_tolerance >= 0")
     for k in ("eq_solimp", "contact_solimp"):
         _require(0 < sim[k] < 1, f"sim.{k}", sim[k], "0 < solimp < 1")
     _require(sim["crank_length"] < leg["l2"], "sim.crank_length", sim["crank_length"],

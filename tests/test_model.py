@@ -98,7 +98,13 @@ def test_compiled_model_carries_every_parameter() -> None:
     assert model.opt.timestep == pytest.approx(2e-4)
     assert model.geom("toe").friction[0] == pytest.approx(0.8)
     assert model.geom("toe").size[0] == pytest.approx(2e-3)
-    assert model.geom("toe").contype[0] == 1 and model.neq == 2  # contact: the pins are gone
+    # contact (slides model, the default): the pins are gone, the toe geom does not collide, the
+    # floor is the toe_z slide's lower limit and mu bounds the toe_x slide's friction
+    assert model.geom("toe").contype[0] == 0 and model.neq == 2
+    assert model.jnt_limited[model.joint("toe_z").id] and model.jnt_range[model.joint("toe_z").id][0] == 0.0
+    assert model.dof_frictionloss[model.joint("toe_x").id] == pytest.approx(0.8 * p.total_mass * 9.7)
+    geom = mm.build_model(p.replace(sim={"contact_model": "geom"}), "contact")
+    assert geom.geom("toe").contype[0] == 1 and geom.neq == 2 and not geom.jnt_limited.any()
     motor = model.actuator("motor1")
     np.testing.assert_allclose(motor.gainprm[0], 1e4)
     np.testing.assert_allclose(motor.biasprm[:3], [0, -1e4, -15])
@@ -123,7 +129,7 @@ def test_variants_topology() -> None:
 
 
 def test_only_the_toe_collides() -> None:
-    model = mm.build_model(default_params(), "contact")
+    model = mm.build_model(default_params().replace(sim={"contact_model": "geom"}), "contact")
     colliding = [model.geom(i).name for i in range(model.ngeom) if model.geom_contype[i] or model.geom_conaffinity[i]]
     assert sorted(colliding) == ["floor", "toe"]
     assert model.geom("floor").contype[0] == 0  # floor-floor and floor-leg pairs impossible

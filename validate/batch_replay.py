@@ -59,6 +59,7 @@ from leglab import constraints
 from leglab.errors import ConfigError, SimulationError
 from leglab.params import Params
 from validate import mjmodel as mm
+from validate import toe_ground
 from validate.replay import sim_times
 from validate.tolerances import TOE_SLIP_LIMIT
 
@@ -98,7 +99,10 @@ def sensor_spec(p: Params, ground: str) -> mujoco.MjSpec:
         if reftype is not None:
             kw.update(reftype=reftype, refname=refname)
         spec.add_sensor(**kw)
-    if ground == "contact":
+    if toe_ground.uses_slides(p, ground):  # the toe_z limit's force is Fn; lift-off when it is 0
+        spec.add_sensor(name="toe_fn", type=mujoco.mjtSensor.mjSENS_JOINTLIMITFRC, objtype=mujoco.mjtObj.mjOBJ_JOINT,
+                        objname="toe_z")
+    elif ground == "contact":
         s = spec.add_sensor(name="toe_contact", type=mujoco.mjtSensor.mjSENS_CONTACT, objtype=mujoco.mjtObj.mjOBJ_GEOM,
                             objname="toe", reftype=mujoco.mjtObj.mjOBJ_GEOM, refname="floor")
         s.intprm[:3] = _contact_intprm()
@@ -128,7 +132,10 @@ class BatchReplay:
         m = self.model
         self._adr = {}
         self.bodies = moving_bodies(m)
-        names = [f"acc_{b}" for b in self.bodies] + [s[0] for s in _SENSORS] + (["toe_contact"] if ground == "contact" else [])
+        self.slides = toe_ground.uses_slides(p, ground)
+        names = [f"acc_{b}" for b in self.bodies] + [s[0] for s in _SENSORS]
+        if ground == "contact":
+            names.append("toe_fn" if self.slides else "toe_contact")
         for name in names:
             sid = m.sensor(name).id
             self._adr[name] = slice(int(m.sensor_adr[sid]), int(m.sensor_adr[sid] + m.sensor_dim[sid]))
@@ -254,7 +261,10 @@ class BatchReplay:
         t1 = time.perf_counter()
         # One extra step (control held) gives the hip position at t_N for the last velocity sample.
         ctrl = np.concatenate([ctrl, ctrl[:, -1:]], axis=1)
-        state, sens = self._pool.rollout(m, self.datas, state0, ctrl, control_spec=mujoco.mjtState.mjSTATE_CTRL)
+        if self.slides:
+            state, sens = self._rollout_lagged(state0, ctrl)
+        else:
+            state, sens = self._pool.rollout(m, self.datas, state0, ctrl, control_spec=mujoco.mjtState.mjSTATE_CTRL)
         self.timing["initial_states_s"] += t1 - t0
         self.timing["rollout_s"] += time.perf_counter() - t1
         self.timing["steps"] += g * (n + 1)
@@ -262,6 +272,40 @@ class BatchReplay:
             outputs = self._outputs(t, state, sens, state0)
         self._check(state, state0, ctrl, outputs)
         return outputs
+
+    def _rollout_lagged(self, state0: np.ndarray, ctrl: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Rollout of the slides ground: one step per call, each point its own model copy whose
+        ``dof_frictionloss[toe_x]`` is Coulomb's bound from the step before
+        (:func:`validate.toe_ground.next_bound`, as forward_replay). Returns (state, sensordata)
+        shaped as one rollout's. A stalled step (a warning) stalls the rest, as rollout does."""
+        m, g, n = self.model, ctrl.shape[0], ctrl.shape[1]
+        models = [m.__copy__() for _ in range(g)]
+        fric = toe_ground.LaggedFriction(m, self.p)
+        dof_x, qvel0 = fric.dof_x, 1 + m.nq
+        fn_adr = self._adr["toe_fn"]
+        state = np.empty((g, n, self.nstate))
+        sens = np.empty((g, n, m.nsensordata))
+        # The first bound: Fn of the starting states (set_state + preload), as forward_replay.
+        fn = np.zeros(g)
+        d = self.datas[0]
+        for j in range(g):
+            mujoco.mj_setState(m, d, state0[j], STATE_SPEC)
+            d.ctrl[:] = ctrl[j, 0]
+            mujoco.mj_forward(m, d)
+            fn[j] = fric.normal_force(d)
+        bound = toe_ground.next_bound(fn, fn, state0[:, qvel0 + dof_x], fric.mu_s, fric.mu_k)
+        cur, prev = np.ascontiguousarray(state0), fn
+        st, se = np.empty((g, 1, self.nstate)), np.empty((g, 1, m.nsensordata))
+        for i in range(n):
+            for j in range(g):
+                models[j].dof_frictionloss[dof_x] = bound[j]
+            self._pool.rollout(models, self.datas, cur, np.ascontiguousarray(ctrl[:, i:i + 1]), nstep=1,
+                               control_spec=mujoco.mjtState.mjSTATE_CTRL, skip_checks=True, state=st, sensordata=se)
+            state[:, i], sens[:, i] = st[:, 0], se[:, 0]
+            fn = se[:, 0, fn_adr.start].copy()
+            bound = toe_ground.next_bound(fn, prev, st[:, 0, qvel0 + dof_x], fric.mu_s, fric.mu_k)
+            cur, prev = np.ascontiguousarray(state[:, i]), fn
+        return state, sens
 
     def _outputs(self, t, state, sens, state0) -> dict[str, np.ndarray]:
         m, p, n = self.model, self.p, len(t)
@@ -279,7 +323,9 @@ class BatchReplay:
         qpos_adr = slice(1, 1 + m.nq)  # FULLPHYSICS: time, qpos, qvel, ...
         qpos = np.concatenate([state0[:, None, qpos_adr], state[:, : n - 1, qpos_adr]], axis=1)
         qq = mm.q_of_qpos(m, qpos)
-        if self.ground == "contact":
+        if self.slides:
+            contact = (sens[:, :n, a["toe_fn"]][..., 0] > 0).astype(float)
+        elif self.ground == "contact":
             c = sens[:, :n, a["toe_contact"]]
             contact = ((c[..., 0] > 0) & (c[..., 1] > 0)).astype(float)
         else:

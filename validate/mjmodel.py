@@ -32,6 +32,7 @@ import numpy as np
 
 from leglab.errors import ConfigError
 from leglab.params import Params
+from validate import toe_ground
 
 MODEL_DIR = Path(__file__).resolve().parents[1] / "models"
 SCENE_XML = MODEL_DIR / "scene.xml"
@@ -54,6 +55,8 @@ _MAP = {
     "coupler": (1.0, 1.0, 0.0),
 }
 SLIDES = ("toe_x", "toe_z")
+_CONES = {"elliptic": mujoco.mjtCone.mjCONE_ELLIPTIC, "pyramidal": mujoco.mjtCone.mjCONE_PYRAMIDAL}
+_CONTACT_CHOICES = {"contact_model": ("slides", "geom"), "cone": tuple(_CONES), "toe_geom": ("sphere", "box")}
 _MIN_INERTIA = 1e-12  # [kg m^2] MuJoCo rejects moving bodies without inertia (J_i = 0 allowed)
 
 
@@ -70,6 +73,9 @@ def check_sim(p: Params, ground: str | None = None) -> str:
         raise ConfigError(f"sim.integrator = {p.sim.integrator!r}: unknown option; allowed: {', '.join(_INTEGRATORS)}")
     if p.spring.law not in ("torsional", "linear"):
         raise ConfigError(f"spring.law = {p.spring.law!r}: unknown option; allowed: torsional, linear")
+    for key, allowed in _CONTACT_CHOICES.items():
+        if p.sim[key] not in allowed:
+            raise ConfigError(f"sim.{key} = {p.sim[key]!r}: unknown option; allowed: {', '.join(allowed)}")
     for key in ("timestep", "kp", "kv", "crank_length", "toe_radius"):
         if not p.sim[key] > 0:
             raise ConfigError(f"sim.{key} = {p.sim[key]}: out of range; allowed: {key} > 0")
@@ -81,8 +87,10 @@ def check_sim(p: Params, ground: str | None = None) -> str:
 def build_spec(p: Params, ground: str | None = None) -> mujoco.MjSpec:
     """models/scene.xml with every number of ``p`` written in (see models/README.md).
 
-    ``ground``: "pinned" (the toe's slides held at 0 by joint equalities), "contact" (toe sphere
-    on the floor, friction plan.mu_s) or "free" (neither); default ``p.sim.ground``.
+    ``ground``: "pinned" (the toe's slides held at 0 by joint equalities), "contact" (frictional
+    ground: with sim.contact_model "slides" a one-sided limit on toe_z and Coulomb frictionloss
+    on toe_x, :mod:`validate.toe_ground`; with "geom" the toe sphere on the floor plane, friction
+    plan.mu_s) or "free" (neither); default ``p.sim.ground``.
     ``sim.link_mass = 0`` leaves the four-bar bodies out: motor 2 then drives the fixed tendon
     phi2 = knee - hip, which is the massless four-bar exactly.
     """
@@ -115,16 +123,27 @@ def build_spec(p: Params, ground: str | None = None) -> mujoco.MjSpec:
     spec.site("H").pos = [0.0, 0.0, leg.l3 + l30]
     spec.site("D").pos = [0.0, 0.0, leg.l2 + r_crank]
 
+    opt.cone = _CONES[sim.cone]
+    opt.impratio = sim.impratio
+    opt.noslip_iterations = int(sim.noslip_iterations)
+    opt.iterations = int(sim.solver_iterations)
+    opt.tolerance = sim.solver_tolerance
     toe = spec.geom("toe")
-    toe.size = [r_toe, 0.0, 0.0]
+    if sim.toe_geom == "box":  # a cube of half-size r_toe, its bottom face on the floor
+        toe.type, toe.size = mujoco.mjtGeom.mjGEOM_BOX, [r_toe, r_toe, r_toe]
+    else:
+        toe.size = [r_toe, 0.0, 0.0]
     for geom in (toe, spec.geom("floor")):
         geom.friction = [p.plan.mu_s, 0.0, 0.0]
-        geom.solref = [sim.contact_solref, 1.0]
+        geom.solref = [sim.contact_solref, sim.contact_dampratio]
         geom.solimp = _solimp(sim.contact_solimp)
     for name in ("pin_x", "pin_z", "level", "loop"):
         spec.equality(name).solref = [sim.eq_solref, 1.0]
         spec.equality(name).solimp = _solimp(sim.eq_solimp)
-    toe.contype = 1 if ground == "contact" else 0  # the only geom that collides
+    # The toe geom is the only one that collides, and only with the 'geom' contact model.
+    toe.contype = 1 if ground == "contact" and sim.contact_model == "geom" else 0
+    if toe_ground.uses_slides(p, ground):
+        toe_ground.apply(spec, p)
     if ground != "pinned":
         spec.delete(spec.equality("pin_x"))
         spec.delete(spec.equality("pin_z"))
@@ -298,8 +317,9 @@ def preload_constraints(model: mujoco.MjModel, data: mujoco.MjData, n_iter: int 
     """
     idx = Index.of(model)
     eq = idx.equality
-    toe_geom = model.geom("toe").id
-    contact = "pin_x" not in eq and model.geom_contype[toe_geom] != 0
+    toe_geom, toe_z = model.geom("toe").id, model.joint("toe_z").id
+    slides = "pin_x" not in eq and bool(model.jnt_limited[toe_z])  # the toe_z limit is the floor
+    contact = slides or ("pin_x" not in eq and model.geom_contype[toe_geom] != 0)
     free = ["toe_x", "toe_z", "toe"] + (["knee", "coupler"] if "loop" in eq else [])
     free_dof = [idx.dof[n] for n in free]
     jac = np.zeros((2, 3, model.nv))
@@ -329,12 +349,18 @@ def preload_constraints(model: mujoco.MjModel, data: mujoco.MjData, n_iter: int 
             rows.append(jr[:, free_dof])
             dr.append(jr @ data.qacc / k)
         if contact:
-            k = _stiffness(model.geom_solref[toe_geom], model.geom_solimp[toe_geom], model.opt.timestep)
+            if slides:
+                k = _stiffness(model.jnt_solref[toe_z], model.jnt_solimp[toe_z], model.opt.timestep)
+                touching = bool(np.any((data.efc_type == mujoco.mjtConstraint.mjCNSTR_LIMIT_JOINT)
+                                       & (data.efc_id == toe_z)))
+            else:
+                k = _stiffness(model.geom_solref[toe_geom], model.geom_solimp[toe_geom], model.opt.timestep)
+                touching = data.ncon > 0
             jr = np.zeros((1, model.nv))
             jr[0, idx.dof["toe_z"]] = 1.0
             rows.append(jr[:, free_dof])
             # not yet touching: press in; else the quasi-static penetration
-            dr.append(np.array([-1e-7]) if data.ncon == 0 else jr @ data.qacc / k)
+            dr.append(jr @ data.qacc / k if touching else np.array([-1e-7]))
             residual.append(np.atleast_1d(data.qpos[idx.qpos["toe_z"]]))
         if not rows:
             break

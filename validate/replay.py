@@ -31,6 +31,7 @@ from scipy.interpolate import CubicHermiteSpline
 from leglab.errors import ConfigError, SimulationError
 from leglab.params import Params
 from validate import mjmodel as mm
+from validate import toe_ground
 
 INVERSE_COLUMNS = ("t", "tau1", "tau2", "Ff", "Fn", "ankle_residual")
 POINTS = ("toe", "ankle", "knee", "hip", "T", "H", "crank", "coupler")
@@ -105,12 +106,17 @@ def check_warnings(model: mujoco.MjModel, data: mujoco.MjData, t: float) -> None
             raise SimulationError(f"t = {t:.6f} s: diverged, {what}[{jname}] = {arr[j]:.6g}")
 
 
-def _grf(model: mujoco.MjModel, data: mujoco.MjData, idx: mm.Index, toe_geom: int) -> tuple[np.ndarray, bool]:
-    """(Ff, Fn) on the leg at the toe [N] from the pin's efc_force or the toe contacts."""
+def _grf(model: mujoco.MjModel, data: mujoco.MjData, idx: mm.Index, toe_geom: int,
+         slides: toe_ground.LaggedFriction | None = None) -> tuple[np.ndarray, bool]:
+    """(Ff, Fn) on the leg at the toe [N] from the pin's efc_force, the toe-slide ground's
+    limit and frictionloss forces, or the toe contacts."""
     if "pin_x" in idx.equality:  # joint equalities on the toe slides: their force is the GRF
         eq = data.efc_type == mujoco.mjtConstraint.mjCNSTR_EQUALITY
         f = [data.efc_force[eq & (data.efc_id == idx.equality[n])].sum() for n in ("pin_x", "pin_z")]
         return np.array(f), True
+    if slides is not None:  # slide Jacobians are +1: the constraint forces are the GRF
+        fn = slides.normal_force(data)
+        return np.array([slides.friction_force(data), fn]), fn > 0
     total, touching = np.zeros(3), False
     f6 = np.zeros(6)
     for i in range(data.ncon):
@@ -162,6 +168,8 @@ def forward_replay(
     data = mujoco.MjData(model)
     idx = mm.Index.of(model)
     toe_geom = model.geom("toe").id
+    # Slides ground: Coulomb's bound mu Fn of each step is written in from the step before.
+    slides = toe_ground.LaggedFriction(model, p) if toe_ground.uses_slides(p, ground) else None
     kp, kv = p.sim.kp, p.sim.kv
     implicit = p.sim.integrator in ("implicit", "implicitfast")
     # Euler and the implicit integrators update qvel, then qpos with the new qvel: qvel lives at
@@ -187,12 +195,15 @@ def forward_replay(
         data.ctrl[:] = ctrl[i]
         if i == 0 and preload:
             mm.preload_constraints(model, data)
+        if i == 0 and slides is not None:  # the first bound from the starting state's Fn
+            mujoco.mj_forward(model, data)
+            slides.update(model, data)
         mujoco.mj_forward(model, data)  # everything at t_i, whatever the integrator
         check_warnings(model, data, t[i])
         qpos[i], qvel[i], force[i] = data.qpos, data.qvel, data.actuator_force
         for j, act in enumerate((idx.motor1, idx.motor2)):
             moment[i, j] = mm.actuator_moment(model, data, act)
-        grf[i], contact[i] = _grf(model, data, idx, toe_geom)
+        grf[i], contact[i] = _grf(model, data, idx, toe_geom, slides)
         mujoco.mj_jacSite(model, data, jac, None, idx.site["hip"])
         hip_jac[i] = jac[[0, 2]]
         sites[i, :6] = data.site_xpos[site_ids]
@@ -202,6 +213,8 @@ def forward_replay(
         mujoco.mj_step(model, data)
         check_warnings(model, data, t[i] + dt)
         qvel_next[i] = data.qvel
+        if slides is not None:
+            slides.update(model, data)
 
     q = mm.q_of_qpos(model, qpos)
     # qvel at t_i -+ dt/2 (staggered): their mean is the velocity at t_i, their difference the

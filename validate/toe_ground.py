@@ -1,0 +1,100 @@
+"""Frictional ground on the toe's own root slides (ground = "contact", sim.contact_model = "slides").
+
+The tree is rooted at the toe (world -> slides toe_x, toe_z -> hinge toe -> foot ...), so the
+toe's displacement from its stance point is exactly (toe_x, toe_z). The ground is put there:
+
+- normal: the toe_z slide's lower joint limit at 0, MuJoCo's one-sided limit constraint
+  (force >= 0, released when the toe rises: lift-off), solref (sim.contact_solref,
+  sim.contact_dampratio), solimp sim.contact_solimp. Its force is Fn.
+- tangential: the toe_x slide's frictionloss, MuJoCo's dry-friction constraint
+  |Ff| <= frictionloss, which sticks below the bound and slides at it, opposing the velocity.
+  Coulomb's bound mu Fn is written into ``dof_frictionloss`` before every step from the
+  previous step's Fn (one step lagged, as Drake's "Lagged" contact approximation does), with
+  mu = plan.mu_k while the toe slides (|toe_x'| > SLIDING_SPEED) and plan.mu_s while it sticks.
+
+Why not MuJoCo's geom contact: its friction cone is convex, so in sliding its solution keeps the
+residual in the dual cone, a_n - aref_n = mu |a_t - aref_t| ~ mu (1/dt) |v_t|: a sliding toe is
+pushed off the floor every step (the convex "gliding" of Anitescu's relaxation), lands again and
+chatters; no cone, impratio, noslip, solref or geometry setting removes it (validate.contact_study).
+The limit and the frictionloss are separate constraints, so the normal sees no tangential
+velocity. The model stays fixed within a step; only the one number ``dof_frictionloss[toe_x]``
+changes between steps (for ``mujoco.rollout``: one model per point, one step per call).
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from leglab.params import Params
+
+LIFT_RANGE = 1.0  # [m] the toe_z slide's upper limit: never reached by a stance
+SLIDING_SPEED = 1e-4  # [m/s] |toe_x'| above this: kinetic friction mu_k; below: static mu_s
+
+
+def mu_pair(p: Params) -> tuple[float, float]:
+    """(mu_s, mu_k): static and kinetic friction coefficients (mu_k defaults to mu_s)."""
+    mu_s = float(p.plan.mu_s)
+    mu_k = p.plan.get("mu_k")
+    return mu_s, mu_s if mu_k is None else float(mu_k)
+
+
+def uses_slides(p: Params, ground: str) -> bool:
+    """True when the frictional ground of ``p`` is the slides model."""
+    return ground == "contact" and p.sim.contact_model == "slides"
+
+
+def apply(spec: mujoco.MjSpec, p: Params) -> None:
+    """Put the ground on the toe's slides of ``spec`` (see the module docstring)."""
+    sim = p.sim
+    solimp = [sim.contact_solimp, sim.contact_solimp, 0.001, 0.5, 2.0]
+    jz, jx = spec.joint("toe_z"), spec.joint("toe_x")
+    jz.limited = mujoco.mjtLimited.mjLIMITED_TRUE
+    jz.range = [0.0, LIFT_RANGE]
+    jz.solref_limit = [sim.contact_solref, sim.contact_dampratio]
+    jz.solimp_limit = solimp
+    # A placeholder bound (mu_s x body weight, what a saved XML runs with); the replays overwrite
+    # it every step with mu Fn.
+    jx.frictionloss = mu_pair(p)[0] * p.total_mass * p.leg.g
+    jx.solref_friction = [sim.contact_solref, 1.0]
+    jx.solimp_friction = solimp
+
+
+def next_bound(fn, fn_prev, vx, mu_s: float, mu_k: float) -> np.ndarray:
+    """Coulomb's bound [N] for the next step: mu times Fn extrapolated one step ahead.
+
+    Fn of step i+1 is predicted linearly, 2 Fn_i - Fn_{i-1} (clipped at 0): a bound lagging a
+    rising Fn by one step costs 1-4 % of the friction while the default plan slides (its toe then
+    slides 7 % too far); the prediction removes it. mu = mu_k where |vx| > SLIDING_SPEED [m/s]
+    (vx: the toe's velocity after the step), else mu_s.
+    """
+    mu = np.where(np.abs(vx) > SLIDING_SPEED, mu_k, mu_s)
+    return mu * np.maximum(2.0 * np.asarray(fn) - np.asarray(fn_prev), 0.0)
+
+
+class LaggedFriction:
+    """The friction bound of one stepped model, from each step's normal force and toe velocity."""
+
+    def __init__(self, model: mujoco.MjModel, p: Params):
+        self.joint = model.joint("toe_z").id
+        self.dof_x = int(model.jnt_dofadr[model.joint("toe_x").id])
+        self.mu_s, self.mu_k = mu_pair(p)
+        self._prev: float | None = None
+
+    def normal_force(self, data: mujoco.MjData) -> float:
+        """Fn [N]: the toe_z limit's constraint force (0 when the limit is inactive)."""
+        sel = (data.efc_type == mujoco.mjtConstraint.mjCNSTR_LIMIT_JOINT) & (data.efc_id == self.joint)
+        return float(data.efc_force[sel].sum())
+
+    def friction_force(self, data: mujoco.MjData) -> float:
+        """Ff [N] on the leg: the toe_x frictionloss constraint's force (its Jacobian is +1)."""
+        sel = (data.efc_type == mujoco.mjtConstraint.mjCNSTR_FRICTION_DOF) & (data.efc_id == self.dof_x)
+        return float(data.efc_force[sel].sum())
+
+    def update(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
+        """Write the bound for the next step into ``model.dof_frictionloss`` (after mj_forward or
+        mj_step: data's constraint forces are those of the step just computed)."""
+        fn = self.normal_force(data)
+        prev = fn if self._prev is None else self._prev
+        self._prev = fn
+        model.dof_frictionloss[self.dof_x] = float(next_bound(fn, prev, data.qvel[self.dof_x], self.mu_s, self.mu_k))
