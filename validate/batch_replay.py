@@ -23,8 +23,11 @@ Sensors, added with MjSpec to a copy of :func:`validate.mjmodel.build_spec`'s sp
   Euler, qvel lives at t_i - dt/2, so dx at t_i is the central difference of the hip's
   ``framepos`` (forward_replay's mean of the two half-step velocities to ~1e-6 m/s); the
   velocity sensor closes the first sample (:func:`_velocity_at_steps`).
-- (contact ground) a ``contact`` sensor toe/floor (found, force): lift-off when the toe has no
-  contact or no compressive normal force.
+- (contact ground, slides model: the default) a ``jointlimitfrc`` sensor on toe_z: Fn, lift-off
+  when it is 0. The friction bound mu Fn changes every step (:mod:`validate.toe_ground`), so this
+  ground runs one rollout step per call, one model copy per point (:func:`validate.toe_ground.rollout_lagged`).
+- (contact ground, stock ``geom`` model) a ``contact`` sensor toe/floor (found, force): lift-off
+  when the toe has no contact or no compressive normal force.
 
 Sensordata row i is computed in step i's ``mj_forward``, i.e. at the state of time t_i, so
 the outputs are on :func:`validate.replay.sim_times` exactly like forward_replay's; one extra
@@ -262,7 +265,8 @@ class BatchReplay:
         # One extra step (control held) gives the hip position at t_N for the last velocity sample.
         ctrl = np.concatenate([ctrl, ctrl[:, -1:]], axis=1)
         if self.slides:
-            state, sens = self._rollout_lagged(state0, ctrl)
+            state, sens = toe_ground.rollout_lagged(self._pool, m, self.datas, self.p, state0, ctrl,
+                                                    self._adr["toe_fn"].start, STATE_SPEC)
         else:
             state, sens = self._pool.rollout(m, self.datas, state0, ctrl, control_spec=mujoco.mjtState.mjSTATE_CTRL)
         self.timing["initial_states_s"] += t1 - t0
@@ -272,40 +276,6 @@ class BatchReplay:
             outputs = self._outputs(t, state, sens, state0)
         self._check(state, state0, ctrl, outputs)
         return outputs
-
-    def _rollout_lagged(self, state0: np.ndarray, ctrl: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Rollout of the slides ground: one step per call, each point its own model copy whose
-        ``dof_frictionloss[toe_x]`` is Coulomb's bound from the step before
-        (:func:`validate.toe_ground.next_bound`, as forward_replay). Returns (state, sensordata)
-        shaped as one rollout's. A stalled step (a warning) stalls the rest, as rollout does."""
-        m, g, n = self.model, ctrl.shape[0], ctrl.shape[1]
-        models = [m.__copy__() for _ in range(g)]
-        fric = toe_ground.LaggedFriction(m, self.p)
-        dof_x, qvel0 = fric.dof_x, 1 + m.nq
-        fn_adr = self._adr["toe_fn"]
-        state = np.empty((g, n, self.nstate))
-        sens = np.empty((g, n, m.nsensordata))
-        # The first bound: Fn of the starting states (set_state + preload), as forward_replay.
-        fn = np.zeros(g)
-        d = self.datas[0]
-        for j in range(g):
-            mujoco.mj_setState(m, d, state0[j], STATE_SPEC)
-            d.ctrl[:] = ctrl[j, 0]
-            mujoco.mj_forward(m, d)
-            fn[j] = fric.normal_force(d)
-        bound = toe_ground.next_bound(fn, fn, state0[:, qvel0 + dof_x], fric.mu_s, fric.mu_k)
-        cur, prev = np.ascontiguousarray(state0), fn
-        st, se = np.empty((g, 1, self.nstate)), np.empty((g, 1, m.nsensordata))
-        for i in range(n):
-            for j in range(g):
-                models[j].dof_frictionloss[dof_x] = bound[j]
-            self._pool.rollout(models, self.datas, cur, np.ascontiguousarray(ctrl[:, i:i + 1]), nstep=1,
-                               control_spec=mujoco.mjtState.mjSTATE_CTRL, skip_checks=True, state=st, sensordata=se)
-            state[:, i], sens[:, i] = st[:, 0], se[:, 0]
-            fn = se[:, 0, fn_adr.start].copy()
-            bound = toe_ground.next_bound(fn, prev, st[:, 0, qvel0 + dof_x], fric.mu_s, fric.mu_k)
-            cur, prev = np.ascontiguousarray(state[:, i]), fn
-        return state, sens
 
     def _outputs(self, t, state, sens, state0) -> dict[str, np.ndarray]:
         m, p, n = self.model, self.p, len(t)

@@ -43,6 +43,10 @@ def _at(t: np.ndarray, x: np.ndarray, when: float | None) -> float:
     return float(x[-1] if when is None else np.interp(when, t, x))
 
 
+def _max(x: np.ndarray) -> float | None:
+    return float(np.max(x)) if x.size else None
+
+
 def _window(t: np.ndarray, end: float | None) -> np.ndarray:
     return (t >= SETTLE) & (t <= (t[-1] if end is None else end))
 
@@ -57,7 +61,7 @@ def reference_metrics(ref: Any) -> dict[str, Any]:
     w = _window(t, lift)
     return {"slip_onset_s": _first(t, np.abs(x) > TOE_SLIP_LIMIT), "slip_end_s": ends[-1] if ends else None,
             "slip_final_m": _at(t, x, lift), "liftoff_s": lift,
-            "max_Fn_N": float(np.max(ref.Fn[w])), "max_abs_Ff_N": float(np.max(np.abs(ref.Ff[w])))}
+            "max_Fn_N": _max(ref.Fn[w]), "max_abs_Ff_N": _max(np.abs(ref.Ff[w]))}
 
 
 def engine_metrics(out: dict[str, np.ndarray], ref_fn: np.ndarray | None = None, bw: float = 1.0,
@@ -83,7 +87,7 @@ def engine_metrics(out: dict[str, np.ndarray], ref_fn: np.ndarray | None = None,
         lift = _first(t[:len(run)], run)
     w = _window(t, lift)
     res = {"slip_onset_s": onset, "slip_end_s": end, "slip_final_m": _at(t, x, lift), "liftoff_s": lift,
-           "max_Fn_N": float(np.max(out["Fn"][w])), "max_abs_Ff_N": float(np.max(np.abs(out["Ff"][w])))}
+           "max_Fn_N": _max(out["Fn"][w]), "max_abs_Ff_N": _max(np.abs(out["Ff"][w]))}
     if ref_fn is not None:
         before = t <= (t[-1] if ref_liftoff is None else ref_liftoff)
         res["steps_off_floor"] = int(np.sum(off & before & (np.asarray(ref_fn) > OFF_FLOOR_FN * bw)))
@@ -112,6 +116,9 @@ def compare(ref: Any, out: dict[str, np.ndarray], bw: float) -> dict[str, Any]:
     w = _window(np.asarray(out["t"]), min(ends) if ends else None)
     for name in ("Ff", "Fn"):
         err = (np.asarray(out[name]) - np.asarray(getattr(ref, name)))[w] / bw
+        if not err.size:  # the engine's toe left the floor before SETTLE: nothing comparable
+            res[f"{name}_rms_bw"] = res[f"{name}_max_bw"] = {"value": None, "pass": False}
+            continue
         rms, mx = float(np.sqrt(np.mean(err**2))), float(np.max(np.abs(err)))
         res[f"{name}_rms_bw"] = {"value": rms, "pass": rms <= TARGETS["rms_bw"]}
         res[f"{name}_max_bw"] = {"value": mx, "pass": mx <= TARGETS["max_bw"]}

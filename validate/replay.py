@@ -196,8 +196,7 @@ def forward_replay(
         if i == 0 and preload:
             mm.preload_constraints(model, data)
         if i == 0 and slides is not None:  # the first bound from the starting state's Fn
-            mujoco.mj_forward(model, data)
-            slides.update(model, data)
+            slides.start(model, data)
         mujoco.mj_forward(model, data)  # everything at t_i, whatever the integrator
         check_warnings(model, data, t[i])
         qpos[i], qvel[i], force[i] = data.qpos, data.qvel, data.actuator_force

@@ -30,6 +30,8 @@ from leglab.params import Params
 
 LIFT_RANGE = 1.0  # [m] the toe_z slide's upper limit: never reached by a stance
 SLIDING_SPEED = 1e-4  # [m/s] |toe_x'| above this: kinetic friction mu_k; below: static mu_s
+START_ITERATIONS = 8  # fixed-point iterations for the first step's bound (converges to ~1e-6 N)
+PREDICT = True  # predict Fn one step ahead (validate.contact_study turns it off to measure the lag)
 
 
 def mu_pair(p: Params) -> tuple[float, float]:
@@ -69,7 +71,8 @@ def next_bound(fn, fn_prev, vx, mu_s: float, mu_k: float) -> np.ndarray:
     (vx: the toe's velocity after the step), else mu_s.
     """
     mu = np.where(np.abs(vx) > SLIDING_SPEED, mu_k, mu_s)
-    return mu * np.maximum(2.0 * np.asarray(fn) - np.asarray(fn_prev), 0.0)
+    fn = np.asarray(fn, float)
+    return mu * np.maximum(2.0 * fn - np.asarray(fn_prev) if PREDICT else fn, 0.0)
 
 
 class LaggedFriction:
@@ -91,6 +94,16 @@ class LaggedFriction:
         sel = (data.efc_type == mujoco.mjtConstraint.mjCNSTR_FRICTION_DOF) & (data.efc_id == self.dof_x)
         return float(data.efc_force[sel].sum())
 
+    def start(self, model: mujoco.MjModel, data: mujoco.MjData, n_iter: int = START_ITERATIONS) -> None:
+        """The first step's bound: mu Fn of the starting state, where Fn itself depends on the bound
+        (fixed-point iteration with mj_forward; the starting bound is the placeholder)."""
+        for _ in range(n_iter):
+            mujoco.mj_forward(model, data)
+            fn = self.normal_force(data)
+            model.dof_frictionloss[self.dof_x] = float(next_bound(fn, fn, data.qvel[self.dof_x], self.mu_s, self.mu_k))
+        mujoco.mj_forward(model, data)
+        self._prev = self.normal_force(data)
+
     def update(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
         """Write the bound for the next step into ``model.dof_frictionloss`` (after mj_forward or
         mj_step: data's constraint forces are those of the step just computed)."""
@@ -98,3 +111,36 @@ class LaggedFriction:
         prev = fn if self._prev is None else self._prev
         self._prev = fn
         model.dof_frictionloss[self.dof_x] = float(next_bound(fn, prev, data.qvel[self.dof_x], self.mu_s, self.mu_k))
+
+
+def rollout_lagged(pool, model: mujoco.MjModel, datas, p: Params, state0: np.ndarray, ctrl: np.ndarray,
+                   fn_adr: int, spec: int) -> tuple[np.ndarray, np.ndarray]:
+    """``mujoco.rollout`` of the slides ground: one step per call, each point its own model copy
+    whose ``dof_frictionloss[toe_x]`` is the bound from the step before (:func:`next_bound`, as
+    forward_replay). ``fn_adr``: sensordata address of the toe_z limit force; ``spec``: the
+    states' mjtState. Returns (state, sensordata) shaped as one rollout's (G, N, ...)."""
+    g, n = ctrl.shape[0], ctrl.shape[1]
+    models = [model.__copy__() for _ in range(g)]
+    fric = LaggedFriction(model, p)
+    dof_x, qvel0 = fric.dof_x, 1 + model.nq
+    nstate = mujoco.mj_stateSize(model, spec)
+    state, sens = np.empty((g, n, nstate)), np.empty((g, n, model.nsensordata))
+    fn, bound = np.zeros(g), np.zeros(g)
+    d = datas[0]
+    for j in range(g):  # the first bound: Fn of the starting states, as forward_replay
+        mujoco.mj_setState(model, d, state0[j], spec)
+        d.ctrl[:] = ctrl[j, 0]
+        fric.start(models[j], d)
+        fn[j], bound[j] = fric.normal_force(d), models[j].dof_frictionloss[dof_x]
+    cur, prev = np.ascontiguousarray(state0), fn
+    st, se = np.empty((g, 1, nstate)), np.empty((g, 1, model.nsensordata))
+    for i in range(n):
+        for j in range(g):
+            models[j].dof_frictionloss[dof_x] = bound[j]
+        pool.rollout(models, datas, cur, np.ascontiguousarray(ctrl[:, i:i + 1]), nstep=1,
+                     control_spec=mujoco.mjtState.mjSTATE_CTRL, skip_checks=True, state=st, sensordata=se)
+        state[:, i], sens[:, i] = st[:, 0], se[:, 0]
+        fn = se[:, 0, fn_adr].copy()
+        bound = next_bound(fn, prev, st[:, 0, qvel0 + dof_x], fric.mu_s, fric.mu_k)
+        cur, prev = np.ascontiguousarray(state[:, i]), fn
+    return state, sens
