@@ -13,7 +13,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
-from leglab.defaults import CONES, CONTACT_MODELS, DEFAULTS, FORMULATIONS, GROUNDS, INTEGRATORS, SPRING_LAWS, TOE_GEOMS
+from leglab.defaults import (CONES, CONTACT_MODELS, DEFAULTS, DRAKE_APPROXIMATIONS, FORMULATIONS, GROUNDS, INTEGRATORS,
+                             SPRING_LAWS, TOE_GEOMS)
 from leglab.errors import ConfigError
 
 _CHOICES = {
@@ -24,6 +25,7 @@ _CHOICES = {
     ("sim", "contact_model"): CONTACT_MODELS,
     ("sim", "cone"): CONES,
     ("sim", "toe_geom"): TOE_GEOMS,
+    ("drake", "approximation"): DRAKE_APPROXIMATIONS,
 }
 _INTEGER = {("plan", "n_samples")}
 _COUNT = {("sim", "noslip_iterations"): 0, ("sim", "solver_iterations"): 1}  # integer keys -> minimum
@@ -67,6 +69,7 @@ class Params:
     spring: Section
     plan: Section
     sim: Section
+    drake: Section
     derived: frozenset[str] = frozenset()  # "section.key" values computed from others (J_i)
 
     def to_dict(self) -> dict[str, dict[str, Any]]:
@@ -151,7 +154,7 @@ def _require(cond: bool, key: str, value: Any, allowed: str) -> None:
 
 
 def _check_ranges(raw: dict[str, dict[str, Any]]) -> None:
-    leg, spring, plan, sim = raw["leg"], raw["spring"], raw["plan"], raw["sim"]
+    leg, spring, plan, sim, drake = raw["leg"], raw["spring"], raw["plan"], raw["sim"], raw["drake"]
     for k in ("m", "m1", "m2", "m3"):
         _require(leg[k] > 0, f"leg.{k}", leg[k], "a mass > 0 kg")
     for i in (1, 2, 3):
@@ -161,6 +164,8 @@ def _check_ranges(raw: dict[str, dict[str, Any]]) -> None:
         _require(leg[f"J{i}"] >= 0, f"leg.J{i}", leg[f"J{i}"], "an inertia >= 0 kg m^2")
     _require(leg["g"] >= 0, "leg.g", leg["g"], "g >= 0 m/s^2")
     _require(spring["l30"] > 0, "spring.l30", spring["l30"], "a length > 0 m")
+    _require(spring["damping"] >= 0, "spring.damping", spring["damping"],
+             "damping >= 0 (N m s/rad torsional, N s/m linear; a negative one adds energy)")
     for k in ("Td", "te", "mu_s", "rtol", "atol"):
         _require(plan[k] > 0, f"plan.{k}", plan[k], f"{k} > 0")
     s = plan["s"]
@@ -180,6 +185,11 @@ def _check_ranges(raw: dict[str, dict[str, Any]]) -> None:
              f"0 < crank_length < l2 = {leg['l2']} m (the crank is parallel to the shank)")
     _require(sim["timestep"] <= plan["te"] / MIN_STEPS_PER_STANCE, "sim.timestep", sim["timestep"],
              f"0 < timestep <= te / {MIN_STEPS_PER_STANCE} = {plan['te'] / MIN_STEPS_PER_STANCE:g} s")
+    for k in ("time_step", "stiffness", "stiction", "toe_radius"):
+        _require(drake[k] > 0, f"drake.{k}", drake[k], f"{k} > 0")
+    _require(drake["dissipation"] >= 0, "drake.dissipation", drake["dissipation"], "dissipation >= 0 s/m")
+    _require(drake["time_step"] <= plan["te"] / MIN_STEPS_PER_STANCE, "drake.time_step", drake["time_step"],
+             f"0 < time_step <= te / {MIN_STEPS_PER_STANCE} = {plan['te'] / MIN_STEPS_PER_STANCE:g} s")
     _require(plan["te"] <= MAX_STANCE_S, "plan.te", plan["te"], f"0 < te <= {MAX_STANCE_S} s (a stance)")
     _require(plan["Td"] <= MAX_STANCE_S, "plan.Td", plan["Td"], f"0 < Td <= {MAX_STANCE_S} s")
     _require(plan["n_samples"] <= MAX_SAMPLES, "plan.n_samples", plan["n_samples"], f"2 <= n_samples <= {MAX_SAMPLES}")
