@@ -133,8 +133,8 @@ def main(argv: list[str] | None = None) -> None:
                      ["timestep [s]", "contact_solref [s]", "contact_solimp"],
                      sweep(base + ["plan.mu_s=1.0"], grid, "contact", vs_pinned=True, after=SETTLE), "contact"))
     grid = {"sim.toe_radius": [2e-3, 1e-3, 5e-4, 2e-4]}
-    out.append(table("Frictional contact vs toe radius (the sphere rolls), mu_s = 1, vs pinned after 10 ms",
-                     ["toe_radius [m]"], sweep(base + ["plan.mu_s=1.0"], grid, "contact", vs_pinned=True,
+    out.append(table("Stock geom contact vs toe radius (the sphere rolls), mu_s = 1, vs pinned after 10 ms",
+                     ["toe_radius [m]"], sweep(base + ["plan.mu_s=1.0", "sim.contact_model=geom"], grid, "contact", vs_pinned=True,
                                                after=SETTLE), "contact"))
     grid = {"plan.mu_s": [0.6, 0.8, 1.0]}
     out.append(table("Frictional contact vs mu_s (default plan needs |Ff|/Fn up to 0.74), vs pinned after 10 ms",
