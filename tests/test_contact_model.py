@@ -7,6 +7,8 @@ contact reference leglab.contact (numpy/scipy; the targets of validate.contact_m
 
 from __future__ import annotations
 
+import inspect
+
 import mujoco
 import numpy as np
 import pytest
@@ -14,7 +16,7 @@ import pytest
 from leglab.errors import ConfigError
 from leglab.params import default_params, load_params
 from leglab.planner import plan_stance
-from validate import batch_replay, contact_metrics, replay, toe_ground
+from validate import batch_replay, contact_targets, replay, toe_ground
 from validate import mjmodel as mm
 
 P = default_params()
@@ -58,7 +60,7 @@ def test_friction_is_coulomb_bounded(default_run) -> None:
     After the first 5 ms (the servos' start transient, where Fn falls by 12 N in 1 ms): the
     bound is mu times Fn predicted one step ahead, exact to O(dt^2 Fn''); 1e-3 BW allows that."""
     p, _, f = default_run
-    late = f["t"] >= contact_metrics.SETTLE
+    late = f["t"] >= contact_targets.SETTLE
     assert np.all(f["Fn"] >= 0.0)
     excess = np.abs(f["Ff"]) - p.plan.mu_s * f["Fn"]
     assert excess[late].max() < 1e-3 * BW
@@ -104,14 +106,26 @@ def test_agrees_with_the_analytic_reference_on_the_default_plan(default_run) -> 
     contact = pytest.importorskip("leglab.contact")
     p, stance, f = default_run
     ref = contact.simulate(p, stance, t_eval=f["t"])
-    c = contact_metrics.compare(ref, f, BW)
+    c = contact_targets.compare(ref, f, BW)
     for key in ("slip_onset_s", "slip_end_s", "slip_final_m", "liftoff_s", "steps_off_floor"):
         assert c[key]["pass"], (key, c[key])
     t = f["t"]
-    away = (t >= contact_metrics.SETTLE) & ((t < c["reference"]["slip_end_s"] - 3e-3) | (t > 0.07))
+    away = (t >= contact_targets.SETTLE) & ((t < c["reference"]["slip_end_s"] - 3e-3) | (t > 0.07))
     for name in ("Ff", "Fn"):
         err = (f[name] - ref[name] if isinstance(ref, dict) else f[name] - getattr(ref, name))[away] / BW
         assert np.sqrt(np.mean(err**2)) < 0.03 and np.abs(err).max() < 0.10, name
+
+
+def test_agrees_with_the_pd_servo_reference_within_every_target(default_run) -> None:
+    """With the engines' servo law in the reference too (PD kp, kv + feed-forward), every target of
+    validate.contact_targets holds on the default plan (measured: GRF 0.3 % BW RMS, 3.7 % max)."""
+    contact = pytest.importorskip("leglab.contact")
+    if "servo" not in inspect.signature(contact.simulate).parameters:
+        pytest.skip("leglab.contact.simulate has no finite-servo option")
+    p, stance, f = default_run
+    ref = contact.simulate(p, stance, t_eval=f["t"], servo=(p.sim.kp, p.sim.kv))
+    c = contact_targets.compare(ref, f, BW)
+    assert c["all_pass"], {k: v for k, v in c.items() if isinstance(v, dict) and not v.get("pass", True)}
 
 
 @pytest.mark.parametrize("key, value, match", [

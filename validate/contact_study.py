@@ -2,8 +2,8 @@
 
 Every row replays one plan forward in MuJoCo on frictional ground (ground = "contact") with one
 setting changed from the defaults, and compares it with :func:`leglab.contact.simulate` (the
-plan's stick/slide/lift-off physics, ideal servos) on the same samples, by the metrics and
-targets of :mod:`validate.contact_metrics` (after the first 5 ms). Settings: the contact model
+plan's stick/slide/lift-off physics, ideal servos) on the same samples, by the metrics of
+:mod:`validate.contact_metrics` and the targets of :mod:`validate.contact_targets` (after the first 5 ms). Settings: the contact model
 (``slides``: the toe's root slides, the default; ``geom``: MuJoCo's toe-sphere/floor contact),
 and for each its cone, impratio, noslip iterations, solref / damping ratio, solimp, toe geometry
 and radius, timestep, solver iterations and tolerance, servo gains. A diverged run is a row too.
@@ -29,7 +29,8 @@ from leglab.cli import guarded
 from leglab.errors import SimulationError
 from leglab.params import load_params
 from leglab.planner import plan_stance
-from validate import contact_metrics as cm
+from validate import contact_metrics
+from validate import contact_targets as cm
 from validate import replay
 
 # name -> (what it shows, --set overrides of the plan)
@@ -75,6 +76,19 @@ METRICS = ("slip_onset_s", "slip_end_s", "slip_final_m", "liftoff_s", "Ff_rms_bw
 
 
 _CACHE: dict[tuple, tuple] = {}
+_SERVO_CACHE: dict[tuple, object] = {}
+_SERVO_KEYS = ("sim.timestep", "sim.kp", "sim.kv")
+
+
+def _servo_reference(p, plan_sets: list[str], stance):
+    """The reference with the engines' servo law instead of ideal servos (PD kp, kv plus the
+    plan's inverse-dynamics feed-forward: ``leglab.contact.simulate(..., servo=(kp, kv))``)."""
+    from leglab import contact
+
+    key = (tuple(plan_sets), p.sim.timestep, p.sim.kp, p.sim.kv)
+    if key not in _SERVO_CACHE:
+        _SERVO_CACHE[key] = contact.simulate(p, stance, t_eval=replay.sim_times(p), servo=(p.sim.kp, p.sim.kv))
+    return _SERVO_CACHE[key]
 
 
 def _plan_and_reference(p, plan_sets: list[str]):
@@ -115,13 +129,16 @@ def run_one(plan_sets: list[str], setting: list[str]) -> dict[str, Any]:
     try:
         out = replay.forward_replay(p, stance, "contact")
     except SimulationError as exc:
-        return {"status": f"diverged: {exc}"[:90], "reference": cm.reference_metrics(ref)}
+        return {"status": f"diverged: {exc}"[:90], "reference": contact_metrics.reference_metrics(ref, p.plan.te)}
     finally:
         toe_ground.PREDICT = saved
     bw = p.total_mass * p.leg.g
     res = cm.compare(ref, out, bw)
     res["status"] = "ok"
     res["Fn_max_away_bw"] = _away_from_transitions(ref, out, bw)
+    if not any(s.split("=")[0] in _SERVO_KEYS for s in setting):  # the default servos: vs their reference too
+        sref = _servo_reference(p, plan_sets, stance)
+        res["vs_servo_reference"] = {k: v for k, v in cm.compare(sref, out, bw).items() if k not in ("reference", "engine")}
     res["replay_s"] = time.perf_counter() - t0
     res["run"] = {k: out[k] for k in ("t", "Fn", "Ff", "toe_dx", "contact")}
     res["ref"] = {"t": ref.t, "Fn": ref.Fn, "Ff": ref.Ff, "toe_x": ref.toe_x}
@@ -137,16 +154,19 @@ def _fmt(entry: dict, scale: float, digits: int) -> str:
 def table(name: str, rows: dict[str, dict]) -> str:
     """One plan's markdown table; a bold cell misses its target."""
     head = ("| setting | onset [ms] | end [ms] | final [mm] | lift-off [ms] | Ff rms | Ff max | Fn rms | Fn max | "
-            "Fn max, +-3 ms of transitions out | off floor [steps] |")
+            "Fn max, +-3 ms of transitions out | off floor [steps] | vs PD-servo reference: Ff rms / max, Fn rms / max |")
     lines = [f"### {name}: {PLANS[name][0]} (`{' '.join('--set ' + s for s in PLANS[name][1]) or 'defaults'}`)", "",
-             "Differences MuJoCo - reference after 5 ms (forces in % of body weight).", "", head, "|---" * 11 + "|"]
+             "Differences MuJoCo - reference after 5 ms (forces in % of body weight).", "", head, "|---" * 12 + "|"]
     for label, r in rows.items():
         if r["status"] != "ok":
-            lines.append(f"| {label} | {r['status']} |" + " |" * 9)
+            lines.append(f"| {label} | {r['status']} |" + " |" * 10)
             continue
         cells = [_fmt(r["slip_onset_s"], 1e3, 2), _fmt(r["slip_end_s"], 1e3, 2), _fmt(r["slip_final_m"], 1e3, 3),
                  _fmt(r["liftoff_s"], 1e3, 2)] + [_fmt(r[k], 100, 2) for k in ("Ff_rms_bw", "Ff_max_bw", "Fn_rms_bw", "Fn_max_bw")]
         cells += [f"{100 * r['Fn_max_away_bw']:.2f}", _fmt(r["steps_off_floor"], 1, 0)]
+        sv = r.get("vs_servo_reference")
+        cells.append(" / ".join(_fmt(sv[k], 100, 2) for k in ("Ff_rms_bw", "Ff_max_bw", "Fn_rms_bw", "Fn_max_bw"))
+                     if sv else "n/a (other servos)")
         lines.append(f"| {label} | " + " | ".join(cells) + " |")
     ref = next(iter(rows.values()))["reference"]
     fmt = lambda v, s=1e3: "none" if v is None else f"{v * s:.2f}"  # noqa: E731
@@ -199,7 +219,7 @@ def study(plans, settings) -> dict[str, dict[str, dict]]:
 
 
 def _summary(res: dict[str, dict[str, dict]]) -> dict[str, Any]:
-    keep = METRICS + ("Fn_max_away_bw", "reference", "engine", "all_pass", "status", "replay_s")
+    keep = METRICS + ("Fn_max_away_bw", "vs_servo_reference", "reference", "engine", "all_pass", "status", "replay_s")
     return {n: {s: {k: r[k] for k in keep if k in r} for s, r in rows.items()} for n, rows in res.items()}
 
 
@@ -214,7 +234,9 @@ def _run(args: argparse.Namespace) -> int:
     md = ["# MuJoCo on frictional ground vs the analytic contact reference", "",
           f"Command: `{cmd}` ({time.perf_counter() - t0:.0f} s). Targets: onset 1 ms, end 2 ms, final 5 % or "
           "0.2 mm, lift-off 2 ms, Ff/Fn 3 % BW RMS and 10 % BW max, 0 steps off the floor while the reference "
-          "presses > 5 % BW; **bold** misses its target. '-' = both agree there is none.", ""]
+          "presses > 5 % BW; **bold** misses its target. '-' = both agree there is none. The reference has ideal "
+          "servos; the last column compares with the reference run with the engines' servo law instead "
+          "(PD kp, kv + feed-forward; only for rows with the default servos and timestep).", ""]
     md += [table(name, rows) for name, rows in res.items()]
     with staged_output(out) as stage:
         (stage / "contact_study.md").write_text("\n".join(md) + "\n")
