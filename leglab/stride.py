@@ -16,6 +16,7 @@ event), then the impact (:mod:`leglab.impact`) and the next stance. The analytic
 
 from __future__ import annotations
 
+import bisect
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -61,11 +62,17 @@ class Reference:
                        np.concatenate([kd, ksw[1]])])
         self._spline = CubicHermiteSpline(tt, y, dy, axis=1)
         self._dspline = self._spline.derivative()
+        # For the ODE's one-point calls: breakpoints as a list (bisect) and per-interval cubics.
+        self._x = self._spline.x.tolist()
+        self._c = np.ascontiguousarray(np.moveaxis(self._spline.c, 1, 0))  # (intervals, 4, 5)
 
     def __call__(self, t: float):
         s = float(t) % self.period
-        y = self._spline(s)
-        dy = self._dspline(s)
+        i = min(max(bisect.bisect_right(self._x, s) - 1, 0), len(self._x) - 2)
+        h = s - self._x[i]
+        c = self._c[i]
+        y = ((c[0] * h + c[1]) * h + c[2]) * h + c[3]
+        dy = (3 * c[0] * h + 2 * c[1]) * h + c[2]
         return y[:2], y[2:4], dy[2:4], float(y[4])
 
     def arrays(self, t) -> dict[str, np.ndarray]:
@@ -145,9 +152,11 @@ def stride(p: Params, ref: Reference, t0: float, phi: float, dphi: float, toe_x:
 
     land.terminal, land.direction = True, -1
 
-    def com_vz(t, y):
-        q, qd, _, _ = _state(ref, t, y[2], y[5])
-        return flight.com_state(p, y[:2], y[3:5], q, qd)[1][1]
+    b3, b1, b2, mt = ankle.b[2], ankle.b[0], ankle.b[1], ankle.mt
+
+    def com_vz(t, y):  # the COM's vertical velocity: Z' + sum_i (b_i / M_tot) (-sin phi_i) phi_i'
+        q12, qd12, _, _ = ref(t)
+        return y[4] - (b1 * np.sin(q12[0]) * qd12[0] + b2 * np.sin(q12[1]) * qd12[1] + b3 * np.sin(y[2]) * y[5]) / mt
 
     fsol = solve_ivp(rhs, (t_lo, t_lo + 2 * ref.period), yf0, rtol=_RTOL, atol=_ATOL, events=(land, com_vz),
                      dense_output=True)
