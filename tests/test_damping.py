@@ -230,3 +230,25 @@ def test_forward_replay_pinned_with_large_damping_meets_the_tolerances(law):
 def test_negative_damping_is_a_config_error():
     with pytest.raises(ConfigError, match=r"spring\.damping = -0\.1: out of range; allowed: damping >= 0"):
         load_params(sets=["spring.damping=-0.1"])
+
+
+@pytest.mark.parametrize("law", ["torsional", "linear"])
+def test_drake_with_damping_agrees_with_the_plan(law):
+    """Drake (the second engine, its spring_force carries the damper): inverse replay to rounding,
+    forward pinned within the pinned tolerances, and the control without its damper fails."""
+    from validate import drake_replay as dr
+
+    p = _p(law, LARGE[law])
+    st = plan_stance(p, t_eval=replay.sim_times(p))
+    inv = dr.inverse_replay(p, st)
+    for name in ("tau1", "tau2", "Ff", "Fn"):
+        ref = getattr(st, name)
+        assert np.abs(inv[name] - ref).max() < 1e-9 * np.abs(ref).max(), name
+    np.testing.assert_allclose(inv["ankle_residual"], st.ankle_residual, atol=1e-9)
+    fwd = dr.forward_replay(p, st, "pinned")
+    tol = TOLERANCES[("forward", "pinned")]
+    assert np.abs(fwd["phi"] - st.phi).max() <= tol["phi"][0]
+    for name in ("Ff", "Fn"):
+        assert np.abs(fwd[name] - getattr(st, name)).max() <= tol[name][1] * p.total_mass * p.leg.g, name
+    off = dr.forward_replay(p.replace(spring={"damping": 0.0}), st, "pinned")
+    assert np.abs(off["phi"] - st.phi).max() > 5 * tol["phi"][0]

@@ -130,6 +130,8 @@ class DrakeLeg:
 
         Torsional: torque k l30^2 phi on the foot, its reaction on the thigh (Q_q = (tau, 0, -tau)).
         Linear: tension k (|T - H| - l2) pulling T and H together, through Drake's Jacobians.
+        The ankle's damper (spring.damping = c) adds c phi' to the torque (torsional) or c d|T - H|/dt
+        to the tension (linear), from Drake's velocities.
         """
         plant, world = self.plant, self.plant.world_frame()
         (ft, pt), (fh, ph) = self.points["T"], self.points["H"]
@@ -137,14 +139,20 @@ class DrakeLeg:
         xh = plant.CalcPointsPositions(pctx, fh, ph.reshape(3, 1), world)[:, 0]
         d = xh - xt
         length = float(np.linalg.norm(d))
+        c = p.spring.damping
         if p.spring.law == "torsional":
             q = self.q_of(plant.GetPositions(pctx))
             tau = k * p.spring.l30**2 * (q[2] - q[0])
+            if c:
+                qd = self.qd_of(plant.GetVelocities(pctx))
+                tau += c * (qd[2] - qd[0])
             return self.generalized(np.array([tau, 0.0, -tau])), length
-        tension = k * (length - p.leg.l2)
         jac = [plant.CalcJacobianTranslationalVelocity(pctx, JacobianWrtVariable.kV, f, x.reshape(3, 1), world, world)
                for f, x in ((ft, pt), (fh, ph))]
         u = d / length
+        tension = k * (length - p.leg.l2)
+        if c:
+            tension += c * float(u @ ((jac[1] - jac[0]) @ plant.GetVelocities(pctx)))
         return tension * (jac[0].T @ u - jac[1].T @ u), length
 
 
