@@ -1,5 +1,5 @@
 """``python -m validate [--config FILE] [--set KEY=VALUE]... [--out DIR] [--check]``
-and ``python -m validate sweep ...`` (see README.md)."""
+``python -m validate sweep ...`` and ``python -m validate stride ...`` (see README.md)."""
 
 from __future__ import annotations
 
@@ -56,6 +56,11 @@ def main(argv: list[str] | None = None) -> int:
         args = build_parser(_add_config_args).parse_args(argv[1:])
         where = f"{args.out}/.chunks" if args.out else "the output folder's .chunks"
         return guarded(_cmd_sweep, args, f"interrupted: finished chunks are kept in {where}; rerun with --resume")
+    if argv and argv[0] == "stride":
+        from validate.stride_cmd import build_parser as stride_parser
+        from validate.stride_cmd import main as stride_main
+
+        return guarded(stride_main, stride_parser(_add_config_args).parse_args(argv[1:]))
     parser = argparse.ArgumentParser(prog="python -m validate", description=__doc__)
     _add_config_args(parser)
     parser.add_argument("--check", action="store_true",

@@ -1,0 +1,134 @@
+"""``python -m validate stride``: the gait planned (leglab.gait), then N strides open-loop in leglab,
+MuJoCo and Drake on frictional ground; writes stride.json, figures and stride.rrd.
+
+stride.json: ``fixed_point`` (the map's state: phase_s, phi_rad, dphi_radps, swing_s, apex_z_m,
+apex_dx_mps), ``residual`` (scaled norm of F(x) - x), ``eigenvalues`` ([re, im] of dF/dx),
+``strides`` {analytic, mujoco, drake}: per-stride dicts (apex_z_m, apex_dx_mps, liftoff_s,
+touchdown_s, max_Fn_N, slip_m), ``notes`` (why a route stopped early), ``binding``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+from leglab.artifacts import staged_output, write_json
+from leglab.errors import ConfigError, PlanError
+from leglab.params import Params, load_params, to_toml
+from leglab.stride import Reference, StrideRecord, stride
+
+def build_parser(add_config_args: Callable[[argparse.ArgumentParser], None]) -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="python -m validate stride", description=__doc__)
+    add_config_args(parser)
+    parser.add_argument("--strides", type=int, default=10, help="strides to run open-loop (default 10)")
+    parser.add_argument("--swing", type=float, default=None, metavar="S",
+                        help="swing time [s]: skip the search and run the design plan.phi0_deg, plan.dphi0 with it")
+    return parser
+
+
+def check_args(args: argparse.Namespace) -> None:
+    """Bad input before any work (ConfigError: exit 2, nothing written)."""
+    if args.strides < 1:
+        raise ConfigError(f"--strides = {args.strides}: out of range; allowed: an integer >= 1")
+    if args.swing is not None and not (np.isfinite(args.swing) and args.swing > 0):
+        raise ConfigError(f"--swing = {args.swing}: out of range; allowed: a swing time > 0 s")
+
+
+def analytic_strides(p: Params, ref: Reference, n: int, phi: float, dphi: float) -> tuple[list[StrideRecord], str]:
+    """Up to n strides of the open-loop reference; the note says why it stopped early."""
+    out: list[StrideRecord] = []
+    t0, toe_x = 0.0, 0.0
+    for i in range(n):
+        try:
+            rec = stride(p, ref, t0, phi, dphi, toe_x)
+        except PlanError as exc:
+            if i == 0 and "swing hits the ground" in str(exc):
+                raise ConfigError(f"the design's swing hits the ground in its first stride: {exc}") from None
+            return out, f"analytic stopped in stride {i + 1}: {exc}"
+        out.append(rec)
+        t0, phi, dphi, toe_x = rec.touchdown_s, rec.phi_td, rec.dphi_td, rec.toe_x_td
+    return out, ""
+
+
+def compare(routes: dict[str, list[dict[str, float]]]) -> dict[str, Any]:
+    """Per stride, each engine's apex height and forward speed relative to leglab's [%]."""
+    out: dict[str, Any] = {}
+    ana = routes["analytic"]
+    for eng in ("mujoco", "drake"):
+        rows = []
+        for a, e in zip(ana, routes[eng]):
+            rows.append({k: 100 * (e[k] - a[k]) / abs(a[k]) if a[k] else float("nan") for k in ("apex_z_m", "apex_dx_mps")})
+        out[eng] = rows
+    return out
+
+
+def run(p: Params, n: int, out: Path, swing: float | None = None) -> dict[str, Any]:
+    """The whole command; outputs appear in ``out`` only when complete."""
+    from leglab import gait
+    from validate.stride_engines import engine_run
+
+    start = time.perf_counter()
+    # Everything is computed before the output folder is touched (bad input writes nothing).
+    if swing is None:
+        g = gait.find_gait(p)
+    else:
+        theta = np.array([p.plan.phi0_deg, p.plan.dphi0, swing])
+        g = gait.Gait(theta=dict(zip(gait.NAMES, map(float, theta))),
+                      residual=float(np.linalg.norm(gait.residual(p, theta))), periodic=False)
+        g.periodic = g.residual < gait.RESIDUAL_TOL
+    theta = np.array([g.theta[k] for k in gait.NAMES])
+    pd, sw = gait.design_params(p, theta)
+    ref = Reference(pd, sw)
+    phi, dphi = float(np.deg2rad(theta[0])), float(theta[1])
+    recs, note = analytic_strides(pd, ref, n, phi, dphi)
+    if swing is not None and recs:
+        g.record = recs[0]
+        g.binding = gait.constraints(pd, recs[0])
+    t_end = n * ref.period + 0.1 * ref.period
+    engines = {name: engine_run(name, pd, ref, phi, dphi, t_end, n) for name in ("mujoco", "drake")}
+    routes = {"analytic": [r.summary() for r in recs], **{k: v["strides"] for k, v in engines.items()}}
+    summary = gait.gait_summary(g)
+    result = {
+        "schema": 1, "parameters": p.to_dict(), "design": g.theta, "period_s": ref.period,
+        "fixed_point": summary["fixed_point"], "residual": summary["residual"], "periodic": summary["periodic"],
+        "eigenvalues": summary["eigenvalues"], "stable": summary["stable"], "binding": summary["binding"],
+        "search": {"nfev": summary["nfev"], "ranges": summary["ranges"], "message": summary["message"]},
+        "strides": routes, "impacts": [r.impact for r in recs],
+        "friction_ratio_max": [r.max_friction_ratio for r in recs],
+        "comparison_pct": compare(routes),
+        "notes": {"analytic": note, **{k: v["note"] for k, v in engines.items()}},
+        "engine_elapsed_s": {k: v["series"]["elapsed_s"] for k, v in engines.items()},
+        "units": "SI: m, m/s, s, N, rad; apex = the whole leg's COM in flight; comparison_pct = 100 (engine - leglab) / |leglab|",
+    }
+    result["elapsed_s"] = time.perf_counter() - start
+    with staged_output(out) as stage:
+        write_json(stage / "stride.json", result)
+        (stage / "config.toml").write_text(to_toml(p))
+        from validate.stride_figures import write_figures, write_recording
+
+        write_figures(stage, pd, ref, recs, engines, routes)
+        write_recording(stage / "stride.rrd", pd, ref, recs, engines)
+    return result
+
+
+def main(args: argparse.Namespace) -> int:
+    check_args(args)
+    params = load_params(args.config, args.sets)
+    from validate.__main__ import _default_out
+
+    out = Path(args.out) if args.out else _default_out("stride")
+    res = run(params, args.strides, out, args.swing)
+    fp = res["fixed_point"]
+    print(f"gait: {'periodic' if res['periodic'] else 'NO fixed point'} (residual {res['residual']:.3g}); "
+          f"design phi0 {res['design']['phi0_deg']:.4g} deg, dphi0 {res['design']['dphi0_radps']:.4g} rad/s, "
+          f"swing {fp['swing_s']:.4g} s")
+    for b in res["binding"]:
+        print(f"  binding: {b}")
+    for name, rows in res["strides"].items():
+        print(f"{name:<9} {len(rows)} strides" + (f"  ({res['notes'][name]})" if res["notes"][name] else ""))
+    print(f"wrote {out}/ (stride.json, stride_states.png, stride_grf.png, stride.rrd, config.toml)")
+    return 0
