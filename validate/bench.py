@@ -33,7 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
-GOALS = {"planner_batch_vs_loop": ">= 50", "replay_vs_raw_step": ">= 0.7", "peak_memory_mb": "< 2048"}
+GOALS = {"planner_batch_vs_loop": ">= 50", "replay_vs_raw_step": ">= 0.7", "peak_memory_mb": "< 2048", "stride_s": "< 60"}
 MEMORY_GRID = ("plan.phi10_deg=37.5:46.5:1", "plan.dphi10=-1.5:1.497:0.003")  # 10 x 1000 = 10,000 points
 
 
@@ -310,6 +310,22 @@ def bench_feedforward() -> dict:
                     "contact verdicts include toe slip > 0.5 mm and lift-off"}
 
 
+def bench_stride(n: int = 10) -> dict:
+    """stride_s: the wall time of the default ``python -m validate stride`` (gait search, n strides in
+    leglab, MuJoCo and Drake, outputs written to a temporary folder)."""
+    import tempfile
+
+    from leglab.params import default_params
+    from validate.stride_cmd import run
+
+    with tempfile.TemporaryDirectory() as tmp:
+        start = time.perf_counter()
+        res = run(default_params(), n, Path(tmp) / "stride")
+        wall = time.perf_counter() - start
+    return {"stride_s": wall, "strides": n, "periodic": res["periodic"],
+            "routes_strides": {k: len(v) for k, v in res["strides"].items()}, "engine_elapsed_s": res["engine_elapsed_s"]}
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m validate.bench", description=__doc__.split("\n\n")[0])
     parser.add_argument("--json", metavar="FILE", default="artifacts/bench.json", help="where to write the figures")
@@ -344,7 +360,11 @@ def _run(args: argparse.Namespace) -> int:
     print("bench: a 10,000-point sweep in a subprocess (time, peak memory) ...", flush=True)
     mem = bench_sweep_memory()
     print(f"  sweep_points_per_s = {mem['points_per_s']:.1f}; peak memory {mem['peak_tree_rss_mb']:.0f} MB (goal < 2048)", flush=True)
+    print("bench: the default 10-stride run (validate stride) ...", flush=True)
+    strd = bench_stride()
+    print(f"  stride_s = {strd['stride_s']:.1f} (goal < 60)", flush=True)
     doc = {
+        "stride_s": strd["stride_s"],
         "planner_batch_vs_loop": planner["ratio"],
         "replay_vs_raw_step": rep["ratio"],
         "sweep_points_per_s": mem["points_per_s"],
@@ -352,7 +372,7 @@ def _run(args: argparse.Namespace) -> int:
         "goals": GOALS,
         "machine": {"cpus": os.cpu_count(), "python": sys.version.split()[0], "mujoco": mujoco.__version__,
                     "numpy": np.__version__},
-        "details": {"planner": planner, "replay": rep, "sweep_10000": mem, "pd_vs_feedforward": ff},
+        "details": {"planner": planner, "replay": rep, "sweep_10000": mem, "pd_vs_feedforward": ff, "stride": strd},
         "bench_wall_s": time.perf_counter() - t_all,
     }
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
@@ -361,7 +381,8 @@ def _run(args: argparse.Namespace) -> int:
         os.replace(tmp, path)
     finally:
         tmp.unlink(missing_ok=True)
-    print(json.dumps({k: doc[k] for k in ("planner_batch_vs_loop", "replay_vs_raw_step", "sweep_points_per_s", "peak_memory_mb")}, indent=2))
+    print(json.dumps({k: doc[k] for k in ("planner_batch_vs_loop", "replay_vs_raw_step", "sweep_points_per_s", "peak_memory_mb",
+                                          "stride_s")}, indent=2))
     print(f"wrote {path}")
     return 0
 
