@@ -29,6 +29,11 @@ from validate.replay import _grf, check_warnings
 CONTACT_BW = 1e-3  # a step carries the toe when Fn > this fraction of body weight
 CHATTER_S = 2e-3  # s: contact gaps shorter than this belong to one stance (soft-contact chatter)
 FF_TAPER_S = 0.02  # s: the stance feed-forward fades out over this much of the swing
+# MuJoCo's explicit servo (kp 2e4) on the light free-flying leg is unstable at the stance's 2.5e-4 s
+# (measured: the default reference diverges in its first flight at 0.333 s, qvel[ankle] ~ 1e3); at
+# 1e-4 s the first stride's lift-off, touch-down, apex height and speed agree with Drake's (1e-4 s)
+# within 0.1 %, 0.05 %, 0.03 % and 0.3 % (mu_s = 3, --swing 0.25).
+MUJOCO_STRIDE_TIMESTEP = 1e-4
 
 
 def feedforward(ref: Reference, inverse: dict[str, np.ndarray], t: np.ndarray) -> np.ndarray:
@@ -53,6 +58,8 @@ def _initial(ref: Reference, phi: float, dphi: float) -> tuple[np.ndarray, np.nd
 def mujoco_strides(p: Params, ref: Reference, phi: float, dphi: float, t_end: float) -> dict[str, np.ndarray]:
     """MuJoCo, ground "contact", from the touch-down state; time series (t, Ff, Fn, toe, com)."""
     start = time.perf_counter()
+    if p.sim.timestep > MUJOCO_STRIDE_TIMESTEP:
+        p = p.replace(sim={"timestep": MUJOCO_STRIDE_TIMESTEP})
     model = mm.build_model(p, "contact")
     data = mujoco.MjData(model)
     idx = mm.Index.of(model)
