@@ -59,3 +59,49 @@ def test_bad_stride_inputs_are_config_errors():
         run_strides(p, ref, 0, 0.0, 0.0)
     with pytest.raises(ConfigError, match="swing time = 0"):
         Reference(p, 0.0)
+
+
+@functools.cache
+def _engines():
+    from validate.stride_engines import drake_strides, mujoco_strides
+
+    p = default_params().replace(plan={"mu_s": 3.0})  # enough friction for the push-off
+    ref = Reference(p, SWING_S)
+    rec = stride(p, ref, 0.0, 0.0, 0.0)
+    t_end = rec.touchdown_s + 0.005
+    return p, rec, mujoco_strides(p, ref, 0.0, 0.0, t_end), drake_strides(p, ref, 0.0, 0.0, t_end)
+
+
+def test_engines_follow_the_analytic_stance_and_push_off():
+    """leglab's pinned passive-ankle stance vs MuJoCo's and Drake's open-loop run of the same
+    reference: Fn within the contact tolerance (3 % of body weight after 10 ms) over the planned
+    stance; in the push-off (the swing starts while the toe is loaded, until the friction demand
+    reaches mu_s) the engines' servos run without feed-forward (it fades out over 20 ms), so there
+    the bounds are looser: measured vs leglab 4.3 N MuJoCo, 5.1 N Drake 2-3 ms after te (< 2.6 N
+    after 20 ms), MuJoCo vs Drake 2.6 N (body weight 27.9 N)."""
+    from validate.tolerances import CONTACT_SETTLE_TIME, TOLERANCES
+
+    p, rec, mj, dk = _engines()
+    tr = rec.traj
+    bw = p.total_mass * p.leg.g
+    tol = TOLERANCES[("forward", "contact")]["Fn"][1] * bw
+    t = np.linspace(CONTACT_SETTLE_TIME, p.plan.te, 300)
+    for s in (mj, dk):
+        assert np.abs(np.interp(t, s["t"], s["Fn"]) - np.interp(t, tr["t_stance"], tr["Fn"])).max() < tol
+    ratio = np.abs(tr["Ff"]) / np.maximum(tr["Fn"], 1e-9)
+    t_slip = tr["t_stance"][np.argmax(ratio > p.plan.mu_s)]  # the analytic toe would slide from here
+    t = np.linspace(p.plan.te, t_slip - 0.002, 300)
+    assert np.abs(np.interp(t, mj["t"], mj["Fn"]) - np.interp(t, dk["t"], dk["Fn"])).max() < 0.15 * bw
+    for s in (mj, dk):
+        assert np.abs(np.interp(t, s["t"], s["Fn"]) - np.interp(t, tr["t_stance"], tr["Fn"])).max() < 0.25 * bw
+
+
+def test_mujoco_and_drake_agree_on_the_first_flight():
+    from validate.stride_engines import per_stride
+
+    p, rec, mj, dk = _engines()
+    a, b = per_stride(p, mj, 1)[0], per_stride(p, dk, 1)[0]
+    assert abs(a["liftoff_s"] - b["liftoff_s"]) < 1e-3  # s
+    assert abs(a["touchdown_s"] - b["touchdown_s"]) < 2e-3
+    assert abs(a["apex_z_m"] - b["apex_z_m"]) < 1e-3  # m
+    assert abs(a["apex_dx_mps"] - b["apex_dx_mps"]) < 0.02 * abs(b["apex_dx_mps"])
