@@ -1,5 +1,5 @@
 """``python -m validate [--config FILE] [--set KEY=VALUE]... [--out DIR] [--check]``
-and ``python -m validate sweep ...`` (see README.md)."""
+``python -m validate sweep ...`` and ``python -m validate stride ...`` (see README.md)."""
 
 from __future__ import annotations
 
@@ -29,11 +29,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
     params = load_params(args.config, args.sets)
     out = Path(args.out) if args.out else _default_out("validate")
     cases, _ = run(params, out, progress=not args.quiet)
-    print(f"\n{'case':<28} {'status':<6} {'expected':<9} worst signal (max err / scale)")
+    from validate.verdict import EXPECTATION_TEXT, short
+
+    print(f"\n{'case':<28} {'expected':<9} {'verdict':<22} worst signal (max err / scale)")
     for c in cases:
         name, s = max(c.signals.items(), key=lambda kv: kv[1]["max_rel_err"])
-        print(f"{c.id:<28} {'pass' if c.passed else 'FAIL':<6} {c.expectation:<9} {name} {100 * s['max_rel_err']:.3g}%")
-    print("expected 'slip': the plan breaks Eq. 10's friction limit, so the case passes when MuJoCo's toe slips")
+        print(f"{c.id:<28} {c.expectation:<9} {short(c):<22} {name} {100 * s['max_rel_err']:.3g}%")
+    for key in sorted({c.expectation for c in cases}):
+        print(f"expected '{key}': {EXPECTATION_TEXT.get(key, key)}")
     print(f"\nwrote {out}/ (metrics.json, report.md, figures/, validation.rrd, config.toml, model_*.xml)")
     failed = check_failures(cases)
     if args.check and failed:
@@ -56,6 +59,11 @@ def main(argv: list[str] | None = None) -> int:
         args = build_parser(_add_config_args).parse_args(argv[1:])
         where = f"{args.out}/.chunks" if args.out else "the output folder's .chunks"
         return guarded(_cmd_sweep, args, f"interrupted: finished chunks are kept in {where}; rerun with --resume")
+    if argv and argv[0] == "stride":
+        from validate.stride_cmd import build_parser as stride_parser
+        from validate.stride_cmd import main as stride_main
+
+        return guarded(stride_main, stride_parser(_add_config_args).parse_args(argv[1:]))
     parser = argparse.ArgumentParser(prog="python -m validate", description=__doc__)
     _add_config_args(parser)
     parser.add_argument("--check", action="store_true",
