@@ -24,6 +24,7 @@ from leglab.errors import SimulationError
 from leglab.params import Params
 from leglab.stride import Reference
 from validate import mjmodel as mm
+from validate import toe_ground
 from validate.replay import _grf, check_warnings
 
 CONTACT_BW = 1e-3  # a step carries the toe when Fn > this fraction of body weight
@@ -79,6 +80,10 @@ def mujoco_strides(p: Params, ref: Reference, phi: float, dphi: float, t_end: fl
     ctrl[:, idx.spring] = r["k"]
     data.ctrl[:] = ctrl[0]
     mm.preload_constraints(model, data)
+    # The slides ground (the default): Coulomb's bound mu Fn is written in before every step.
+    slides = toe_ground.LaggedFriction(model, p) if toe_ground.uses_slides(p, "contact") else None
+    if slides is not None:
+        slides.start(model, data)
     grf, toe, com = np.zeros((n, 2)), np.zeros((n, 2)), np.zeros((n, 2))
     ground = idx.site["ground"]
     note, i = "", 0
@@ -87,10 +92,12 @@ def mujoco_strides(p: Params, ref: Reference, phi: float, dphi: float, t_end: fl
             data.ctrl[:] = ctrl[i]
             mujoco.mj_forward(model, data)
             check_warnings(model, data, t[i])
-            grf[i] = _grf(model, data, idx, toe_geom)[0]
+            grf[i] = _grf(model, data, idx, toe_geom, slides)[0]
             toe[i] = (data.site_xpos[idx.site["toe"]] - data.site_xpos[ground])[[0, 2]]
             com[i] = (data.subtree_com[0] - data.site_xpos[ground])[[0, 2]]
             mujoco.mj_step(model, data)
+            if slides is not None:
+                slides.update(model, data)
         i = n
     except SimulationError as exc:
         note = f"mujoco stopped: {exc}"
