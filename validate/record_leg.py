@@ -86,7 +86,7 @@ def log_leg(rec, c: Case) -> None:
                              columns=rr.Arrows3D.columns(vectors=vectors, origins=np.nan_to_num(pts["toe"])))
             rec.log(f"{root}/{who}/grf", rr.Arrows3D.from_fields(
                 colors=[GRF_RGB if who == "mujoco" else PLAN_LEG_RGB],
-                radii=rr.Radius.ui_points(2.0 if who == "mujoco" else 1.0)), static=True)
+                radii=rr.Radius.ui_points(3.0 if who == "mujoco" else 1.5)), static=True)
     x0, x1, z0, z1 = bounds(c)
     rec.log(f"{root}/ground", rr.LineStrips3D([[[x0, 0.0, 0.0], [x1, 0.0, 0.0]]], colors=[GROUND_RGB],
                                               radii=rr.Radius.ui_points(1.0)), static=True)

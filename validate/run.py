@@ -135,7 +135,10 @@ def headline(cases: list[Case]) -> list[str]:
         worst = max(c.signals.items(), key=lambda kv: kv[1]["max_rel_err"])
         eq10 = ""
         if c.constraints:
-            eq10 = f"; Eq. 10 in MuJoCo: {'met' if all(r['pass'] for r in c.constraints.values()) else 'broken'}"
+            broken = [k for k, r in c.constraints.items() if not r["pass"]]
+            also = [k for k in broken if k in c.plan_constraints and not c.plan_constraints[k]["pass"]]
+            eq10 = "; Eq. 10 in MuJoCo: met" if not broken else (
+                f"; Eq. 10 in MuJoCo: broken ({', '.join(broken)}; the plan itself breaks {', '.join(also) or 'none of them'})")
         detail = ""
         if c.expectation == "slip":
             slip = c.constraints["toe_slip"]
