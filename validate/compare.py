@@ -61,11 +61,13 @@ def fill_metrics(case: Case, p: Params) -> Case:
 
 
 def reference_signal_metrics(t: np.ndarray, engine: dict[str, np.ndarray], reference: dict[str, np.ndarray],
-                             p: Params) -> dict[str, dict[str, Any]]:
-    """An engine's frictional-ground signals against the analytic contact reference, after the
-    settle time: RMS and max error, each relative to the signal's scale, with their limits
+                             p: Params, end: float | None = None) -> dict[str, dict[str, Any]]:
+    """An engine's frictional-ground signals against the analytic contact reference over
+    [settle time, ``end``] (the earlier lift-off: after it the flight and a new touch-down are
+    another stance): RMS and max error, each relative to the signal's scale, with their limits
     (:data:`validate.tolerances.CONTACT_SIGNALS`)."""
-    mask = np.asarray(t) >= CONTACT_REFERENCE_SETTLE
+    t = np.asarray(t)
+    mask = (t >= CONTACT_REFERENCE_SETTLE) & (t <= (t[-1] if end is None else end))
     out: dict[str, dict[str, Any]] = {}
     for name, (rms_rel, max_tol) in CONTACT_SIGNALS.items():
         if name not in engine or name not in reference:

@@ -57,7 +57,8 @@ def judge_engine(p: Params, t: np.ndarray, ref: contact.ContactResult, ref_figur
     bw = p.total_mass * p.leg.g
     figures = engine_metrics(t, eng["toe_x"], eng["mode"] == 0, eng["Ff"], eng["Fn"], p.plan.te, ref=ref,
                              body_weight=bw, toe_vx=eng["toe_v"])
-    signals = reference_signal_metrics(t, eng, reference_signals(ref), p)
+    lifts = [v for v in (ref_figures["liftoff_s"], figures["liftoff_s"]) if v is not None]
+    signals = reference_signal_metrics(t, eng, reference_signals(ref), p, min(lifts) if lifts else None)
     events = agreement(ref_figures, figures, CONTACT_EVENTS)
     floor_ok = figures["steps_off_floor"] <= MAX_STEPS_OFF_FLOOR
     ok = all(s["pass"] for s in signals.values()) and all(e["pass"] for e in events.values()) and floor_ok

@@ -14,10 +14,14 @@ from typing import Any
 import numpy as np
 
 from validate import contact_metrics as cm
+from validate.tolerances import CONTACT_EVENTS, CONTACT_SIGNALS, MAX_STEPS_OFF_FLOOR
 
 SETTLE = cm.SETTLE
-TARGETS = {"slip_onset_s": 1e-3, "slip_end_s": 2e-3, "slip_final_rel": 0.05, "slip_final_abs_m": 2e-4,
-           "liftoff_s": 2e-3, "rms_bw": 0.03, "max_bw": 0.10, "steps_off_floor": 0}
+# the numbers live in validate/tolerances.py (the one place for tolerances)
+TARGETS = {"slip_onset_s": CONTACT_EVENTS["slip_onset_s"][0], "slip_end_s": CONTACT_EVENTS["slip_end_s"][0],
+           "slip_final_rel": CONTACT_EVENTS["slip_final_m"][1], "slip_final_abs_m": CONTACT_EVENTS["slip_final_m"][0],
+           "liftoff_s": CONTACT_EVENTS["liftoff_s"][0], "rms_bw": CONTACT_SIGNALS["Fn"][0],
+           "max_bw": CONTACT_SIGNALS["Fn"][1], "steps_off_floor": MAX_STEPS_OFF_FLOOR}
 
 
 def _dt(a: float | None, b: float | None, tol: float) -> dict[str, Any]:

@@ -85,7 +85,11 @@ def _forward_case(p: Params, stance: Stance, ground: str, replay: Callable[..., 
             "GRF a little beyond the physics of the same phi1(t), phi2(t) (README: the printed friction demand).")
     if ground == "contact":  # judged against the physics of the plan, sticking or sliding
         case.plan_signals = case.signals
-        judge_case(case, p, stance, {"mujoco": sim})
+        engines = {"mujoco": sim}
+        drake = _drake_contact(p, stance, case)
+        if drake is not None:
+            engines["drake"] = drake
+        judge_case(case, p, stance, engines)
         case.signals = case.contact_checks["mujoco"]["signals"]
         return case
     return _judge(case)
@@ -98,6 +102,22 @@ def _judge(case: Case) -> Case:
         case.expectation = "differ"
         case.passed = not all(s["pass"] for s in case.signals.values())
     return case
+
+
+def _drake_contact(p: Params, stance: Stance, case: Case) -> dict[str, np.ndarray] | None:
+    """Drake's frictional-ground replay of the case's plan (its run beside MuJoCo when the case has
+    one; None, with the reason in the case's diagnosis, when Drake diverges)."""
+    rec = getattr(case, "engines", {}).get("drake", {})
+    if "series" in rec:
+        return {"t": np.asarray(case.t), **rec["series"]}
+    from leglab.errors import SimulationError
+    from validate.drake_replay import forward_replay
+
+    try:
+        return forward_replay(p, stance, ground="contact")
+    except SimulationError as exc:
+        case.diagnosis.setdefault("notes", []).append(f"Drake on frictional ground: {exc}")
+        return None
 
 
 def _first(t: np.ndarray, bad: np.ndarray) -> float | None:

@@ -39,7 +39,7 @@ def tolerance(replay: str, ground: str, signal: str) -> tuple[float, float]:
     return TOLERANCES[(replay, ground)][signal]
 
 # Frictional ground: each engine against the analytic contact reference (leglab.contact, with the
-# engines' servo law), judged after CONTACT_REFERENCE_SETTLE. Targets of the frictional-ground
+# engines' servo law), judged over [CONTACT_REFERENCE_SETTLE, the earlier lift-off or te]. Targets of the frictional-ground
 # work: Ff and Fn within 3 % of body weight RMS and 10 % max. The torques get the same pair on
 # their peak, phi 0.2 deg, the hip x, z 1 mm (the pinned-toe forward replay's 1 mm, doubled
 # nowhere: the toe itself is judged by slip_final_m). signal -> (rms_rel, max_rel) of the scale
