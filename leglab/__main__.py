@@ -1,4 +1,4 @@
-"""Command line: ``python -m leglab plan|reproduce`` (see README.md)."""
+"""Command line: ``python -m leglab plan|reproduce|design`` (see README.md)."""
 
 from __future__ import annotations
 
@@ -33,6 +33,12 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_design(args: argparse.Namespace) -> int:
+    from leglab.design_cli import run
+
+    return run(args)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m leglab", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -44,6 +50,14 @@ def main(argv: list[str] | None = None) -> int:
     add_config_args(rep)
     rep.add_argument("--out", default="artifacts/reproduce", metavar="DIR", help="output folder (default: %(default)s)")
     rep.set_defaults(func=_cmd_reproduce)
+    from leglab.design_cli import add_design_args
+
+    des = sub.add_parser("design", help="search stances meeting Eq. 10 with margin (analytic; no physics check)")
+    add_config_args(des)
+    add_design_args(des)
+    des.add_argument("--out", default="artifacts/design-plan", metavar="DIR", help="output folder (default: %(default)s)")
+    des.add_argument("--quiet", action="store_true", help="no progress lines")
+    des.set_defaults(func=_cmd_design)
     args = parser.parse_args(argv)
     return guarded(args.func, args)
 

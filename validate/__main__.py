@@ -1,5 +1,5 @@
 """``python -m validate [--config FILE] [--set KEY=VALUE]... [--out DIR] [--check]``
-and ``python -m validate sweep ...`` (see README.md)."""
+and ``python -m validate sweep ...``, ``python -m validate design ...`` (see README.md)."""
 
 from __future__ import annotations
 
@@ -50,6 +50,11 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
+    if argv and argv[0] == "design":
+        from validate.design import build_parser as design_parser
+        from validate.design import main as design_main
+
+        return guarded(design_main, design_parser(_add_config_args).parse_args(argv[1:]))
     if argv and argv[0] == "sweep":
         from validate.sweep import build_parser
 
