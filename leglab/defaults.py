@@ -73,6 +73,16 @@ DEFAULTS: dict[str, dict[str, tuple[Any, str]]] = {
     },
 }
 
+# Named stances: [plan] overrides of the defaults (consistent formulation), each with its source.
+STANCES: dict[str, tuple[dict[str, Any], str]] = {
+    "feasible": (
+        {"formulation": "consistent", "phi10_deg": 15.36, "dphi10": 2.0, "Td": 0.1022, "te": 0.3498, "s": 0.9644,
+         "phi_m_deg": 2.955},
+        "best stance of `python -m validate design --seed 0` (default space, objective margin; 104,420 candidates), "
+        "rounded to 4 significant digits: plan margin +0.294 (friction binds at 34 ms), MuJoCo on frictional ground "
+        "+0.293, toe slip 0.07 mm; te 0.35 s runs Eq. 11's cubic 150 ms past the paper's 0.2 s"),
+}
+
 FORMULATIONS = ("consistent", "printed")
 SPRING_LAWS = ("torsional", "linear")
 GROUNDS = ("pinned", "contact")

@@ -14,7 +14,8 @@ from rerun.chunk import RrdReader
 from validate import mjmodel
 from validate.__main__ import main
 
-CASE_IDS = [f"{f}/{r}" for f in ("consistent", "printed") for r in ("inverse/pinned", "forward/pinned", "forward/contact")]
+CASE_IDS = [f"{f}/{r}" for f in ("consistent", "printed", "feasible")
+            for r in ("inverse/pinned", "forward/pinned", "forward/contact")]
 
 
 @pytest.fixture(scope="module")
@@ -50,6 +51,22 @@ def test_default_plan_breaks_friction_so_contact_shows_slip(default_run):
     assert case["expectation"] == "slip"
     assert case["constraints"]["toe_slip"]["pass"] is False
     assert case["pass"] is True
+
+
+def test_feasible_stance_sticks_and_agrees_on_frictional_ground(default_run):
+    # The design search's named stance meets Eq. 10 with margin in its plan, so on frictional ground
+    # the toe must stick and MuJoCo must agree with the plan within issue 3's pinned targets: phi
+    # within 0.1 deg, GRF within 1% of body weight, torques within 2% of their peak.
+    cases = {c["id"]: c for c in _metrics(default_run)["cases"]}
+    case = cases["feasible/forward/contact"]
+    assert all(r["pass"] for r in case["plan_constraints"].values())
+    assert case["expectation"] == "agree" and case["pass"] is True
+    assert all(r["pass"] for r in case["constraints"].values()), case["constraints"]
+    sig = case["signals"]
+    assert sig["phi"]["max_abs_err"] < np.radians(0.1)
+    assert sig["Ff"]["max_rel_err"] < 0.01 and sig["Fn"]["max_rel_err"] < 0.01
+    assert sig["tau1"]["max_rel_err"] < 0.02 and sig["tau2"]["max_rel_err"] < 0.02
+    assert cases["feasible/forward/pinned"]["pass"] and cases["feasible/inverse/pinned"]["pass"]
 
 
 def test_printed_formulation_disagrees_with_physics(default_run):
@@ -91,7 +108,12 @@ def test_files_and_report(default_run):
 
 
 def test_recording_reads_back(default_run):
-    n = len(np.arange(0, 0.2 + 1e-12, 2.5e-4))  # one sample per MuJoCo step over te = 0.2 s
+    from leglab.defaults import STANCES
+
+    def n_of(cid: str) -> int:  # one sample per MuJoCo step over te (0.2 s; the feasible stance's own te)
+        te = STANCES["feasible"][0]["te"] if cid.startswith("feasible/") else 0.2
+        return len(np.arange(0, te + 1e-12, 2.5e-4))
+
     rows: dict[str, int] = {}
     for chunk in RrdReader(default_run / "validation.rrd").stream():
         if not chunk.is_static:
@@ -100,7 +122,7 @@ def test_recording_reads_back(default_run):
     for cid in CASE_IDS:
         for sig in ("Ff", "Fn", "tau1", "tau2"):
             for kind in ("plan", "mujoco", "error"):
-                assert rows.get(f"/signals/{sig}/{cid}/{kind}") == n, (sig, cid, kind)
+                assert rows.get(f"/signals/{sig}/{cid}/{kind}") == n_of(cid), (sig, cid, kind)
     assert any(p.startswith("/leg/consistent/forward/pinned/mujoco") for p in rows)
 
 

@@ -15,6 +15,12 @@ Keys (printed and written as JSON, default ``artifacts/bench.json``):
   10,000 points (both formulations, plan + MuJoCo pinned + contact per point), default workers.
 - ``peak_memory_mb``: peak resident memory of that 10,000-point sweep, summed over its process
   tree (sampled from /proc every 0.25 s), and the ru_maxrss bound. Goal < 2048 MB.
+- ``design_points_per_s``: candidate stances per second of the design search's evaluation (the
+  many-stance planner plus the Eq. 10 margins, :func:`leglab.design.evaluate_job`, chunks of 512)
+  on 4,096 Sobol points of the default space, in this process.
+- ``design_default_wall_s``: wall time of the default ``python -m validate design`` (>= 100,000
+  candidates, the best 20 and the boundary sample verified in MuJoCo, maps, Table III), default
+  workers, in a subprocess. Goal < 300 s.
 - ``pd_vs_feedforward``: the sweep's PD-only replay vs validate.replay.forward_replay with
   MuJoCo's inverse-dynamics feed-forward, on a few grid points: verdict agreement and the
   largest differences of the Eq. 10 values and GRF; and the cost of the feed-forward.
@@ -33,7 +39,8 @@ from pathlib import Path
 
 import numpy as np
 
-GOALS = {"planner_batch_vs_loop": ">= 50", "replay_vs_raw_step": ">= 0.7", "peak_memory_mb": "< 2048"}
+GOALS = {"planner_batch_vs_loop": ">= 50", "replay_vs_raw_step": ">= 0.7", "peak_memory_mb": "< 2048",
+         "design_default_wall_s": "< 300"}
 MEMORY_GRID = ("plan.phi10_deg=37.5:46.5:1", "plan.dphi10=-1.5:1.497:0.003")  # 10 x 1000 = 10,000 points
 
 
@@ -310,6 +317,33 @@ def bench_feedforward() -> dict:
                     "contact verdicts include toe slip > 0.5 mm and lift-off"}
 
 
+def bench_design() -> dict:
+    """design_points_per_s (in process) and the default design command's wall time (subprocess)."""
+    from scipy.stats import qmc
+
+    from leglab.design import Budget, Evaluator
+    from leglab.params import default_params
+    from leglab.space import parse_space
+
+    sp = parse_space(default_params(), [])
+    lo, hi = np.array(sp.bounds).T
+    x = qmc.scale(qmc.Sobol(d=len(lo), scramble=True, seed=1).random_base2(12), lo, hi)
+    ev = Evaluator(sp, Budget())
+    t0 = time.perf_counter()
+    m = ev(x, "bench")
+    eval_s = time.perf_counter() - t0
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        proc = subprocess.run([sys.executable, "-m", "validate", "design", "--out", tmp, "--quiet"], capture_output=True,
+                              text=True, env={**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)})
+        wall = time.perf_counter() - t0
+        doc = json.loads((Path(tmp) / "design.json").read_text()) if (Path(tmp) / "design.json").is_file() else {}
+    return {"points": int(x.shape[0]), "eval_s": eval_s, "points_per_s": x.shape[0] / eval_s,
+            "feasible_fraction_sample": float(np.mean(m["margin"] > 0)), "default_wall_s": wall,
+            "default_returncode": proc.returncode, "default_n_evaluated": doc.get("n_evaluated"),
+            "default_timings": doc.get("timings"), "default_verified": (doc.get("verification") or {}).get("n_verified")}
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m validate.bench", description=__doc__.split("\n\n")[0])
     parser.add_argument("--json", metavar="FILE", default="artifacts/bench.json", help="where to write the figures")
@@ -344,15 +378,21 @@ def _run(args: argparse.Namespace) -> int:
     print("bench: a 10,000-point sweep in a subprocess (time, peak memory) ...", flush=True)
     mem = bench_sweep_memory()
     print(f"  sweep_points_per_s = {mem['points_per_s']:.1f}; peak memory {mem['peak_tree_rss_mb']:.0f} MB (goal < 2048)", flush=True)
+    print("bench: design search (evaluation rate; the default python -m validate design) ...", flush=True)
+    des = bench_design()
+    print(f"  design_points_per_s = {des['points_per_s']:.0f}; design_default_wall_s = {des['default_wall_s']:.1f} "
+          f"(goal < 300; {des['default_n_evaluated']} candidates)", flush=True)
     doc = {
         "planner_batch_vs_loop": planner["ratio"],
+        "design_points_per_s": des["points_per_s"],
+        "design_default_wall_s": des["default_wall_s"],
         "replay_vs_raw_step": rep["ratio"],
         "sweep_points_per_s": mem["points_per_s"],
         "peak_memory_mb": mem["peak_tree_rss_mb"],
         "goals": GOALS,
         "machine": {"cpus": os.cpu_count(), "python": sys.version.split()[0], "mujoco": mujoco.__version__,
                     "numpy": np.__version__},
-        "details": {"planner": planner, "replay": rep, "sweep_10000": mem, "pd_vs_feedforward": ff},
+        "details": {"planner": planner, "replay": rep, "sweep_10000": mem, "pd_vs_feedforward": ff, "design": des},
         "bench_wall_s": time.perf_counter() - t_all,
     }
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
@@ -361,7 +401,8 @@ def _run(args: argparse.Namespace) -> int:
         os.replace(tmp, path)
     finally:
         tmp.unlink(missing_ok=True)
-    print(json.dumps({k: doc[k] for k in ("planner_batch_vs_loop", "replay_vs_raw_step", "sweep_points_per_s", "peak_memory_mb")}, indent=2))
+    print(json.dumps({k: doc[k] for k in ("planner_batch_vs_loop", "replay_vs_raw_step", "sweep_points_per_s", "peak_memory_mb",
+                                            "design_points_per_s", "design_default_wall_s")}, indent=2))
     print(f"wrote {path}")
     return 0
 

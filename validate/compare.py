@@ -8,7 +8,7 @@ import numpy as np
 
 from leglab.params import Params
 from validate.cases import Case
-from validate.tolerances import CONTACT_SETTLE_TIME, tolerance
+from validate.tolerances import CONTACT_SETTLE_TIME, STICKING_PLANS, tolerance
 
 
 def scale_for(signal: str, plan: np.ndarray, p: Params) -> float:
@@ -40,7 +40,8 @@ def signal_metrics(case: Case, p: Params) -> dict[str, dict[str, Any]]:
         max_abs = float(np.max(np.abs(err))) if finite else float("inf")
         rms = float(np.sqrt(np.mean(err**2))) if finite else float("inf")
         scale = scale_for(name, plan, p)
-        tol_abs, tol_rel = tolerance(case.replay, case.ground, name)
+        sticks = case.formulation in STICKING_PLANS and case.replay == "forward"
+        tol_abs, tol_rel = tolerance(case.replay, "pinned" if sticks else case.ground, name)
         out[name] = {
             "max_abs_err": max_abs,
             "rms_err": rms,

@@ -87,25 +87,42 @@ def _first(t: np.ndarray, bad: np.ndarray) -> float | None:
     return float(t[np.argmax(bad)]) if bad.any() else None
 
 
+def planned_stances(p: Params) -> list[tuple[str, Params]]:
+    """The plans a run replays: each formulation's plan of ``p``, then the named stance ``feasible``
+    (leglab.defaults.STANCES: consistent, from the design search) with p's other sections. A named
+    stance was found for the Table I leg: it is replayed only when p's leg and spring are the defaults'."""
+    from leglab.defaults import STANCES
+    from leglab.params import default_params
+
+    plans = [(f, p.replace(plan={"formulation": f})) for f in FORMULATIONS]
+    d = default_params()
+    if dict(p.leg) != dict(d.leg) or dict(p.spring) != dict(d.spring):
+        return plans
+    return plans + [(name, p.replace(plan=values)) for name, (values, _) in STANCES.items()]
+
+
 def run_cases(p: Params, progress: bool = True) -> tuple[list[Case], dict[str, Stance]]:
-    """Plan with both formulations and replay each plan; every case with its metrics."""
+    """Plan every stance of :func:`planned_stances` and replay each plan; every case with its metrics."""
     from validate.replay import forward_replay, inverse_replay
 
-    t = time_grid(p)
     cases: list[Case] = []
     stances: dict[str, Stance] = {}
-    steps = [(f, r, g) for f in FORMULATIONS for r, g in REPLAYS]
+    plans = planned_stances(p)
+    steps = [(name, pf, r, g) for name, pf in plans for r, g in REPLAYS]
     bar = tqdm(steps, desc="validate", unit="case", disable=not progress)
-    for formulation, replay, ground in bar:
-        bar.set_postfix_str(f"{formulation}/{replay}/{ground}")
-        pf = p.replace(plan={"formulation": formulation})
-        if formulation not in stances:
-            stances[formulation] = plan_stance(pf, t_eval=t)
-        stance = stances[formulation]
+    for name, pf, replay, ground in bar:
+        bar.set_postfix_str(f"{name}/{replay}/{ground}")
+        if name not in stances:
+            stances[name] = plan_stance(pf, t_eval=time_grid(pf))
+        stance = stances[name]
         if replay == "inverse":
-            cases.append(_inverse_case(pf, stance, inverse_replay))
+            case = _inverse_case(pf, stance, inverse_replay)
         else:
-            cases.append(_forward_case(pf, stance, ground, forward_replay))
+            case = _forward_case(pf, stance, ground, forward_replay)
+        case.formulation = name  # the plan's label (a formulation, or a named stance)
+        if name != pf.plan.formulation and case.expectation == "agree":
+            fill_metrics(case, pf)  # again under its label (a sticking plan's tolerances)
+        cases.append(case)
     return cases, stances
 
 

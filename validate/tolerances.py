@@ -16,7 +16,10 @@ TOLERANCES: dict[tuple[str, str], dict[str, tuple[float, float]]] = {
     # Inverse dynamics of the same motion: only the four-bar links' small masses and armature
     # separate MuJoCo from the analytic model (measured in models/README.md).
     ("inverse", "pinned"): {
-        "Ff": (0.0, 2e-3), "Fn": (0.0, 2e-3), "tau1": (0.0, 5e-3), "tau2": (0.0, 5e-3),
+        # tau_abs: the links' armature (1e-4 kg m^2 per four-bar joint) times phi2'' (73 rad/s^2 at
+        # touch-down with Eq. 11) is ~0.01-0.02 N m whatever the torque's peak (measured 0.011 N m on the
+        # default plan, 0.0125 N m on the feasible stance, whose tau1 peaks at 1.24 N m only).
+        "Ff": (0.0, 2e-3), "Fn": (0.0, 2e-3), "tau1": (0.02, 5e-3), "tau2": (0.02, 5e-3),
     },
     ("forward", "pinned"): {
         "Ff": (0.0, 0.01), "Fn": (0.0, 0.01), "tau1": (0.0, 0.02), "tau2": (0.0, 0.02),
@@ -31,7 +34,10 @@ TOLERANCES: dict[tuple[str, str], dict[str, tuple[float, float]]] = {
 
 CONTACT_SETTLE_TIME = 0.01  # s: contact cases are compared after the first 10 ms (issue 3)
 TOE_SLIP_LIMIT = 5e-4  # m: a toe that moves more than 0.5 mm has slipped (issue 3)
-EXPECTED_TO_AGREE = ("consistent",)  # formulations whose cases --check enforces
+EXPECTED_TO_AGREE = ("consistent", "feasible")  # plans whose cases --check enforces
+# Plans whose toe sticks (the design search's named stance meets Eq. 10 with margin): on
+# frictional ground they must agree with their plan within the pinned tolerances.
+STICKING_PLANS = ("feasible",)
 
 
 def tolerance(replay: str, ground: str, signal: str) -> tuple[float, float]:
