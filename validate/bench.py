@@ -39,7 +39,7 @@ from pathlib import Path
 
 import numpy as np
 
-GOALS = {"planner_batch_vs_loop": ">= 50", "replay_vs_raw_step": ">= 0.7", "peak_memory_mb": "< 2048",
+GOALS = {"planner_batch_vs_loop": ">= 50", "replay_vs_raw_step": ">= 0.7", "peak_memory_mb": "< 2048", "stride_s": "< 60",
          "design_default_wall_s": "< 300"}
 MEMORY_GRID = ("plan.phi10_deg=37.5:46.5:1", "plan.dphi10=-1.5:1.497:0.003")  # 10 x 1000 = 10,000 points
 
@@ -344,6 +344,22 @@ def bench_design() -> dict:
             "default_timings": doc.get("timings"), "default_verified": (doc.get("verification") or {}).get("n_verified")}
 
 
+def bench_stride(n: int = 10) -> dict:
+    """stride_s: the wall time of the default ``python -m validate stride`` (gait search, n strides in
+    leglab, MuJoCo and Drake, outputs written to a temporary folder)."""
+    import tempfile
+
+    from leglab.params import default_params
+    from validate.stride_cmd import run
+
+    with tempfile.TemporaryDirectory() as tmp:
+        start = time.perf_counter()
+        res = run(default_params(), n, Path(tmp) / "stride")
+        wall = time.perf_counter() - start
+    return {"stride_s": wall, "strides": n, "periodic": res["periodic"],
+            "routes_strides": {k: len(v) for k, v in res["strides"].items()}, "engine_elapsed_s": res["engine_elapsed_s"]}
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m validate.bench", description=__doc__.split("\n\n")[0])
     parser.add_argument("--json", metavar="FILE", default="artifacts/bench.json", help="where to write the figures")
@@ -382,7 +398,11 @@ def _run(args: argparse.Namespace) -> int:
     des = bench_design()
     print(f"  design_points_per_s = {des['points_per_s']:.0f}; design_default_wall_s = {des['default_wall_s']:.1f} "
           f"(goal < 300; {des['default_n_evaluated']} candidates)", flush=True)
+    print("bench: the default 10-stride run (validate stride) ...", flush=True)
+    strd = bench_stride()
+    print(f"  stride_s = {strd['stride_s']:.1f} (goal < 60)", flush=True)
     doc = {
+        "stride_s": strd["stride_s"],
         "planner_batch_vs_loop": planner["ratio"],
         "design_points_per_s": des["points_per_s"],
         "design_default_wall_s": des["default_wall_s"],
@@ -392,7 +412,8 @@ def _run(args: argparse.Namespace) -> int:
         "goals": GOALS,
         "machine": {"cpus": os.cpu_count(), "python": sys.version.split()[0], "mujoco": mujoco.__version__,
                     "numpy": np.__version__},
-        "details": {"planner": planner, "replay": rep, "sweep_10000": mem, "pd_vs_feedforward": ff, "design": des},
+        "details": {"planner": planner, "replay": rep, "sweep_10000": mem, "pd_vs_feedforward": ff, "stride": strd,
+                    "design": des},
         "bench_wall_s": time.perf_counter() - t_all,
     }
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
@@ -402,7 +423,7 @@ def _run(args: argparse.Namespace) -> int:
     finally:
         tmp.unlink(missing_ok=True)
     print(json.dumps({k: doc[k] for k in ("planner_batch_vs_loop", "replay_vs_raw_step", "sweep_points_per_s", "peak_memory_mb",
-                                            "design_points_per_s", "design_default_wall_s")}, indent=2))
+                                          "stride_s", "design_points_per_s", "design_default_wall_s")}, indent=2))
     print(f"wrote {path}")
     return 0
 
