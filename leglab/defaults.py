@@ -76,7 +76,7 @@ DEFAULTS: dict[str, dict[str, tuple[Any, str]]] = {
         "time_step": (1e-4, "Drake discrete time step [s] (validate.drake_study)"),
         "approximation": ("tamsi", "discrete contact approximation; TAMSI and Lagged treat sliding without the convex "
                                    "formulations' gliding (Drake docs; validate.drake_study)"),
-        "stiffness": (1e6, "point-contact stiffness of the toe-floor pair [N/m] (validate.drake_study)"),
+        "stiffness": (1e7, "point-contact stiffness of the toe-floor pair [N/m]; 1e6 bounces at touch-down (validate.drake_study)"),
         "dissipation": (20.0, "Hunt-Crossley dissipation of the toe-floor pair [s/m] (validate.drake_study)"),
         "stiction": (1e-4, "friction regularization: sliding speed below which the toe counts as stuck [m/s]"),
         "toe_radius": (2e-4, "toe sphere radius [m], as MuJoCo's sim.toe_radius"),

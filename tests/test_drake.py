@@ -21,7 +21,7 @@ from validate import drake_model as dm
 from validate import drake_replay as dr
 from validate.drake_study import contact_summary
 from validate.replay import sim_times
-from validate.tolerances import TOLERANCES
+from validate.tolerances import TOE_SLIP_LIMIT, TOLERANCES
 
 FWD_PINNED, FWD_CONTACT = TOLERANCES[("forward", "pinned")], TOLERANCES[("forward", "contact")]
 # Drake's inverse dynamics and the plan are the same equations of the same rigid bodies (no
@@ -111,7 +111,7 @@ def test_contact_with_large_friction_sticks() -> None:
     sets = ("plan.mu_s=2.0",)
     p, stance = _plan(sets)
     f = _forward(sets, "contact")
-    assert np.abs(f["toe_dx"]).max() < 5e-5
+    assert np.abs(f["toe_dx"]).max() < 0.2 * TOE_SLIP_LIMIT  # 0.2 mm x 14 deg of rolling: 0.05 mm
     rolling = -p.drake.toe_radius * (f["phi3"] - f["phi3"][0])
     assert np.abs(f["toe_dx"] - rolling).max() < 5e-6  # the contact point itself creeps < 5 um
     assert np.all(f["contact"] == 1)

@@ -95,21 +95,23 @@ def _coordinate(leg: dm.DrakeLeg, what: str, j: int) -> str:
     return ("toe_x", "toe_z")[list(slide).index(j)] if j in slide else str(j)
 
 
-def _grf(leg: dm.DrakeLeg, pc) -> tuple[np.ndarray, float]:
-    """(Ff, Fn) on the leg at the toe [N] for the step from this state, and 1 if the toe pushes."""
+def _grf(leg: dm.DrakeLeg, pc) -> tuple[np.ndarray, float, float]:
+    """(Ff, Fn) on the leg at the toe [N] for the step from this state, 1 if the toe pushes, and
+    Drake's slip speed at the contact point [m/s] (0 without contact)."""
     plant = leg.plant
     foot = plant.GetBodyByName("foot")
     if leg.ground == "pinned":  # the toe revolute's reaction on the foot, at the toe, in the foot frame
         f = plant.get_reaction_forces_output_port().Eval(pc)[leg.toe_joint.index()]
         world = plant.EvalBodyPoseInWorld(pc, foot).rotation().matrix() @ f.translational()
-        return world[[0, 2]], 1.0
+        return world[[0, 2]], 1.0, 0.0
     results = plant.get_contact_results_output_port().Eval(pc)
-    total = np.zeros(3)
+    total, slip = np.zeros(3), 0.0
     for i in range(results.num_point_pair_contacts()):
         info = results.point_pair_contact_info(i)
         sign = 1.0 if info.bodyB_index() == foot.index() else -1.0  # contact_force acts on body B
         total += sign * info.contact_force()
-    return total[[0, 2]], float(total[2] > 0)
+        slip = max(slip, info.slip_speed())
+    return total[[0, 2]], float(total[2] > 0), slip
 
 
 def forward_replay(p: Params, stance: Any, ground: str | None = None, feedforward: bool = True) -> dict[str, np.ndarray]:
@@ -125,7 +127,8 @@ def forward_replay(p: Params, stance: Any, ground: str | None = None, feedforwar
         On :func:`validate.replay.sim_times`: the plan.csv columns (t, phi1..ddphi3, k, x, z,
         dx, dz [hip relative to the ground point], Ff, Fn [N, on the leg at the toe], tau1, tau2
         [N m, applied motor torques], ankle_residual [zero: passive]) plus track_phi1,
-        track_phi2 [rad], toe_dx, toe_dz, toe_drift [m] (toe vs the ground point), toe_vx, toe_vz [m/s], contact [1 if
+        track_phi2 [rad], toe_dx, toe_dz, toe_drift [m] (toe vs the ground point), toe_vx, toe_vz [m/s] (the toe point's velocity;
+        it includes the sphere's rolling), slip_speed [m/s] (Drake's, at the contact point), contact [1 if
         the toe pushes on the floor], spring_length [m], tau1_ff, tau2_ff [N m], xz_<point>
         (N, 2) [m] for toe, ankle, knee, hip, T, H, and elapsed_s (the wall time of the run).
     """
@@ -155,7 +158,7 @@ def forward_replay(p: Params, stance: Any, ground: str | None = None, feedforwar
 
     nq, nv = plant.num_positions(), plant.num_velocities()
     pos, vel, vel_next = np.zeros((n, nq)), np.zeros((n, nv)), np.zeros((n, nv))
-    tau, grf, contact, length = np.zeros((n, 2)), np.zeros((n, 2)), np.zeros(n), np.zeros(n)
+    tau, grf, contact, length, slip = np.zeros((n, 2)), np.zeros((n, 2)), np.zeros(n), np.zeros(n), np.zeros(n)
     pts = np.zeros((n, len(dm.POINTS), 3))
     hip_jac = np.zeros((n, 3, nv))
     world, rack = plant.world_frame(), plant.GetBodyByName("rack").body_frame()
@@ -166,7 +169,7 @@ def forward_replay(p: Params, stance: Any, ground: str | None = None, feedforwar
         tau[i] = kp * (ref.q[:2, i] - q[:2]) + kv * (vref[:, i] - qd[:2]) + ff[:, i]
         spring, length[i] = leg.spring_force(pc, p, float(ref.k[i]))
         port.FixValue(pc, leg.generalized(np.array([tau[i, 0], tau[i, 1], 0.0])) + spring)
-        grf[i], contact[i] = _grf(leg, pc)
+        grf[i], contact[i], slip[i] = _grf(leg, pc)
         x = leg.world_points(pc)
         pts[i] = [x[name] for name in dm.POINTS]
         hip_jac[i] = plant.CalcJacobianTranslationalVelocity(
@@ -190,7 +193,7 @@ def forward_replay(p: Params, stance: Any, ground: str | None = None, feedforwar
         "Ff": grf[:, 0], "Fn": grf[:, 1], "tau1": tau[:, 0], "tau2": tau[:, 1], "ankle_residual": np.zeros(n),
         "track_phi1": q[0] - ref.q[0], "track_phi2": q[1] - ref.q[1],
         "toe_dx": toe[:, 0], "toe_dz": toe[:, 2], "toe_drift": np.linalg.norm(toe, axis=1),
-        "toe_vx": toe_v[:, 0], "toe_vz": toe_v[:, 1],
+        "toe_vx": toe_v[:, 0], "toe_vz": toe_v[:, 1], "slip_speed": slip,
         "spring_length": length, "tau1_ff": ff[0], "tau2_ff": ff[1],
     }
     t = sim_times(p)

@@ -3,8 +3,8 @@
 For each discrete contact approximation (TAMSI, Lagged, SAP, Similar) and a few time steps,
 the default consistent plan replayed in Drake with the toe pinned (agreement with the plan: the
 pinned targets of validate/tolerances.py) and on frictional ground (slip onset, final slip,
-whether the toe leaves the floor, max Fn), with the run time; then the toe's stiffness and
-dissipation. Prints a markdown table (the numbers in the notes and README come from it).
+whether the toe leaves the floor, max Fn; the GRF against the analytic contact reference,
+leglab/contact.py, where present), with the run time; then the toe's stiffness and dissipation. Prints a markdown table (the numbers in the notes and README come from it).
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ def contact_summary(out: dict[str, np.ndarray]) -> dict[str, Any]:
     """Slip and normal-force figures of a frictional-ground replay (SI units).
 
     slip_onset_s: first time the toe has moved more than TOE_SLIP_LIMIT from touch-down;
-    slip_end_s: first time after onset the toe speed stays below 1 mm/s for 10 ms (None if never);
+    slip_end_s: first time after onset the sliding speed stays below 1 mm/s for 10 ms (None if never);
     slip_final_m: toe x displacement at lift-off or te; liftoff_s: start of the first spell of
     >= 5 ms off the floor (None if none); max_Fn_N, max_abs_Ff_N over [5 ms, lift-off or te];
     steps_off_floor: samples off the floor after 5 ms and before lift-off.
@@ -44,14 +44,18 @@ def contact_summary(out: dict[str, np.ndarray]) -> dict[str, Any]:
             break
     end_i = len(t) - 1 if liftoff is None else int(np.searchsorted(t, liftoff))
     slip_end = None
-    if onset is not None and "toe_vx" in out:
-        slow = np.hypot(out["toe_vx"], out["toe_vz"]) < STOP_SPEED
+    if onset is not None:
+        # the contact point's sliding speed where the engine gives it (the toe point also rolls)
+        speed = out["slip_speed"] if "slip_speed" in out else np.hypot(out["toe_vx"], out["toe_vz"])
+        slow = speed < STOP_SPEED
         n_hold = int(round(STOP_HOLD / dt))
         for i in range(int(np.searchsorted(t, onset)), len(t) - n_hold):
             if slow[i:i + n_hold].all():
                 slip_end = float(t[i])
                 break
     window = (t >= SETTLE) & (np.arange(len(t)) <= end_i)
+    if not window.any():  # lifted off within the first 5 ms: no force window
+        window = t >= SETTLE
     return {"slip_onset_s": onset, "slip_end_s": slip_end, "slip_final_m": float(dx[end_i]), "liftoff_s": liftoff,
             "max_Fn_N": float(out["Fn"][window].max()), "max_abs_Ff_N": float(np.abs(out["Ff"][window]).max()),
             "steps_off_floor": int((off & window).sum()), "off_floor_first_5ms": int((off & (t < SETTLE)).sum())}
@@ -69,6 +73,26 @@ def pinned_errors(p: Params, stance: Any, out: dict[str, np.ndarray]) -> dict[st
     return err
 
 
+def reference_errors(p: Params, ref: Any, out: dict[str, np.ndarray]) -> dict[str, float]:
+    """RMS and max |Ff, Fn - reference| after the first 5 ms [% body weight]."""
+    bw = p.total_mass * p.leg.g
+    w = out["t"] >= SETTLE
+    err = {}
+    for name in ("Ff", "Fn"):
+        e = (out[name] - np.interp(out["t"], ref.t, getattr(ref, name)))[w]
+        err[name + "_rms"], err[name + "_max"] = 100 * float(np.sqrt(np.mean(e**2))) / bw, 100 * float(np.abs(e).max()) / bw
+    return err
+
+
+def _reference(p: Params, stance: Any, t: np.ndarray) -> Any:
+    """The analytic contact reference of the plan, or None where leglab/contact.py is not present."""
+    try:
+        from leglab import contact
+    except ImportError:
+        return None
+    return contact.simulate(p, stance, t_eval=t)
+
+
 def _fmt(v: Any, scale: float = 1.0, digits: int = 3) -> str:
     return "never" if v is None else f"{v * scale:.{digits}g}"
 
@@ -81,12 +105,14 @@ def study(sets: list[str], approximations: list[str], steps: list[float], materi
 
     base = load_params(sets=sets)
     stance = plan_stance(base, t_eval=sim_times(base))
+    ref = _reference(base, stance, sim_times(base))
     lines = ["| approximation | time_step [s] | stiffness [N/m] | dissipation [s/m] | pinned phi [deg] | Ff [%BW] | Fn [%BW] "
              "| tau1 [%pk] | tau2 [%pk] | slip onset [ms] | slip end [ms] | slip at te [mm] | lift-off [ms] "
-             "| off floor (after 5 ms / first 5 ms) | max Fn [N] | max abs Ff [N] | run pinned / contact [s] |",
-             "|" + "---|" * 17]
+             "| off floor (after 5 ms / first 5 ms) | max Fn [N] | max abs Ff [N] | Ff vs ref rms / max [%BW] "
+             "| Fn vs ref rms / max [%BW] | run pinned / contact [s] |",
+             "|" + "---|" * 19]
     runs = [(a, h, m) for a in approximations for h in steps for m in materials[:1]]
-    runs += [(approximations[0], steps[0], m) for m in materials[1:]]
+    runs += [(approximations[0], base.drake.time_step, m) for m in materials[1:]]
     for approx, h, (k, d) in runs:
         p = base.replace(drake={"approximation": approx, "time_step": h, "stiffness": k, "dissipation": d})
         row = [approx, f"{h:g}", f"{k:g}", f"{d:g}"]
@@ -102,10 +128,15 @@ def study(sets: list[str], approximations: list[str], steps: list[float], materi
             row += [_fmt(s["slip_onset_s"], 1e3), _fmt(s["slip_end_s"], 1e3), _fmt(s["slip_final_m"], 1e3),
                     _fmt(s["liftoff_s"], 1e3), f"{s['steps_off_floor']} / {s['off_floor_first_5ms']}",
                     f"{s['max_Fn_N']:.3g}", f"{s['max_abs_Ff_N']:.3g}"]
+            if ref is not None:
+                e = reference_errors(p, ref, con)
+                row += [f"{e['Ff_rms']:.2g} / {e['Ff_max']:.2g}", f"{e['Fn_rms']:.2g} / {e['Fn_max']:.2g}"]
+            else:
+                row += ["-", "-"]
             times = f"{float(pin['elapsed_s']):.2f} / " if pin is not None else "- / "
             row.append(times + f"{float(con['elapsed_s']):.2f}")
         except Exception as exc:
-            row += [f"failed: {exc}"[:80]] + [""] * 7
+            row += [f"failed: {exc}"[:80]] + [""] * 9
         lines.append("| " + " | ".join(row) + " |")
     return "\n".join(lines)
 
@@ -117,7 +148,8 @@ def main(argv: list[str] | None = None) -> None:
     args = ap.parse_args(argv)
     approximations = ["tamsi", "lagged"] if args.quick else ["tamsi", "lagged", "sap", "similar"]
     steps = [1e-4] if args.quick else [2.5e-4, 1e-4, 5e-5]
-    materials = [(1e6, 20.0)] if args.quick else [(1e6, 20.0), (1e5, 20.0), (1e7, 20.0), (1e6, 0.0), (1e6, 100.0)]
+    materials = [(1e7, 20.0)] if args.quick else [(1e7, 20.0), (1e5, 20.0), (1e6, 20.0), (1e8, 20.0), (1e7, 0.0),
+                                                  (1e7, 100.0)]
     print(study(args.set, approximations, steps, materials))
 
 
