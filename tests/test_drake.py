@@ -52,8 +52,9 @@ def _rel(a, b) -> float:
 @pytest.mark.parametrize("ground", ["pinned", "free"])
 @pytest.mark.parametrize("law", ["torsional", "linear"])
 def test_identity_with_the_consistent_model(ground: str, law: str) -> None:
-    """Mass matrix, bias, gravity and spring at random states, mapped to q by Jq = A (qj = A q)."""
+    """Mass matrix, bias, gravity, spring and damper at random states, mapped to q by Jq = A (qj = A q)."""
     p = load_params(sets=[f"spring.law={law}"])
+    damped = p.replace(spring={"damping": 0.05})
     leg = dm.build(p, ground)
     _, pc = leg.context()
     jq = np.zeros((leg.plant.num_velocities(), 3))
@@ -70,11 +71,14 @@ def test_identity_with_the_consistent_model(ground: str, law: str) -> None:
         np.testing.assert_allclose(grav, dyn.gravity(p, q), rtol=0, atol=1e-12 * np.abs(grav).max())
         spring, length = leg.spring_force(pc, p, k)
         np.testing.assert_allclose(-jq.T @ spring, dyn.spring(p, q, k), rtol=0, atol=1e-9)
+        both, _ = leg.spring_force(pc, damped, k)
+        np.testing.assert_allclose(-jq.T @ (both - spring), dyn.damping(damped, q, qd), rtol=0, atol=1e-12)
         assert length == pytest.approx(float(dyn.spring_length(p, q)), abs=1e-14)
 
 
-def test_inverse_replay_equals_the_plan() -> None:
-    p, stance = _plan()
+@pytest.mark.parametrize("sets", [(), ("spring.damping=0.02",), ("spring.law=linear", "spring.damping=2.0")])
+def test_inverse_replay_equals_the_plan(sets: tuple[str, ...]) -> None:
+    p, stance = _plan(sets)
     inv = dr.inverse_replay(p, stance)
     for name in ("tau1", "tau2", "Ff", "Fn"):
         assert _rel(inv[name], getattr(stance, name)) < ROUNDING_REL, name

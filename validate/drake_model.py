@@ -29,7 +29,8 @@ Joint angles vs the elevation angles q = (phi1, phi2, phi3): qj = A q,
 Ankle spring (design notes sec. 2), computed from Drake's state: torsional, torque
 k l30^2 (phi3 - phi1) between thigh and foot; or linear, a spring from T (thigh, l30 above the
 knee) to H (foot line, l30 beyond the ankle) with rest length l2, tension k (|T - H| - l2)
-applied at T and H through Drake's point Jacobians.
+applied at T and H through Drake's point Jacobians; plus the damper spring.damping on the
+spring's own rate (phi', or d|T - H|/dt).
 
 Contact (ground "contact"): a sphere of radius ``drake.toe_radius`` centred at the toe point on
 the foot against the floor (top face z = 0), point contact with stiffness ``drake.stiffness`` and
@@ -126,26 +127,31 @@ class DrakeLeg:
                 for n, (f, p) in self.points.items()}
 
     def spring_force(self, pctx: Context, p: Params, k: float) -> tuple[np.ndarray, float]:
-        """The spring's generalized force on the joints (nv,) [N m, N] and its length |T - H| [m].
+        """The ankle's spring and damper, as a generalized force on the joints (nv,) [N m, N], and
+        the spring length |T - H| [m], from the state in ``pctx``.
 
-        Torsional: torque k l30^2 phi on the foot, its reaction on the thigh (Q_q = (tau, 0, -tau)).
-        Linear: tension k (|T - H| - l2) pulling T and H together, through Drake's Jacobians.
+        Torsional: torque k l30^2 phi + c phi' on the foot, its reaction on the thigh
+        (Q_q = (tau, 0, -tau)). Linear: tension k (|T - H| - l2) + c d|T - H|/dt pulling T and H
+        together, through Drake's point Jacobians. c = spring.damping (Rayleigh damper on the
+        spring's own rate, as leglab.dynamics and MuJoCo's tendon damping).
         """
         plant, world = self.plant, self.plant.world_frame()
+        c = p.spring.get("damping", 0.0)
         (ft, pt), (fh, ph) = self.points["T"], self.points["H"]
         xt = plant.CalcPointsPositions(pctx, ft, pt.reshape(3, 1), world)[:, 0]
         xh = plant.CalcPointsPositions(pctx, fh, ph.reshape(3, 1), world)[:, 0]
         d = xh - xt
         length = float(np.linalg.norm(d))
         if p.spring.law == "torsional":
-            q = self.q_of(plant.GetPositions(pctx))
-            tau = k * p.spring.l30**2 * (q[2] - q[0])
+            q, qd = self.q_of(plant.GetPositions(pctx)), self.qd_of(plant.GetVelocities(pctx))
+            tau = k * p.spring.l30**2 * (q[2] - q[0]) + c * (qd[2] - qd[0])
             return self.generalized(np.array([tau, 0.0, -tau])), length
-        tension = k * (length - p.leg.l2)
         jac = [plant.CalcJacobianTranslationalVelocity(pctx, JacobianWrtVariable.kV, f, x.reshape(3, 1), world, world)
                for f, x in ((ft, pt), (fh, ph))]
         u = d / length
-        return tension * (jac[0].T @ u - jac[1].T @ u), length
+        grad = jac[1].T @ u - jac[0].T @ u  # d|T - H| / dv
+        tension = k * (length - p.leg.l2) + c * float(grad @ plant.GetVelocities(pctx))
+        return -tension * grad, length
 
 
 def check(p: Params, ground: str) -> None:
