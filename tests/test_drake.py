@@ -19,7 +19,7 @@ from leglab.params import Params, load_params
 from leglab.planner import plan_stance
 from validate import drake_model as dm
 from validate import drake_replay as dr
-from validate.drake_study import contact_summary
+from validate.engines import contact_summary
 from validate.replay import sim_times
 from validate.tolerances import TOE_SLIP_LIMIT, TOLERANCES
 

@@ -158,3 +158,18 @@ def test_unwritable_out(tmp_path, capsys):
     blocker.write_text("x")
     assert main(["--out", str(blocker / "sub"), "--quiet"]) == 2
     assert "--out" in capsys.readouterr().err
+
+
+def test_drake_runs_beside_mujoco(default_run):
+    """Every forward case carries Drake's replay of the same plan, compared the same way; the
+    consistent pinned case meets the issue's targets in Drake too, and on frictional ground
+    Drake's toe slides (the default plan breaks the friction limit at touch-down)."""
+    m = _metrics(default_run)
+    assert m["drake"]["drake_version"] == "1.51.1" and m["drake"]["approximation"] == m["parameters"]["drake"]["approximation"]
+    cases = {c["id"]: c for c in m["cases"]}
+    for cid, c in cases.items():
+        assert ("drake" in c["engines"]) == (c["replay"] == "forward"), cid
+    pinned = cases["consistent/forward/pinned"]["engines"]["drake"]
+    assert pinned["pass"] and set(pinned["signals"]) == {"Ff", "Fn", "tau1", "tau2", "phi", "x", "z"}
+    contact = cases["consistent/forward/contact"]["engines"]["drake"]["contact"]
+    assert contact["slip_onset_s"] is not None and contact["steps_off_floor"] == 0

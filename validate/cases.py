@@ -43,6 +43,8 @@ class Case:
     plan_constraints: dict[str, Any] = field(default_factory=dict)  # Eq. 10 on the plan
     ankle_residual_max: float | None = None
     diagnosis: dict[str, Any] = field(default_factory=dict)
+    # Other engines' forward replays of the same plan (validate.engines.engine_record), by name.
+    engines: dict[str, dict[str, Any]] = field(default_factory=dict)
     # "agree": the signals must match the plan; "slip": the plan breaks Eq. 10's friction or
     # normal-force condition, so on frictional ground physics must show the toe slip or lift.
     expectation: str = "agree"

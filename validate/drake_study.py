@@ -16,50 +16,7 @@ from typing import Any
 import numpy as np
 
 from leglab.params import Params, load_params
-from validate.tolerances import TOE_SLIP_LIMIT
-
-SETTLE = 0.005  # [s] the first 5 ms (touch-down transient) are left out of force maxima
-STOP_SPEED, STOP_HOLD = 1e-3, 0.01  # [m/s], [s]: sliding has stopped (speed below, held this long)
-LIFT_HOLD = 0.005  # [s] a lift-off is a spell off the floor at least this long
-
-
-def contact_summary(out: dict[str, np.ndarray]) -> dict[str, Any]:
-    """Slip and normal-force figures of a frictional-ground replay (SI units).
-
-    slip_onset_s: first time the toe has moved more than TOE_SLIP_LIMIT from touch-down;
-    slip_end_s: first time after onset the sliding speed stays below 1 mm/s for 10 ms (None if never);
-    slip_final_m: toe x displacement at lift-off or te; liftoff_s: start of the first spell of
-    >= 5 ms off the floor (None if none); max_Fn_N, max_abs_Ff_N over [5 ms, lift-off or te];
-    steps_off_floor: samples off the floor after 5 ms and before lift-off.
-    """
-    t, dx, off = out["t"], out["toe_dx"] - out["toe_dx"][0], out["contact"] < 0.5
-    dt = t[1] - t[0]
-    moved = np.abs(dx) > TOE_SLIP_LIMIT
-    onset = float(t[np.argmax(moved)]) if moved.any() else None
-    hold = max(int(round(LIFT_HOLD / dt)), 1)
-    liftoff = None
-    for i in np.flatnonzero(off):
-        if off[i:i + hold].all() and i + hold <= len(t):
-            liftoff = float(t[i])
-            break
-    end_i = len(t) - 1 if liftoff is None else int(np.searchsorted(t, liftoff))
-    slip_end = None
-    if onset is not None:
-        # the contact point's sliding speed where the engine gives it (the toe point also rolls)
-        speed = out["slip_speed"] if "slip_speed" in out else np.hypot(out["toe_vx"], out["toe_vz"])
-        slow = speed < STOP_SPEED
-        n_hold = int(round(STOP_HOLD / dt))
-        for i in range(int(np.searchsorted(t, onset)), len(t) - n_hold):
-            if slow[i:i + n_hold].all():
-                slip_end = float(t[i])
-                break
-    window = (t >= SETTLE) & (np.arange(len(t)) <= end_i)
-    if not window.any():  # lifted off within the first 5 ms: no force window
-        window = t >= SETTLE
-    return {"slip_onset_s": onset, "slip_end_s": slip_end, "slip_final_m": float(dx[end_i]), "liftoff_s": liftoff,
-            "max_Fn_N": float(out["Fn"][window].max()), "max_abs_Ff_N": float(np.abs(out["Ff"][window]).max()),
-            "steps_off_floor": int((off & window).sum()), "off_floor_first_5ms": int((off & (t < SETTLE)).sum())}
-
+from validate.engines import SETTLE, contact_summary
 
 def pinned_errors(p: Params, stance: Any, out: dict[str, np.ndarray]) -> dict[str, float]:
     """Max |replay - plan|: phi [deg], Ff, Fn [% body weight], tau1, tau2 [% of the planned peak]."""

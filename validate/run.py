@@ -18,6 +18,7 @@ from leglab.planner import Stance, plan_stance
 from validate import diagnose
 from validate.cases import FORMULATIONS, REPLAYS, Case
 from validate.compare import fill_metrics
+from validate.engines import engine_record
 from validate.tolerances import EXPECTED_TO_AGREE, TOE_SLIP_LIMIT
 
 PLAN_POINTS = ("toe", "ankle", "knee", "hip", "T", "H")
@@ -77,9 +78,13 @@ def _forward_case(p: Params, stance: Stance, ground: str, replay: Callable[..., 
         if not held:
             case.expectation = "slip"
     fill_metrics(case, p)
+    case.engines["drake"] = engine_record(p, stance, case, "drake")  # beside MuJoCo, same comparison
     if case.expectation == "slip":
         # Judged on the verdict, not the signals: does MuJoCo's toe slip or lift as the plan implies?
         case.passed = not (case.constraints["toe_slip"]["pass"] and case.constraints["toe_contact"]["pass"])
+        drake = case.engines["drake"]
+        if "contact" in drake:  # the same verdict on Drake's toe: it slipped or lifted
+            drake["pass"] = drake["contact"]["slip_onset_s"] is not None or drake["contact"]["liftoff_s"] is not None
     return case
 
 
@@ -123,8 +128,23 @@ def headline(cases: list[Case]) -> list[str]:
             seen = f"slip from t = {slip['first_violation_t']:.4g} s" if not slip["pass"] else "no slip"
             expect = f" (plan breaks the friction limit: slip expected, MuJoCo shows {seen})"
         lines.append(f"`{c.id}`: {'pass' if c.passed else 'FAIL'}{expect}, worst {worst[0]} at "
-                     f"{100 * worst[1]['max_rel_err']:.3g}% of scale{eq10}")
+                     f"{100 * worst[1]['max_rel_err']:.3g}% of scale{eq10}{_engines_line(c)}")
     return lines
+
+
+def _engines_line(c: Case) -> str:
+    """"; Drake: pass, worst Fn at 0.06% of scale" for every other engine of the case."""
+    out = ""
+    for name, rec in c.engines.items():
+        if "error" in rec:
+            out += f"; {name.capitalize()}: {rec['error']}"
+            continue
+        worst = max(rec["signals"].items(), key=lambda kv: kv[1]["max_rel_err"])
+        out += (f"; {name.capitalize()}: {'pass' if rec['pass'] else 'FAIL'}, worst {worst[0]} at "
+                f"{100 * worst[1]['max_rel_err']:.3g}% of scale")
+        if "contact" in rec and rec["contact"]["slip_onset_s"] is not None:
+            out += f", slip from t = {rec['contact']['slip_onset_s']:.4g} s, {1e3 * rec['contact']['slip_final_m']:.3g} mm"
+    return out
 
 
 def case_record(c: Case) -> dict[str, Any]:
@@ -132,7 +152,8 @@ def case_record(c: Case) -> dict[str, Any]:
     return {"id": c.id, "formulation": c.formulation, "replay": c.replay, "ground": c.ground,
             "signals": c.signals, "ankle_residual_max": c.ankle_residual_max, "constraints": c.constraints,
             "plan_constraints": c.plan_constraints, "expectation": c.expectation, "pass": c.passed,
-            "diagnosis": {k: v for k, v in c.diagnosis.items()} if c.diagnosis else None}
+            "diagnosis": {k: v for k, v in c.diagnosis.items()} if c.diagnosis else None,
+            "engines": {name: {k: v for k, v in rec.items() if k != "series"} for name, rec in c.engines.items()}}
 
 
 def mujoco_settings(p: Params) -> dict[str, Any]:
@@ -144,6 +165,13 @@ def mujoco_settings(p: Params) -> dict[str, Any]:
     return s
 
 
+def drake_settings(p: Params) -> dict[str, Any]:
+    """The Drake settings beside MuJoCo's (metrics.json ``drake``)."""
+    from importlib.metadata import version
+
+    return {**dict(p.drake), "drake_version": version("drake")}
+
+
 def write_outputs(out: Path, p: Params, cases: list[Case], elapsed: float) -> dict[str, Any]:
     """Everything the run writes, into ``out`` (a staging folder)."""
     from validate.figures import write_figures
@@ -152,7 +180,7 @@ def write_outputs(out: Path, p: Params, cases: list[Case], elapsed: float) -> di
     from validate.report import render
 
     settings = mujoco_settings(p)
-    metrics = {"schema": 1, "parameters": p.to_dict(), "mujoco": settings,
+    metrics = {"schema": 1, "parameters": p.to_dict(), "mujoco": settings, "drake": drake_settings(p),
                "cases": [case_record(c) for c in cases], "elapsed_s": elapsed,
                "units": "SI: N, N m, rad, m, s; max_rel_err = max_abs_err / scale"}
     write_json(out / "metrics.json", metrics)
