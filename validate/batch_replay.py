@@ -23,8 +23,11 @@ Sensors, added with MjSpec to a copy of :func:`validate.mjmodel.build_spec`'s sp
   Euler, qvel lives at t_i - dt/2, so dx at t_i is the central difference of the hip's
   ``framepos`` (forward_replay's mean of the two half-step velocities to ~1e-6 m/s); the
   velocity sensor closes the first sample (:func:`_velocity_at_steps`).
-- (contact ground) a ``contact`` sensor toe/floor (found, force): lift-off when the toe has no
-  contact or no compressive normal force.
+- (contact ground, slides model: the default) a ``jointlimitfrc`` sensor on toe_z: Fn, lift-off
+  when it is 0. The friction bound mu Fn changes every step (:mod:`validate.toe_ground`), so this
+  ground runs one rollout step per call, one model copy per point (:func:`validate.toe_ground.rollout_lagged`).
+- (contact ground, stock ``geom`` model) a ``contact`` sensor toe/floor (found, force): lift-off
+  when the toe has no contact or no compressive normal force.
 
 Sensordata row i is computed in step i's ``mj_forward``, i.e. at the state of time t_i, so
 the outputs are on :func:`validate.replay.sim_times` exactly like forward_replay's; one extra
@@ -59,6 +62,7 @@ from leglab import constraints
 from leglab.errors import ConfigError, SimulationError
 from leglab.params import Params
 from validate import mjmodel as mm
+from validate import toe_ground
 from validate.replay import sim_times
 from validate.tolerances import TOE_SLIP_LIMIT
 
@@ -98,7 +102,10 @@ def sensor_spec(p: Params, ground: str) -> mujoco.MjSpec:
         if reftype is not None:
             kw.update(reftype=reftype, refname=refname)
         spec.add_sensor(**kw)
-    if ground == "contact":
+    if toe_ground.uses_slides(p, ground):  # the toe_z limit's force is Fn; lift-off when it is 0
+        spec.add_sensor(name="toe_fn", type=mujoco.mjtSensor.mjSENS_JOINTLIMITFRC, objtype=mujoco.mjtObj.mjOBJ_JOINT,
+                        objname="toe_z")
+    elif ground == "contact":
         s = spec.add_sensor(name="toe_contact", type=mujoco.mjtSensor.mjSENS_CONTACT, objtype=mujoco.mjtObj.mjOBJ_GEOM,
                             objname="toe", reftype=mujoco.mjtObj.mjOBJ_GEOM, refname="floor")
         s.intprm[:3] = _contact_intprm()
@@ -128,7 +135,10 @@ class BatchReplay:
         m = self.model
         self._adr = {}
         self.bodies = moving_bodies(m)
-        names = [f"acc_{b}" for b in self.bodies] + [s[0] for s in _SENSORS] + (["toe_contact"] if ground == "contact" else [])
+        self.slides = toe_ground.uses_slides(p, ground)
+        names = [f"acc_{b}" for b in self.bodies] + [s[0] for s in _SENSORS]
+        if ground == "contact":
+            names.append("toe_fn" if self.slides else "toe_contact")
         for name in names:
             sid = m.sensor(name).id
             self._adr[name] = slice(int(m.sensor_adr[sid]), int(m.sensor_adr[sid] + m.sensor_dim[sid]))
@@ -254,7 +264,11 @@ class BatchReplay:
         t1 = time.perf_counter()
         # One extra step (control held) gives the hip position at t_N for the last velocity sample.
         ctrl = np.concatenate([ctrl, ctrl[:, -1:]], axis=1)
-        state, sens = self._pool.rollout(m, self.datas, state0, ctrl, control_spec=mujoco.mjtState.mjSTATE_CTRL)
+        if self.slides:
+            state, sens = toe_ground.rollout_lagged(self._pool, m, self.datas, self.p, state0, ctrl,
+                                                    self._adr["toe_fn"].start, STATE_SPEC)
+        else:
+            state, sens = self._pool.rollout(m, self.datas, state0, ctrl, control_spec=mujoco.mjtState.mjSTATE_CTRL)
         self.timing["initial_states_s"] += t1 - t0
         self.timing["rollout_s"] += time.perf_counter() - t1
         self.timing["steps"] += g * (n + 1)
@@ -279,7 +293,9 @@ class BatchReplay:
         qpos_adr = slice(1, 1 + m.nq)  # FULLPHYSICS: time, qpos, qvel, ...
         qpos = np.concatenate([state0[:, None, qpos_adr], state[:, : n - 1, qpos_adr]], axis=1)
         qq = mm.q_of_qpos(m, qpos)
-        if self.ground == "contact":
+        if self.slides:
+            contact = (sens[:, :n, a["toe_fn"]][..., 0] > 0).astype(float)
+        elif self.ground == "contact":
             c = sens[:, :n, a["toe_contact"]]
             contact = ((c[..., 0] > 0) & (c[..., 1] > 0)).astype(float)
         else:
