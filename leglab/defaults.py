@@ -90,11 +90,21 @@ DEFAULTS: dict[str, dict[str, tuple[Any, str]]] = {
         "time_step": (1e-4, "Drake discrete time step [s] (validate.drake_study)"),
         "approximation": ("tamsi", "discrete contact approximation; TAMSI and Lagged treat sliding without the convex "
                                    "formulations' gliding (Drake docs; validate.drake_study)"),
-        "stiffness": (1e6, "point-contact stiffness of the toe-floor pair [N/m] (validate.drake_study)"),
+        "stiffness": (1e7, "point-contact stiffness of the toe-floor pair [N/m]; 1e6 bounces at touch-down (validate.drake_study)"),
         "dissipation": (20.0, "Hunt-Crossley dissipation of the toe-floor pair [s/m] (validate.drake_study)"),
         "stiction": (1e-4, "friction regularization: sliding speed below which the toe counts as stuck [m/s]"),
         "toe_radius": (2e-4, "toe sphere radius [m], as MuJoCo's sim.toe_radius"),
     },
+}
+
+# Named stances: [plan] overrides of the defaults (consistent formulation), each with its source.
+STANCES: dict[str, tuple[dict[str, Any], str]] = {
+    "feasible": (
+        {"formulation": "consistent", "phi10_deg": 15.36, "dphi10": 2.0, "Td": 0.1022, "te": 0.3498, "s": 0.9644,
+         "phi_m_deg": 2.955},
+        "best stance of `python -m validate design --seed 0` (default space, objective margin; 104,420 candidates), "
+        "rounded to 4 significant digits: plan margin +0.294 (friction binds at 34 ms), MuJoCo on frictional ground "
+        "+0.293, toe slip 0.07 mm; te 0.35 s runs Eq. 11's cubic 150 ms past the paper's 0.2 s"),
 }
 
 FORMULATIONS = ("consistent", "printed")

@@ -14,7 +14,8 @@ from rerun.chunk import RrdReader
 from validate import mjmodel
 from validate.__main__ import main
 
-CASE_IDS = [f"{f}/{r}" for f in ("consistent", "printed") for r in ("inverse/pinned", "forward/pinned", "forward/contact")]
+CASE_IDS = [f"{f}/{r}" for f in ("consistent", "printed", "feasible")
+            for r in ("inverse/pinned", "forward/pinned", "forward/contact")]
 
 
 @pytest.fixture(scope="module")
@@ -60,6 +61,22 @@ def test_contact_cases_are_judged_against_the_reference(default_run):
     # the default plan slides from touch-down (|Ff|/Fn 0.74 > 0.6) and sticks again (MuJoCo, Drake: ~8, ~41 ms)
     assert 0.006 < ref["slip_onset_s"] < 0.011 and 0.035 < ref["slip_end_s"] < 0.047
     assert (default_run / "figures" / "contact.png").is_file()
+
+
+def test_feasible_stance_sticks_and_agrees_on_frictional_ground(default_run):
+    # The design search's named stance meets Eq. 10 with margin in its plan, so on frictional ground
+    # the toe must stick and MuJoCo must agree with the plan within issue 3's pinned targets: phi
+    # within 0.1 deg, GRF within 1% of body weight, torques within 2% of their peak.
+    cases = {c["id"]: c for c in _metrics(default_run)["cases"]}
+    case = cases["feasible/forward/contact"]
+    assert all(r["pass"] for r in case["plan_constraints"].values())
+    assert case["expectation"] == "agree" and case["pass"] is True
+    assert all(r["pass"] for r in case["constraints"].values()), case["constraints"]
+    sig = case["signals"]
+    assert sig["phi"]["max_abs_err"] < np.radians(0.1)
+    assert sig["Ff"]["max_rel_err"] < 0.01 and sig["Fn"]["max_rel_err"] < 0.01
+    assert sig["tau1"]["max_rel_err"] < 0.02 and sig["tau2"]["max_rel_err"] < 0.02
+    assert cases["feasible/forward/pinned"]["pass"] and cases["feasible/inverse/pinned"]["pass"]
 
 
 def test_printed_formulation_disagrees_with_physics(default_run):
@@ -125,7 +142,12 @@ def test_no_row_contradicts_its_cases_verdict(default_run):
 
 
 def test_recording_reads_back(default_run):
-    n = len(np.arange(0, 0.2 + 1e-12, 2.5e-4))  # one sample per MuJoCo step over te = 0.2 s
+    from leglab.defaults import STANCES
+
+    def n_of(cid: str) -> int:  # one sample per MuJoCo step over te (0.2 s; the feasible stance's own te)
+        te = STANCES["feasible"][0]["te"] if cid.startswith("feasible/") else 0.2
+        return len(np.arange(0, te + 1e-12, 2.5e-4))
+
     rows: dict[str, int] = {}
     for chunk in RrdReader(default_run / "validation.rrd").stream():
         if not chunk.is_static:
@@ -134,7 +156,7 @@ def test_recording_reads_back(default_run):
     for cid in CASE_IDS:
         for sig in ("Ff", "Fn", "tau1", "tau2"):
             for kind in ("plan", "mujoco", "error"):
-                assert rows.get(f"/signals/{sig}/{cid}/{kind}") == n, (sig, cid, kind)
+                assert rows.get(f"/signals/{sig}/{cid}/{kind}") == n_of(cid), (sig, cid, kind)
     assert any(p.startswith("/leg/consistent/forward/pinned/mujoco") for p in rows)
 
 
@@ -192,3 +214,18 @@ def test_unwritable_out(tmp_path, capsys):
     blocker.write_text("x")
     assert main(["--out", str(blocker / "sub"), "--quiet"]) == 2
     assert "--out" in capsys.readouterr().err
+
+
+def test_drake_runs_beside_mujoco(default_run):
+    """Every forward case carries Drake's replay of the same plan, compared the same way; the
+    consistent pinned case meets the issue's targets in Drake too, and on frictional ground
+    Drake's toe slides (the default plan breaks the friction limit at touch-down)."""
+    m = _metrics(default_run)
+    assert m["drake"]["drake_version"] == "1.51.1" and m["drake"]["approximation"] == m["parameters"]["drake"]["approximation"]
+    cases = {c["id"]: c for c in m["cases"]}
+    for cid, c in cases.items():
+        assert ("drake" in c["engines"]) == (c["replay"] == "forward"), cid
+    pinned = cases["consistent/forward/pinned"]["engines"]["drake"]
+    assert pinned["pass"] and set(pinned["signals"]) == {"Ff", "Fn", "tau1", "tau2", "phi", "x", "z"}
+    contact = cases["consistent/forward/contact"]["engines"]["drake"]["contact"]
+    assert contact["slip_onset_s"] is not None and contact["steps_off_floor"] == 0

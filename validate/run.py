@@ -19,6 +19,7 @@ from validate import diagnose
 from validate.cases import FORMULATIONS, REPLAYS, Case
 from validate.compare import fill_metrics
 from validate.contact_check import judge_case
+from validate.engines import engine_record
 from validate.tolerances import EXPECTED_TO_AGREE, TOE_SLIP_LIMIT
 
 PLAN_POINTS = ("toe", "ankle", "knee", "hip", "T", "H")
@@ -76,6 +77,7 @@ def _forward_case(p: Params, stance: Stance, ground: str, replay: Callable[..., 
                                            "first_violation_t": _first(stance.t, lifted)}
         case.expectation = "reference"
     fill_metrics(case, p)
+    case.engines["drake"] = engine_record(p, stance, case, "drake")  # beside MuJoCo, same comparison
     if p.plan.formulation not in EXPECTED_TO_AGREE and ground != "contact":
         phi_dev = float(np.degrees(np.max(np.abs(mujoco["phi"] - stance.phi))))
         case.diagnosis.setdefault("notes", []).append(
@@ -91,6 +93,9 @@ def _forward_case(p: Params, stance: Stance, ground: str, replay: Callable[..., 
             engines["drake"] = drake
         judge_case(case, p, stance, engines)
         case.signals = case.contact_checks["mujoco"]["signals"]
+        if "drake" in case.contact_checks and "error" not in case.engines["drake"]:
+            case.engines["drake"]["pass"] = case.contact_checks["drake"]["pass"]  # Drake judged the same way
+            case.engines["drake"]["signals"] = case.contact_checks["drake"]["signals"]
         return case
     return _judge(case)
 
@@ -124,25 +129,42 @@ def _first(t: np.ndarray, bad: np.ndarray) -> float | None:
     return float(t[np.argmax(bad)]) if bad.any() else None
 
 
+def planned_stances(p: Params) -> list[tuple[str, Params]]:
+    """The plans a run replays: each formulation's plan of ``p``, then the named stance ``feasible``
+    (leglab.defaults.STANCES: consistent, from the design search) with p's other sections. A named
+    stance was found for the Table I leg: it is replayed only when p's leg and spring are the defaults'."""
+    from leglab.defaults import STANCES
+    from leglab.params import default_params
+
+    plans = [(f, p.replace(plan={"formulation": f})) for f in FORMULATIONS]
+    d = default_params()
+    if dict(p.leg) != dict(d.leg) or dict(p.spring) != dict(d.spring):
+        return plans
+    return plans + [(name, p.replace(plan=values)) for name, (values, _) in STANCES.items()]
+
+
 def run_cases(p: Params, progress: bool = True) -> tuple[list[Case], dict[str, Stance]]:
-    """Plan with both formulations and replay each plan; every case with its metrics."""
+    """Plan every stance of :func:`planned_stances` and replay each plan; every case with its metrics."""
     from validate.replay import forward_replay, inverse_replay
 
-    t = time_grid(p)
     cases: list[Case] = []
     stances: dict[str, Stance] = {}
-    steps = [(f, r, g) for f in FORMULATIONS for r, g in REPLAYS]
+    plans = planned_stances(p)
+    steps = [(name, pf, r, g) for name, pf in plans for r, g in REPLAYS]
     bar = tqdm(steps, desc="validate", unit="case", disable=not progress)
-    for formulation, replay, ground in bar:
-        bar.set_postfix_str(f"{formulation}/{replay}/{ground}")
-        pf = p.replace(plan={"formulation": formulation})
-        if formulation not in stances:
-            stances[formulation] = plan_stance(pf, t_eval=t)
-        stance = stances[formulation]
+    for name, pf, replay, ground in bar:
+        bar.set_postfix_str(f"{name}/{replay}/{ground}")
+        if name not in stances:
+            stances[name] = plan_stance(pf, t_eval=time_grid(pf))
+        stance = stances[name]
         if replay == "inverse":
-            cases.append(_inverse_case(pf, stance, inverse_replay))
+            case = _inverse_case(pf, stance, inverse_replay)
         else:
-            cases.append(_forward_case(pf, stance, ground, forward_replay))
+            case = _forward_case(pf, stance, ground, forward_replay)
+        case.formulation = name  # the plan's label (a formulation, or a named stance)
+        if name != pf.plan.formulation and case.expectation == "agree":
+            fill_metrics(case, pf)  # again under its label (a sticking plan's tolerances)
+        cases.append(case)
     return cases, stances
 
 
@@ -167,7 +189,7 @@ def headline(cases: list[Case]) -> list[str]:
             expl = ", ".join(f"{row} {100 * v:.0f} %" for row, v in c.diagnosis["explained"].items())
             detail = f" (the printed terms explain {expl} of MuJoCo - plan)"
         lines.append(f"`{c.id}` (expected: {c.expectation}): **{short(c)}**{detail}; worst {worst[0]} at "
-                     f"{100 * worst[1]['max_rel_err']:.3g}% of scale{eq10}")
+                     f"{100 * worst[1]['max_rel_err']:.3g}% of scale{eq10}{_engines_line(c)}")
     return lines
 
 
@@ -181,12 +203,28 @@ def _contact_line(fig: dict[str, Any]) -> str:
     return line
 
 
+def _engines_line(c: Case) -> str:
+    """"; Drake: pass, worst Fn at 0.06% of scale" for every other engine of the case."""
+    out = ""
+    for name, rec in c.engines.items():
+        if "error" in rec:
+            out += f"; {name.capitalize()}: {rec['error']}"
+            continue
+        worst = max(rec["signals"].items(), key=lambda kv: kv[1]["max_rel_err"])
+        out += (f"; {name.capitalize()}: {'pass' if rec['pass'] else 'FAIL'}, worst {worst[0]} at "
+                f"{100 * worst[1]['max_rel_err']:.3g}% of scale")
+        if "contact" in rec and rec["contact"]["slip_onset_s"] is not None:
+            out += f", slip from t = {rec['contact']['slip_onset_s']:.4g} s, {1e3 * rec['contact']['slip_final_m']:.3g} mm"
+    return out
+
+
 def case_record(c: Case) -> dict[str, Any]:
     """One entry of metrics.json's ``cases``."""
     return {"id": c.id, "formulation": c.formulation, "replay": c.replay, "ground": c.ground,
             "signals": c.signals, "ankle_residual_max": c.ankle_residual_max, "constraints": c.constraints,
             "plan_constraints": c.plan_constraints, "expectation": c.expectation, "pass": c.passed,
             "diagnosis": {k: v for k, v in c.diagnosis.items()} if c.diagnosis else None,
+            "engines": {name: {k: v for k, v in rec.items() if k != "series"} for name, rec in c.engines.items()},
             **({"contact": c.contact, "contact_checks": c.contact_checks, "contact_reference": c.contact_meta,
                 "signals_vs_plan": c.plan_signals} if c.contact else {})}
 
@@ -200,6 +238,13 @@ def mujoco_settings(p: Params) -> dict[str, Any]:
     return s
 
 
+def drake_settings(p: Params) -> dict[str, Any]:
+    """The Drake settings beside MuJoCo's (metrics.json ``drake``)."""
+    from importlib.metadata import version
+
+    return {**dict(p.drake), "drake_version": version("drake")}
+
+
 def write_outputs(out: Path, p: Params, cases: list[Case], elapsed: float) -> dict[str, Any]:
     """Everything the run writes, into ``out`` (a staging folder)."""
     from validate.figures import write_figures
@@ -208,7 +253,7 @@ def write_outputs(out: Path, p: Params, cases: list[Case], elapsed: float) -> di
     from validate.report import render
 
     settings = mujoco_settings(p)
-    metrics = {"schema": 1, "parameters": p.to_dict(), "mujoco": settings,
+    metrics = {"schema": 1, "parameters": p.to_dict(), "mujoco": settings, "drake": drake_settings(p),
                "cases": [case_record(c) for c in cases], "elapsed_s": elapsed,
                "units": "SI: N, N m, rad, m, s; max_rel_err = max_abs_err / scale"}
     write_json(out / "metrics.json", metrics)
