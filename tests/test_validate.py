@@ -70,9 +70,12 @@ def test_feasible_stance_sticks_and_agrees_on_frictional_ground(default_run):
     cases = {c["id"]: c for c in _metrics(default_run)["cases"]}
     case = cases["feasible/forward/contact"]
     assert all(r["pass"] for r in case["plan_constraints"].values())
-    assert case["expectation"] == "agree" and case["pass"] is True
+    # judged against the contact reference (which sticks: no slip, no lift-off) and, kept beside
+    # it, against its plan within the pinned targets
+    assert case["expectation"] == "reference" and case["pass"] is True
+    assert case["contact"]["reference"]["slip_onset_s"] is None and case["contact"]["reference"]["liftoff_s"] is None
     assert all(r["pass"] for r in case["constraints"].values()), case["constraints"]
-    sig = case["signals"]
+    sig = case["signals_vs_plan"]
     assert sig["phi"]["max_abs_err"] < np.radians(0.1)
     assert sig["Ff"]["max_rel_err"] < 0.01 and sig["Fn"]["max_rel_err"] < 0.01
     assert sig["tau1"]["max_rel_err"] < 0.02 and sig["tau2"]["max_rel_err"] < 0.02
