@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from leglab import constraints
+from leglab import constraints, feasibility
 from leglab.params import Params
 from leglab.planner import Stance, assemble, integrate_phi1
 
@@ -50,7 +50,9 @@ def verdicts(p: Params, stance: Stance) -> dict[str, Any]:
     out.update({f"{name}_pass": np.asarray(r["pass"]) for name, r in res.items()})
     # A plan whose stiffness is not positive and finite is not realizable by any spring.
     out["k_positive"] = np.all(np.isfinite(stance.k) & (stance.k > 0), axis=-1)
-    out["all_pass"] = constraints.all_pass(res) & out["k_positive"]
+    # A plan with non-finite outputs or a joint below the ground is no stance (leglab.feasibility).
+    out["problem"] = feasibility.problems(p, stance)
+    out["all_pass"] = constraints.all_pass(res) & out["k_positive"] & (out["problem"] == "")
     out["binding"] = constraints.binding(res)
     out["k_min"] = stance.k.min(axis=-1)
     out["k_max"] = stance.k.max(axis=-1)

@@ -6,7 +6,7 @@ Units are SI; angles are radians unless the key ends in ``_deg`` (the paper prin
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, NamedTuple
 
 # Each entry: key -> (default, source). The source is copied into plan.json and reports.
 DEFAULTS: dict[str, dict[str, tuple[Any, str]]] = {
@@ -47,7 +47,8 @@ DEFAULTS: dict[str, dict[str, tuple[Any, str]]] = {
         "dphi0": (0.0, "Eq. 9 from rest: the ankle's deflection rate at touch-down, 0 in the paper [rad/s]"),
         "mu_s": (0.6, "Sec. 4.1 unified parameters, friction coefficient [-]"),
         "phi2_coeffs_deg": ([2124.4, -2082.2, 503.1346, 18.6], "Eq. 11, deg, highest power first"),
-        "n_samples": (401, "output samples over [0, te] (solver is adaptive, dense output)"),
+        "n_samples": (401, "output samples over [0, te] (solver is adaptive, dense output); raised to "
+                             "leglab.params.min_samples when not given and a long or fast stance needs more"),
         "rtol": (1e-10, "solve_ivp RK45 relative tolerance"),
         "atol": (1e-12, "solve_ivp RK45 absolute tolerance"),
     },
@@ -73,3 +74,109 @@ FORMULATIONS = ("consistent", "printed")
 SPRING_LAWS = ("torsional", "linear")
 GROUNDS = ("pinned", "contact")
 INTEGRATORS = ("Euler", "implicit", "implicitfast", "RK4")
+
+
+# --- ranges -------------------------------------------------------------------------------------
+# Every key of DEFAULTS has one rule here, checked by leglab.params before any computation (a test,
+# tests/test_params.py::test_every_key_has_a_rule, fails for a key without one). To add a key:
+#   1. add it to DEFAULTS above as (default, source);
+#   2. add its rule below: number(lo, hi, reason) for a float (bounds inclusive unless lo_open /
+#      hi_open), integer(lo, hi, reason), choice(options, reason) for a string, numbers(lo, hi,
+#      reason) for a non-empty list of floats. The reason says why values outside are not
+#      physical or make the result meaningless (it is shown in the error message);
+#   3. a rule relating several keys (ls1 < l1, timestep <= te / 20) goes in leglab.params.RELATIONS.
+# A new section needs a table here too (RULES["drake"] = {...}).
+
+
+class Rule(NamedTuple):
+    """What one key accepts: its kind, bounds (None = unbounded), options and why."""
+
+    kind: str  # "number", "integer", "choice" or "numbers" (a non-empty list of numbers)
+    lo: float | None = None
+    hi: float | None = None
+    reason: str = ""
+    lo_open: bool = False
+    hi_open: bool = False
+    choices: tuple[str, ...] = ()
+
+
+def number(lo: float | None, hi: float | None, reason: str, lo_open: bool = False, hi_open: bool = False) -> Rule:
+    return Rule("number", lo, hi, reason, lo_open, hi_open)
+
+
+def integer(lo: int, hi: int, reason: str) -> Rule:
+    return Rule("integer", lo, hi, reason)
+
+
+def choice(options: tuple[str, ...], reason: str) -> Rule:
+    return Rule("choice", reason=reason, choices=tuple(options))
+
+
+def numbers(lo: float | None, hi: float | None, reason: str) -> Rule:
+    return Rule("numbers", lo, hi, reason)
+
+
+_MASS = "from a 0.1 g link to a 1 t machine; outside, the leg is not a legged robot's and Eq. 10's body weight degenerates"
+_LENGTH = "a link from 1 mm to 10 m; outside, the plan's geometry and stiffness are not a leg's"
+_RATE = "|rate| <= 100 rad/s (~950 rpm): faster is not a touch-down state"
+RULES: dict[str, dict[str, Rule]] = {
+    "leg": {
+        "m": number(1e-4, 1e3, _MASS),
+        "m1": number(1e-4, 1e3, _MASS),
+        "m2": number(1e-4, 1e3, _MASS),
+        "m3": number(1e-4, 1e3, _MASS),
+        "l1": number(1e-3, 10.0, _LENGTH),
+        "l2": number(1e-3, 10.0, _LENGTH),
+        "l3": number(1e-3, 10.0, _LENGTH),
+        "ls1": number(0.0, None, "the COM lies on the link", lo_open=True),
+        "ls2": number(0.0, None, "the COM lies on the link", lo_open=True),
+        "ls3": number(0.0, None, "the COM lies on the link", lo_open=True),
+        "J1": number(0.0, None, "an inertia is not negative; m l^2 bounds it above"),
+        "J2": number(0.0, None, "an inertia is not negative; m l^2 bounds it above"),
+        "J3": number(0.0, None, "an inertia is not negative; m l^2 bounds it above"),
+        "g": number(0.1, 100.0, "from a small moon to 10 g; Eq. 10 and the reports divide by body weight, so g > 0"),
+    },
+    "spring": {
+        "l30": number(1e-4, 1.0, "the spring's lever arm, 0.1 mm to 1 m; k ~ 1/l30^2 is not finite as l30 -> 0"),
+        "law": choice(SPRING_LAWS, "the spring laws leglab implements"),
+    },
+    "plan": {
+        "formulation": choice(FORMULATIONS, "the equations of motion leglab implements"),
+        "Td": number(0.01, 10.0, "an excitation cycle of 10 ms to 10 s; shorter makes the phi1 ODE too stiff to plan"),
+        "te": number(0.01, 10.0, "a stance of 10 ms to 10 s (longer would run for hours)"),
+        "s": number(0.1, 10.0, "Kv ~ 1/s^2: outside 0.1..10 the spring is 100x stiffer or softer than at resonance and "
+                               "the plan needs k <= 0 or an unbounded deflection period"),
+        "phi_m_deg": number(-90.0, 90.0, "an ankle deflection amplitude within +-90 deg (a foot, not a flip)"),
+        "phi10_deg": number(-180.0, 180.0, "an angle (the geometry check also keeps the hip above the ground)",
+                            lo_open=True, hi_open=True),
+        "dphi10": number(-100.0, 100.0, _RATE),
+        "phi0_deg": number(-90.0, 90.0, "an ankle deflection within +-90 deg"),
+        "dphi0": number(-100.0, 100.0, _RATE),
+        "mu_s": number(0.0, 5.0, "a friction coefficient: real pairs are 0.01..2; 5 bounds any rubber", lo_open=True),
+        "phi2_coeffs_deg": numbers(-1e7, 1e7, "Eq. 11's coefficients [deg/s^k]; the plan's geometry is checked too"),
+        "n_samples": integer(2, 1_000_000, "samples of the plan over [0, te] (a minimum for Eq. 10: a relation)"),
+        # Measured on the default plan against rtol 1e-13: forward velocity error ~0.3 rtol m/s and
+        # height error ~0.01 rtol m, so at rtol 1e-6 every Eq. 10 value is within 1e-6 of its limit scale.
+        "rtol": number(2.3e-14, 1e-6, "RK45's relative tolerance: above 1e-6 Eq. 10's values move by more than 3e-7 "
+                                      "(velocity, m/s); below 100 eps scipy cannot honour it"),
+        "atol": number(1e-20, 1e-8, "RK45's absolute tolerance [rad, rad/s]: above 1e-8 rad Eq. 10's values move by "
+                                    "more than 1e-6 (measured); below 1e-20 scipy's first-step estimate overflows"),
+    },
+    "sim": {
+        "timestep": number(1e-6, 1e-2, "MuJoCo's step, 1 us to 10 ms; te / 20 bounds it too"),
+        "integrator": choice(INTEGRATORS, "MuJoCo's integrators"),
+        "ground": choice(GROUNDS, "the toe models validate implements"),
+        "kp": number(1.0, 1e6, "a position servo of 1 to 1e6 N m/rad; stiffer diverges with explicit integration"),
+        "kv": number(0.0, 1e3, "servo damping up to 1e3 N m s/rad; explicit damping diverges once kv dt exceeds the "
+                               "joints' inertia (~1e-2 kg m^2), so far below that", lo_open=True),
+        "link_mass": number(0.0, 1.0, "a four-bar link of up to 1 kg (0 = left out)"),
+        "link_armature": number(0.0, 0.1, "a four-bar joint armature up to 0.1 kg m^2"),
+        "crank_length": number(1e-3, None, "a crank of at least 1 mm: shorter makes the four-bar loop singular; "
+                                           "l2 bounds it above"),
+        "eq_solref": number(1e-6, 1.0, "the equalities' time constant [s]"),
+        "eq_solimp": number(1e-4, 0.9999, "MuJoCo's impedance range (0.9999 is its maximum)"),
+        "contact_solref": number(1e-6, 1.0, "the contact's time constant [s]"),
+        "contact_solimp": number(1e-4, 0.9999, "MuJoCo's impedance range (0.9999 is its maximum)"),
+        "toe_radius": number(1e-6, 0.05, "a toe sphere of 1 um to 5 cm"),
+    },
+}

@@ -13,20 +13,14 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
-from leglab.defaults import DEFAULTS, FORMULATIONS, GROUNDS, INTEGRATORS, SPRING_LAWS
+from leglab.defaults import DEFAULTS, RULES, Rule
 from leglab.errors import ConfigError
 
-_CHOICES = {
-    ("spring", "law"): SPRING_LAWS,
-    ("plan", "formulation"): FORMULATIONS,
-    ("sim", "ground"): GROUNDS,
-    ("sim", "integrator"): INTEGRATORS,
-}
-_INTEGER = {("plan", "n_samples")}
 MIN_STEPS_PER_STANCE = 20  # a MuJoCo replay needs at least this many steps over [0, te]
-MAX_STANCE_S = 10.0  # s: te and Td beyond this are not a stance (and would run for hours)
-MAX_SAMPLES = 1_000_000
-_LIST = {("plan", "phi2_coeffs_deg")}
+MAX_STEPS_PER_STANCE = 200_000  # more MuJoCo steps per replay run for minutes per case and fill memory in a sweep
+# Eq. 10 takes maxima and minima over the samples. A sinusoid of angular frequency w sampled every h
+# shows its peak to within 1 - cos(w h / 2) ~ (w h)^2 / 8; keeping that under 1e-3 needs w h <= 0.089.
+SAMPLING_WH = 0.089
 
 
 class Section(Mapping[str, Any]):
@@ -118,22 +112,60 @@ def _check_number(key: str, value: Any) -> float:
     return float(value)
 
 
+def _unit(sec: str, key: str) -> str:
+    """The unit in brackets at the end of a default's source ("... [kg]" -> " kg"), else ""."""
+    src = DEFAULTS[sec][key][1]
+    if src.endswith("]") and "[" in src:
+        unit = src[src.rindex("[") + 1:-1]
+        return "" if unit == "-" else f" {unit}"
+    return ""
+
+
+def _bounds(rule: Rule, key: str, unit: str = "") -> str:
+    """'lo <= key <= hi unit' for a rule's bounds."""
+    lo = "" if rule.lo is None else f"{rule.lo:g} {'<' if rule.lo_open else '<='} "
+    hi = "" if rule.hi is None else f" {'<' if rule.hi_open else '<='} {rule.hi:g}"
+    return f"{lo}{key}{hi}{unit}"
+
+
+def _inside(rule: Rule, v: float) -> bool:
+    lo_ok = rule.lo is None or (v > rule.lo if rule.lo_open else v >= rule.lo)
+    hi_ok = rule.hi is None or (v < rule.hi if rule.hi_open else v <= rule.hi)
+    return lo_ok and hi_ok
+
+
 def _check_value(sec: str, key: str, value: Any) -> Any:
+    """One value against its rule in :data:`leglab.defaults.RULES` (kind and range)."""
     name = f"{sec}.{key}"
-    if (sec, key) in _CHOICES:
-        choices = _CHOICES[(sec, key)]
-        if value not in choices:
-            raise ConfigError(f"{name} = {_fmt(value)}: unknown option; allowed: {', '.join(choices)}")
+    rule = RULES.get(sec, {}).get(key)
+    if rule is None:  # a key added without its rule: tests/test_params.py::test_every_key_has_a_rule fails
+        default = DEFAULTS[sec][key][0]
+        rule = Rule("choice", choices=(default,)) if isinstance(default, str) else Rule("number", reason="no rule yet")
+        if isinstance(default, str):
+            return value
+    if rule.kind == "choice":
+        if value not in rule.choices:
+            raise ConfigError(f"{name} = {_fmt(value)}: unknown option; allowed: {', '.join(rule.choices)}")
         return value
-    if (sec, key) in _LIST:
-        if not isinstance(value, list) or not value:
+    if rule.kind == "numbers":
+        if not isinstance(value, list):
             raise ConfigError(f"{name} = {_fmt(value)}: not a list; allowed: a non-empty list of numbers")
-        return [_check_number(f"{name}[{i}]", v) for i, v in enumerate(value)]
-    if (sec, key) in _INTEGER:
-        if isinstance(value, bool) or not isinstance(value, int) or value < 2:
-            raise ConfigError(f"{name} = {_fmt(value)}: allowed: an integer >= 2")
-        return value
-    return _check_number(name, value)
+        if not value:
+            raise ConfigError(f"{name} = []: an empty list; allowed: a non-empty list of numbers")
+        vals = [_check_number(f"{name}[{i}]", v) for i, v in enumerate(value)]
+        for i, v in enumerate(vals):
+            if not _inside(rule, v):
+                raise ConfigError(f"{name}[{i}] = {v}: out of range; allowed: {_bounds(rule, 'each')} ({rule.reason})")
+        return vals
+    if rule.kind == "integer":
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(f"{name} = {_fmt(value)}: not an integer; allowed: an integer, {_bounds(rule, key)}")
+        v = value
+    else:
+        v = _check_number(name, value)
+    if not _inside(rule, v):
+        raise ConfigError(f"{name} = {_fmt(v)}: out of range; allowed: {_bounds(rule, key, _unit(sec, key))} ({rule.reason})")
+    return v
 
 
 def _require(cond: bool, key: str, value: Any, allowed: str) -> None:
@@ -141,37 +173,46 @@ def _require(cond: bool, key: str, value: Any, allowed: str) -> None:
         raise ConfigError(f"{key} = {_fmt(value)}: out of range; allowed: {allowed}")
 
 
-def _check_ranges(raw: dict[str, dict[str, Any]]) -> None:
-    leg, spring, plan, sim = raw["leg"], raw["spring"], raw["plan"], raw["sim"]
-    for k in ("m", "m1", "m2", "m3"):
-        _require(leg[k] > 0, f"leg.{k}", leg[k], "a mass > 0 kg")
-    for i in (1, 2, 3):
-        li, lsi = leg[f"l{i}"], leg[f"ls{i}"]
-        _require(li > 0, f"leg.l{i}", li, "a length > 0 m")
-        _require(0 < lsi < li, f"leg.ls{i}", lsi, f"0 < ls{i} < l{i} = {li} m")
-        _require(leg[f"J{i}"] >= 0, f"leg.J{i}", leg[f"J{i}"], "an inertia >= 0 kg m^2")
-    _require(leg["g"] >= 0, "leg.g", leg["g"], "g >= 0 m/s^2")
-    _require(spring["l30"] > 0, "spring.l30", spring["l30"], "a length > 0 m")
-    for k in ("Td", "te", "mu_s", "rtol", "atol"):
-        _require(plan[k] > 0, f"plan.{k}", plan[k], f"{k} > 0")
-    s = plan["s"]
-    _require(s > 0, "plan.s", s, "s > 0 and s != 1")
-    if s == 1:
-        raise ConfigError("plan.s = 1.0: resonance (Eq. 9 divides by 1 - s^2); allowed: s > 0 and s != 1")
-    for k in ("timestep", "kp", "kv", "crank_length", "eq_solref", "contact_solref", "toe_radius"):
-        _require(sim[k] > 0, f"sim.{k}", sim[k], f"{k} > 0")
-    for k in ("link_mass", "link_armature"):
-        _require(sim[k] >= 0, f"sim.{k}", sim[k], f"{k} >= 0")
-    for k in ("eq_solimp", "contact_solimp"):
-        _require(0 < sim[k] < 1, f"sim.{k}", sim[k], "0 < solimp < 1")
-    _require(sim["crank_length"] < leg["l2"], "sim.crank_length", sim["crank_length"],
-             f"0 < crank_length < l2 = {leg['l2']} m (the crank is parallel to the shank)")
-    _require(sim["timestep"] <= plan["te"] / MIN_STEPS_PER_STANCE, "sim.timestep", sim["timestep"],
-             f"0 < timestep <= te / {MIN_STEPS_PER_STANCE} = {plan['te'] / MIN_STEPS_PER_STANCE:g} s")
-    _require(plan["te"] <= MAX_STANCE_S, "plan.te", plan["te"], f"0 < te <= {MAX_STANCE_S} s (a stance)")
-    _require(plan["Td"] <= MAX_STANCE_S, "plan.Td", plan["Td"], f"0 < Td <= {MAX_STANCE_S} s")
-    _require(plan["n_samples"] <= MAX_SAMPLES, "plan.n_samples", plan["n_samples"], f"2 <= n_samples <= {MAX_SAMPLES}")
-    _require(abs(plan["phi10_deg"]) < 180, "plan.phi10_deg", plan["phi10_deg"], "-180 < phi10_deg < 180")
+def _fastest_rate(plan: Mapping[str, Any]) -> float:
+    """The highest angular frequency of the plan [rad/s]: Eq. 9's w = pi / Td and w0 = w / s."""
+    return math.pi / plan["Td"] * max(1.0, 1.0 / plan["s"])
+
+
+def min_samples(plan: Mapping[str, Any]) -> int:
+    """The fewest samples over [0, te] that show every peak of Eq. 9's motion to 1e-3 (see SAMPLING_WH)."""
+    return 1 + math.ceil(plan["te"] * _fastest_rate(plan) / SAMPLING_WH)
+
+
+# Rules relating several keys: (key checked, test(merged) -> bool, allowed(merged) -> str). Each is
+# checked after every single-key rule of RULES passed, in this order.
+RELATIONS: list[tuple[str, Any, Any]] = [
+    *[(f"leg.ls{i}", (lambda r, i=i: r["leg"][f"ls{i}"] < r["leg"][f"l{i}"]),
+       (lambda r, i=i: f"0 < ls{i} < l{i} = {r['leg'][f'l{i}']} m")) for i in (1, 2, 3)],
+    *[(f"leg.J{i}", (lambda r, i=i: r["leg"][f"J{i}"] <= r["leg"][f"m{i}"] * r["leg"][f"l{i}"] ** 2),
+       (lambda r, i=i: f"0 <= J{i} <= m{i} l{i}^2 = {r['leg'][f'm{i}'] * r['leg'][f'l{i}'] ** 2:.6g} kg m^2 (a "
+                       "radius of gyration longer than the link is not a link)")) for i in (1, 2, 3)],
+    ("plan.s", lambda r: r["plan"]["s"] != 1, lambda r: "s != 1 (resonance: Eq. 9 divides by 1 - s^2)"),
+    ("plan.n_samples", lambda r: r["plan"]["n_samples"] >= min_samples(r["plan"]),
+     lambda r: f"n_samples >= {min_samples(r['plan'])} (Eq. 10's extremes over [0, te] sampled to 1e-3 of the fastest "
+               f"motion, w = {_fastest_rate(r['plan']):.4g} rad/s)"),
+    ("sim.crank_length", lambda r: r["sim"]["crank_length"] < r["leg"]["l2"],
+     lambda r: f"1 mm <= crank_length < l2 = {r['leg']['l2']} m (the crank is parallel to the shank)"),
+    ("sim.timestep", lambda r: r["sim"]["timestep"] <= r["plan"]["te"] / MIN_STEPS_PER_STANCE,
+     lambda r: f"0 < timestep <= te / {MIN_STEPS_PER_STANCE} = {r['plan']['te'] / MIN_STEPS_PER_STANCE:g} s"),
+    ("sim.timestep", lambda r: r["plan"]["te"] / r["sim"]["timestep"] <= MAX_STEPS_PER_STANCE,
+     lambda r: f"timestep >= te / {MAX_STEPS_PER_STANCE} = {r['plan']['te'] / MAX_STEPS_PER_STANCE:g} s (a longer "
+               "replay runs for minutes per case)"),
+]
+
+
+def _check_relations(merged: dict[str, dict[str, Any]]) -> None:
+    for key, ok, allowed in RELATIONS:
+        if not ok(merged):
+            sec, name = key.split(".")
+            if key == "plan.s":
+                raise ConfigError(f"plan.s = {_fmt(merged['plan']['s'])}: resonance (Eq. 9 divides by 1 - s^2); allowed: "
+                                  f"{_bounds(RULES['plan']['s'], 's')} and s != 1")
+            _require(False, key, merged[sec][name], allowed(merged))
 
 
 def _from_raw(raw: Mapping[str, Any]) -> Params:
@@ -194,13 +235,25 @@ def _from_raw(raw: Mapping[str, Any]) -> Params:
     leg = merged["leg"]
     derived = set()
     for i in (1, 2, 3):
-        # Masses and lengths are checked before the derived slender-rod inertia uses them.
-        for k in (f"m{i}", f"l{i}"):
-            _require(leg[k] > 0, f"leg.{k}", leg[k], "a mass > 0 kg" if k[0] == "m" else "a length > 0 m")
+        # Masses and lengths are checked (above, when given) before the slender-rod inertia uses them.
         if leg[f"J{i}"] is None:
             leg[f"J{i}"] = leg[f"m{i}"] * leg[f"l{i}"] ** 2 / 12.0
             derived.add(f"leg.J{i}")
-    _check_ranges(merged)
+    given_samples = "n_samples" in (raw.get("plan") or {})
+    if not given_samples and isinstance(merged["plan"]["n_samples"], int):
+        # The default sample count grows with a long or fast stance so that Eq. 10 stays meaningful.
+        try:
+            need = min_samples({k: _check_value("plan", k, merged["plan"][k]) for k in ("te", "Td", "s")})
+        except ConfigError:
+            need = 0  # reported below by the key's own rule
+        if need > merged["plan"]["n_samples"]:
+            merged["plan"]["n_samples"] = need
+            derived.add("plan.n_samples")
+    for sec, values in merged.items():  # the defaults and the derived values obey the same rules
+        for key, value in values.items():
+            if value is not None:
+                values[key] = _check_value(sec, key, value)
+    _check_relations(merged)
     return Params(**{sec: Section(sec, vals) for sec, vals in merged.items()}, derived=frozenset(derived))
 
 

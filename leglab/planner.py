@@ -268,11 +268,9 @@ def plan_stance(p: Params, t_eval=None) -> Stance:
     t = _time_grid(p, t_eval)
     p1, p1d, sol = integrate_phi1(p, np.deg2rad(plan.phi10_deg), plan.dphi10, t)
     stance = assemble(p, t, p1[0], p1d[0])
-    bad = ~(np.isfinite(stance.k) & (stance.k > 0))
-    if bad.any():
-        i = int(np.argmax(bad))
-        raise PlanError(f"the plan needs a spring stiffness k = {stance.k[i]:.6g} N/m at t = {t[i]:.6g} s; allowed: "
-                        "k > 0 (no spring realizes it; check Td, s, phi_m and the initial state)")
+    from leglab import feasibility  # imports leglab.planner's neighbours only
+
+    feasibility.check(p, stance)  # finite, k > 0, every joint above the ground
     stance.meta["solver"] = {"method": "RK45", "rtol": plan.rtol, "atol": plan.atol, "nfev": int(sol.nfev),
                              "library": "scipy.integrate.solve_ivp"}
     return stance

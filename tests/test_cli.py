@@ -78,12 +78,12 @@ def test_csv_holds_the_plan_at_full_precision(default_run):
 
 def test_config_and_set_reach_the_plan(tmp_path):
     cfg = tmp_path / "p.toml"
-    cfg.write_text('[plan]\nformulation = "printed"\nn_samples = 21\nphi10_deg = 40.0\n')
+    cfg.write_text('[plan]\nformulation = "printed"\nn_samples = 61\nphi10_deg = 40.0\n')
     out = tmp_path / "out"
     assert main(["plan", "--config", str(cfg), "--set", "plan.phi10_deg=41", "--set", "spring.law=linear",
                  "--out", str(out)]) == 0
     _, data, summary = _read(out)
-    assert data.shape == (21, 21)
+    assert data.shape == (61, 21)
     assert summary["parameters"]["plan"]["formulation"] == "printed"
     assert summary["parameters"]["plan"]["phi10_deg"] == 41.0
     assert summary["parameters"]["spring"]["law"] == "linear"
@@ -94,7 +94,7 @@ def test_bad_input_exits_nonzero_and_writes_nothing(tmp_path, capsys):
     out = tmp_path / "out"
     assert main(["plan", "--out", str(out), "--set", "leg.m=-1"]) != 0
     err = capsys.readouterr().err
-    assert "leg.m = -1.0: out of range; allowed: a mass > 0 kg" in err
+    assert "leg.m = -1.0: out of range; allowed: 0.0001 <= m <= 1000 kg" in err
     assert _files(out) == []
 
 
@@ -109,7 +109,7 @@ def test_bad_input_into_existing_folder_leaves_it_empty(tmp_path, capsys):
 def test_out_under_a_regular_file_fails(tmp_path, capsys):
     blocker = tmp_path / "file.txt"
     blocker.write_text("x")
-    assert main(["plan", "--out", str(blocker / "sub"), "--set", "plan.n_samples=11"]) != 0
+    assert main(["plan", "--out", str(blocker / "sub"), "--set", "plan.n_samples=61"]) != 0
     assert f"--out '{blocker / 'sub'}'" in capsys.readouterr().err
     assert blocker.read_text() == "x"
 
@@ -117,7 +117,7 @@ def test_out_under_a_regular_file_fails(tmp_path, capsys):
 def test_out_that_is_a_regular_file_fails(tmp_path, capsys):
     blocker = tmp_path / "file.txt"
     blocker.write_text("x")
-    assert main(["plan", "--out", str(blocker), "--set", "plan.n_samples=11"]) != 0
+    assert main(["plan", "--out", str(blocker), "--set", "plan.n_samples=61"]) != 0
     assert f"--out '{blocker}'" in capsys.readouterr().err
     assert blocker.read_text() == "x"
 
@@ -128,7 +128,7 @@ def test_out_read_only_folder_fails(tmp_path, capsys):
     ro.mkdir()
     ro.chmod(0o500)
     try:
-        assert main(["plan", "--out", str(ro), "--set", "plan.n_samples=11"]) != 0
+        assert main(["plan", "--out", str(ro), "--set", "plan.n_samples=61"]) != 0
         assert f"--out '{ro}'" in capsys.readouterr().err
     finally:
         ro.chmod(0o700)
@@ -154,7 +154,7 @@ def test_failure_after_a_partial_write_leaves_no_partial_files(tmp_path, monkeyp
 
     monkeypatch.setattr(leglab.plan_io, "write_plan", half)
     out = tmp_path / "out"
-    assert main(["plan", "--out", str(out), "--set", "plan.n_samples=11"]) != 0
+    assert main(["plan", "--out", str(out), "--set", "plan.n_samples=61"]) != 0
     assert _files(out) == []
 
 
@@ -170,7 +170,7 @@ def test_module_entry_point_in_a_subprocess(tmp_path):
     """``python -m leglab``: exit status and stderr as a shell sees them."""
     env = {**os.environ, "PYTHONPATH": str(REPO)}
     ok = subprocess.run([sys.executable, "-m", "leglab", "plan", "--out", str(tmp_path / "ok"), "--set",
-                         "plan.n_samples=11"], capture_output=True, text=True, cwd=tmp_path, env=env, timeout=60)
+                         "plan.n_samples=61"], capture_output=True, text=True, cwd=tmp_path, env=env, timeout=60)
     assert ok.returncode == 0, ok.stderr
     assert _files(tmp_path / "ok") == ["plan.csv", "plan.json"]
     bad = subprocess.run([sys.executable, "-m", "leglab", "plan", "--out", str(tmp_path / "bad"), "--set",

@@ -90,7 +90,7 @@ def test_replace_revalidates():
     assert p.plan.s == 0.947  # the original is unchanged
     with pytest.raises(ConfigError) as info:
         p.replace(plan={"s": 1.0})
-    assert str(info.value) == "plan.s = 1.0: resonance (Eq. 9 divides by 1 - s^2); allowed: s > 0 and s != 1"
+    assert str(info.value) == "plan.s = 1.0: resonance (Eq. 9 divides by 1 - s^2); allowed: 0.1 <= s <= 10 and s != 1"
     with pytest.raises(ConfigError) as info:
         p.replace(legs={"m": 1.0})
     assert str(info.value) == "unknown section [legs]; allowed sections: leg, spring, plan, sim"
@@ -152,33 +152,33 @@ def test_non_numeric_and_non_finite(item, message):
 
 
 @pytest.mark.parametrize("item, message", [
-    ("leg.m=0", "leg.m = 0.0: out of range; allowed: a mass > 0 kg"),
-    ("leg.m1=-0.1", "leg.m1 = -0.1: out of range; allowed: a mass > 0 kg"),
-    ("leg.m2=0", "leg.m2 = 0.0: out of range; allowed: a mass > 0 kg"),
-    ("leg.m3=-1", "leg.m3 = -1.0: out of range; allowed: a mass > 0 kg"),
+    ("leg.m=0", "leg.m = 0.0: out of range; allowed: 0.0001 <= m <= 1000 kg ("),
+    ("leg.m1=-0.1", "leg.m1 = -0.1: out of range; allowed: 0.0001 <= m1 <= 1000 kg ("),
+    ("leg.m2=0", "leg.m2 = 0.0: out of range; allowed: 0.0001 <= m2 <= 1000 kg ("),
+    ("leg.m3=-1", "leg.m3 = -1.0: out of range; allowed: 0.0001 <= m3 <= 1000 kg ("),
 ])
 def test_mass_not_positive(item, message):
-    assert _error(item) == message
+    assert _error(item).startswith(message)  # then the rule's reason
 
 
 @pytest.mark.parametrize("item, message", [
-    ("leg.l1=0", "leg.l1 = 0.0: out of range; allowed: a length > 0 m"),
-    ("leg.l2=-0.17", "leg.l2 = -0.17: out of range; allowed: a length > 0 m"),
-    ("leg.l3=0", "leg.l3 = 0.0: out of range; allowed: a length > 0 m"),
-    ("spring.l30=0", "spring.l30 = 0.0: out of range; allowed: a length > 0 m"),
+    ("leg.l1=0", "leg.l1 = 0.0: out of range; allowed: 0.001 <= l1 <= 10 m ("),
+    ("leg.l2=-0.17", "leg.l2 = -0.17: out of range; allowed: 0.001 <= l2 <= 10 m ("),
+    ("leg.l3=0", "leg.l3 = 0.0: out of range; allowed: 0.001 <= l3 <= 10 m ("),
+    ("spring.l30=0", "spring.l30 = 0.0: out of range; allowed: 0.0001 <= l30 <= 1 m ("),
 ])
 def test_length_not_positive(item, message):
-    assert _error(item) == message
+    assert _error(item).startswith(message)  # then the rule's reason
 
 
 @pytest.mark.parametrize("item, message", [
-    ("leg.ls1=0", "leg.ls1 = 0.0: out of range; allowed: 0 < ls1 < l1 = 0.145 m"),
+    ("leg.ls1=0", "leg.ls1 = 0.0: out of range; allowed: 0 < ls1 m ("),
     ("leg.ls1=0.145", "leg.ls1 = 0.145: out of range; allowed: 0 < ls1 < l1 = 0.145 m"),
     ("leg.ls2=0.2", "leg.ls2 = 0.2: out of range; allowed: 0 < ls2 < l2 = 0.17 m"),
-    ("leg.ls3=-0.01", "leg.ls3 = -0.01: out of range; allowed: 0 < ls3 < l3 = 0.107 m"),
+    ("leg.ls3=-0.01", "leg.ls3 = -0.01: out of range; allowed: 0 < ls3 m ("),
 ])
 def test_com_outside_segment(item, message):
-    assert _error(item) == message
+    assert _error(item).startswith(message)  # then the rule's reason
 
 
 def test_com_limit_follows_overridden_length():
@@ -186,23 +186,23 @@ def test_com_limit_follows_overridden_length():
 
 
 def test_inertia_negative():
-    assert _error("leg.J2=-0.001") == "leg.J2 = -0.001: out of range; allowed: an inertia >= 0 kg m^2"
+    assert _error("leg.J2=-0.001").startswith("leg.J2 = -0.001: out of range; allowed: 0 <= J2 kg m^2 (")
     assert load_params(sets=["leg.J2=0"]).leg.J2 == 0.0  # zero is allowed
 
 
 @pytest.mark.parametrize("item, message", [
-    ("plan.s=0", "plan.s = 0.0: out of range; allowed: s > 0 and s != 1"),
-    ("plan.s=-0.9", "plan.s = -0.9: out of range; allowed: s > 0 and s != 1"),
-    ("plan.s=1", "plan.s = 1.0: resonance (Eq. 9 divides by 1 - s^2); allowed: s > 0 and s != 1"),
-    ("plan.s=1.0", "plan.s = 1.0: resonance (Eq. 9 divides by 1 - s^2); allowed: s > 0 and s != 1"),
-    ("plan.Td=0", "plan.Td = 0.0: out of range; allowed: Td > 0"),
-    ("plan.Td=-0.14", "plan.Td = -0.14: out of range; allowed: Td > 0"),
-    ("plan.te=0", "plan.te = 0.0: out of range; allowed: te > 0"),
-    ("plan.mu_s=0", "plan.mu_s = 0.0: out of range; allowed: mu_s > 0"),
-    ("plan.mu_s=-0.6", "plan.mu_s = -0.6: out of range; allowed: mu_s > 0"),
+    ("plan.s=0", "plan.s = 0.0: out of range; allowed: 0.1 <= s <= 10 ("),
+    ("plan.s=-0.9", "plan.s = -0.9: out of range; allowed: 0.1 <= s <= 10 ("),
+    ("plan.s=1", "plan.s = 1.0: resonance (Eq. 9 divides by 1 - s^2); allowed: 0.1 <= s <= 10 and s != 1"),
+    ("plan.s=1.0", "plan.s = 1.0: resonance (Eq. 9 divides by 1 - s^2); allowed: 0.1 <= s <= 10 and s != 1"),
+    ("plan.Td=0", "plan.Td = 0.0: out of range; allowed: 0.01 <= Td <= 10 s ("),
+    ("plan.Td=-0.14", "plan.Td = -0.14: out of range; allowed: 0.01 <= Td <= 10 s ("),
+    ("plan.te=0", "plan.te = 0.0: out of range; allowed: 0.01 <= te <= 10 s ("),
+    ("plan.mu_s=0", "plan.mu_s = 0.0: out of range; allowed: 0 < mu_s <= 5 ("),
+    ("plan.mu_s=-0.6", "plan.mu_s = -0.6: out of range; allowed: 0 < mu_s <= 5 ("),
 ])
 def test_plan_ranges(item, message):
-    assert _error(item) == message
+    assert _error(item).startswith(message)  # then the rule's reason
 
 
 def test_s_above_one_is_allowed():
@@ -245,3 +245,20 @@ def test_file_that_is_not_text(tmp_path):
     cfg = tmp_path / "bin.toml"
     cfg.write_bytes(b"\xff\xfe\x00[leg]")
     assert _error(config=cfg).startswith(f"config file '{cfg}' is not valid TOML: ")
+
+
+def test_every_key_has_a_rule():
+    """Every default has its range rule beside it (leglab/defaults.py, RULES: how to add one is written there)."""
+    from leglab.defaults import DEFAULTS, RULES
+
+    missing = [f"{sec}.{key}" for sec, keys in DEFAULTS.items() for key in keys if key not in RULES.get(sec, {})]
+    assert not missing, f"add a rule to leglab.defaults.RULES for: {', '.join(missing)}"
+    extra = [f"{sec}.{key}" for sec, rules in RULES.items() for key in rules if key not in DEFAULTS.get(sec, {})]
+    assert not extra, f"rules without a default: {', '.join(extra)}"
+    for sec, keys in DEFAULTS.items():  # each default obeys its own rule
+        for key, (value, _) in keys.items():
+            rule = RULES[sec][key]
+            if rule.kind == "choice":
+                assert value in rule.choices, (sec, key)
+            elif value is not None and rule.kind != "numbers":
+                assert (rule.lo is None or value >= rule.lo) and (rule.hi is None or value <= rule.hi), (sec, key)

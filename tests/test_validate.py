@@ -140,7 +140,7 @@ def test_check_fails_on_perturbed_mujoco(tmp_path, monkeypatch, capsys):
     "args, message",
     [
         (["--set", "leg.nope=1"], "unknown key 'leg.nope'"),
-        (["--set", "leg.m=-2"], "leg.m = -2.0: out of range; allowed: a mass > 0 kg"),
+        (["--set", "leg.m=-2"], "leg.m = -2.0: out of range; allowed: 0.0001 <= m <= 1000 kg"),
         (["--set", "plan.s=1"], "resonance"),
         (["--set", "sim.timestep=0"], "sim.timestep = 0.0: out of range"),
         (["--set", "sim.ground=mud"], "sim.ground = 'mud': unknown option; allowed: pinned, contact"),

@@ -59,19 +59,19 @@ def _replayer(p: Params, ground: str, threads: int):
 
 
 def _plan(p: Params, phi10: np.ndarray, dphi10: np.ndarray, t: np.ndarray):
-    """plan_batch with failing sub-batches split; returns (stance or None, ok mask, per-point stances)."""
+    """plan_batch with failing sub-batches split: [(indices, stance, per-point problem or "")]."""
+    from leglab import feasibility
     from leglab.batch import plan_batch
 
     try:
         stance = plan_batch(p, phi10, dphi10, t)
-        ok = np.all(np.isfinite(stance.q), axis=(0, 2)) & np.all(np.isfinite(stance.k), axis=-1)
-        return [(np.arange(phi10.size), stance, ok)]
+        return [(np.arange(phi10.size), stance, feasibility.problems(p, stance))]
     except PlanError:
         if phi10.size == 1:
             return []
         h = phi10.size // 2
         left = _plan(p, phi10[:h], dphi10[:h], t)
-        right = [(idx + h, s, ok) for idx, s, ok in _plan(p, phi10[h:], dphi10[h:], t)]
+        right = [(idx + h, s, why) for idx, s, why in _plan(p, phi10[h:], dphi10[h:], t)]
         return left + right
 
 
@@ -119,7 +119,9 @@ def run_chunk(job: Job) -> dict[str, np.ndarray]:
         out[f"{f}/plan/k_min"] = np.full(n, np.nan)
         out[f"{f}/plan/k_max"] = np.full(n, np.nan)
         stances = []
-        for idx, stance, ok in parts:
+        for idx, stance, why in parts:
+            ok = why == ""
+            status[idx[~ok]] = np.char.add("plan failed: ", why[~ok].astype("<U180"))
             v = verdicts(p, stance)
             for name in PREDICATES:
                 out[f"{f}/plan/{name}_value"][idx] = v[f"{name}_value"]
