@@ -34,6 +34,10 @@ DEFAULTS: dict[str, dict[str, tuple[Any, str]]] = {
         "l30": (0.02761, "fit to Sec. 4.3 k ranges (least squares in log k over the 4 endpoints), consistent formulation, "
                          "torsional law, rounded to 4 significant digits; printed formulation's fit 0.03977 [m]"),
         "law": ("torsional", "design notes sec. 2: torsional k l30^2 phi (the paper's planning)"),
+        # The paper's planning has no damping; its Sec. 5 names the friction of the stiffness-adjusting
+        # mechanism as the next step but gives no value, so 0 (the undamped ankle) is the default.
+        "damping": (0.0, "assumption: undamped ankle as in the paper's planning (Sec. 5 names the mechanism's friction "
+                         "but gives no value); N m s/rad on phi (torsional law) or N s/m along the spring (linear law)"),
     },
     "plan": {
         "formulation": ("consistent", "design notes sec. 3"),
@@ -68,12 +72,23 @@ DEFAULTS: dict[str, dict[str, tuple[Any, str]]] = {
         "contact_solimp": (0.9999, "impedance of the toe-floor contact [-] (validate.timestep_study)"),
         "toe_radius": (2e-4, "toe sphere radius [m]; it rolls: the toe moves radius x foot rotation (validate.timestep_study)"),
     },
+    # The second engine (validate/drake_model.py); chosen by measurement: `python -m validate.drake_study`.
+    "drake": {
+        "time_step": (1e-4, "Drake discrete time step [s] (validate.drake_study)"),
+        "approximation": ("tamsi", "discrete contact approximation; TAMSI and Lagged treat sliding without the convex "
+                                   "formulations' gliding (Drake docs; validate.drake_study)"),
+        "stiffness": (1e6, "point-contact stiffness of the toe-floor pair [N/m] (validate.drake_study)"),
+        "dissipation": (20.0, "Hunt-Crossley dissipation of the toe-floor pair [s/m] (validate.drake_study)"),
+        "stiction": (1e-4, "friction regularization: sliding speed below which the toe counts as stuck [m/s]"),
+        "toe_radius": (2e-4, "toe sphere radius [m], as MuJoCo's sim.toe_radius"),
+    },
 }
 
 FORMULATIONS = ("consistent", "printed")
 SPRING_LAWS = ("torsional", "linear")
 GROUNDS = ("pinned", "contact")
 INTEGRATORS = ("Euler", "implicit", "implicitfast", "RK4")
+DRAKE_APPROXIMATIONS = ("tamsi", "lagged", "sap", "similar")
 
 
 # --- ranges -------------------------------------------------------------------------------------
@@ -139,6 +154,8 @@ RULES: dict[str, dict[str, Rule]] = {
     "spring": {
         "l30": number(1e-4, 1.0, "the spring's lever arm, 0.1 mm to 1 m; k ~ 1/l30^2 is not finite as l30 -> 0"),
         "law": choice(SPRING_LAWS, "the spring laws leglab implements"),
+        "damping": number(0.0, 1e3, "a passive ankle damper: a negative one adds energy; above 1e3 (N m s/rad or N s/m) "
+                                    "it is a lock, not a spring"),
     },
     "plan": {
         "formulation": choice(FORMULATIONS, "the equations of motion leglab implements"),
@@ -177,6 +194,15 @@ RULES: dict[str, dict[str, Rule]] = {
         "eq_solimp": number(1e-4, 0.9999, "MuJoCo's impedance range (0.9999 is its maximum)"),
         "contact_solref": number(1e-6, 1.0, "the contact's time constant [s]"),
         "contact_solimp": number(1e-4, 0.9999, "MuJoCo's impedance range (0.9999 is its maximum)"),
+        "toe_radius": number(1e-6, 0.05, "a toe sphere of 1 um to 5 cm"),
+    },
+    "drake": {
+        "time_step": number(1e-6, 1e-2, "Drake's discrete step, 1 us to 10 ms; te / 20 bounds it too"),
+        "approximation": choice(DRAKE_APPROXIMATIONS, "Drake's discrete contact approximations"),
+        "stiffness": number(1.0, 1e10, "a point-contact stiffness of 1 N/m (a sponge) to 1e10 N/m (steel on steel)"),
+        "dissipation": number(0.0, 1e4, "Hunt-Crossley dissipation [s/m]: not negative (that adds energy); above 1e4 the "
+                                        "contact is a plastic lock"),
+        "stiction": number(1e-8, 1.0, "the sliding speed taken as stuck [m/s]: above 1 m/s every slip counts as stuck"),
         "toe_radius": number(1e-6, 0.05, "a toe sphere of 1 um to 5 cm"),
     },
 }

@@ -57,6 +57,7 @@ class Params:
     spring: Section
     plan: Section
     sim: Section
+    drake: Section
     derived: frozenset[str] = frozenset()  # "section.key" values computed from others (J_i)
 
     def to_dict(self) -> dict[str, dict[str, Any]]:
@@ -199,6 +200,11 @@ RELATIONS: list[tuple[str, Any, Any]] = [
      lambda r: f"1 mm <= crank_length < l2 = {r['leg']['l2']} m (the crank is parallel to the shank)"),
     ("sim.timestep", lambda r: r["sim"]["timestep"] <= r["plan"]["te"] / MIN_STEPS_PER_STANCE,
      lambda r: f"0 < timestep <= te / {MIN_STEPS_PER_STANCE} = {r['plan']['te'] / MIN_STEPS_PER_STANCE:g} s"),
+    ("drake.time_step", lambda r: r["drake"]["time_step"] <= r["plan"]["te"] / MIN_STEPS_PER_STANCE,
+     lambda r: f"0 < time_step <= te / {MIN_STEPS_PER_STANCE} = {r['plan']['te'] / MIN_STEPS_PER_STANCE:g} s"),
+    ("drake.time_step", lambda r: r["plan"]["te"] / r["drake"]["time_step"] <= MAX_STEPS_PER_STANCE,
+     lambda r: f"time_step >= te / {MAX_STEPS_PER_STANCE} = {r['plan']['te'] / MAX_STEPS_PER_STANCE:g} s (a longer "
+               "replay runs for minutes per case)"),
     ("sim.timestep", lambda r: r["plan"]["te"] / r["sim"]["timestep"] <= MAX_STEPS_PER_STANCE,
      lambda r: f"timestep >= te / {MAX_STEPS_PER_STANCE} = {r['plan']['te'] / MAX_STEPS_PER_STANCE:g} s (a longer "
                "replay runs for minutes per case)"),
