@@ -171,7 +171,7 @@ RULES: dict[str, dict[str, Rule]] = {
         "dphi0": number(-100.0, 100.0, _RATE),
         "mu_s": number(0.0, 5.0, "a friction coefficient: real pairs are 0.01..2; 5 bounds any rubber", lo_open=True),
         "phi2_coeffs_deg": numbers(-1e7, 1e7, "Eq. 11's coefficients [deg/s^k]; the plan's geometry is checked too"),
-        "n_samples": integer(2, 1_000_000, "samples of the plan over [0, te] (a minimum for Eq. 10: a relation)"),
+        "n_samples": integer(2, 1_000_000, "samples of the plan over the stance; Eq. 10 needs a minimum (a relation)"),
         # Measured on the default plan against rtol 1e-13: forward velocity error ~0.3 rtol m/s and
         # height error ~0.01 rtol m, so at rtol 1e-6 every Eq. 10 value is within 1e-6 of its limit scale.
         "rtol": number(2.3e-14, 1e-6, "RK45's relative tolerance: above 1e-6 Eq. 10's values move by more than 3e-7 "
@@ -184,8 +184,8 @@ RULES: dict[str, dict[str, Rule]] = {
         "integrator": choice(INTEGRATORS, "MuJoCo's integrators"),
         "ground": choice(GROUNDS, "the toe models validate implements"),
         "kp": number(1.0, 1e6, "a position servo of 1 to 1e6 N m/rad; stiffer diverges with explicit integration"),
-        "kv": number(0.0, 1e3, "servo damping up to 1e3 N m s/rad; explicit damping diverges once kv dt exceeds the "
-                               "joints' inertia (~1e-2 kg m^2), so far below that", lo_open=True),
+        "kv": number(0.0, 1e4, "servo damping up to 1e4 N m s/rad, 500x the default; explicit Euler already diverges "
+                               "far below that (a diverged replay is a result, not bad input)", lo_open=True),
         "link_mass": number(0.0, 1.0, "a four-bar link of up to 1 kg (0 = left out)"),
         "link_armature": number(0.0, 0.1, "a four-bar joint armature up to 0.1 kg m^2"),
         "crank_length": number(1e-3, None, "a crank of at least 1 mm: shorter makes the four-bar loop singular; "

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import copy
 import math
+import re
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -114,12 +115,9 @@ def _check_number(key: str, value: Any) -> float:
 
 
 def _unit(sec: str, key: str) -> str:
-    """The unit in brackets at the end of a default's source ("... [kg]" -> " kg"), else ""."""
-    src = DEFAULTS[sec][key][1]
-    if src.endswith("]") and "[" in src:
-        unit = src[src.rindex("[") + 1:-1]
-        return "" if unit == "-" else f" {unit}"
-    return ""
+    """The last unit in brackets in a default's source ("... [kg] ..." -> " kg"), else ""."""
+    units = re.findall(r"\[([^\[\],]+)\]", DEFAULTS[sec][key][1])  # "[0, te]" is not a unit
+    return f" {units[-1]}" if units and units[-1] != "-" else ""
 
 
 def _bounds(rule: Rule, key: str, unit: str = "") -> str:

@@ -228,5 +228,5 @@ def test_forward_replay_pinned_with_large_damping_meets_the_tolerances(law):
 
 
 def test_negative_damping_is_a_config_error():
-    with pytest.raises(ConfigError, match=r"spring\.damping = -0\.1: out of range; allowed: damping >= 0"):
+    with pytest.raises(ConfigError, match=r"spring\.damping = -0\.1: out of range; allowed: 0 <= damping <= 1000 "):
         load_params(sets=["spring.damping=-0.1"])

@@ -144,15 +144,15 @@ def test_divergence_raises_with_time_and_quantity() -> None:
 
 @pytest.mark.parametrize("item, message", [
     ("drake.approximation=convex", "drake.approximation = 'convex': unknown option; allowed: tamsi, lagged, sap, similar"),
-    ("drake.time_step=0", "drake.time_step = 0.0: out of range; allowed: time_step > 0"),
-    ("drake.dissipation=-1", "drake.dissipation = -1.0: out of range; allowed: dissipation >= 0 s/m"),
-    ("drake.stiffness=0", "drake.stiffness = 0.0: out of range; allowed: stiffness > 0"),
-    ("drake.time_step=0.5", "drake.time_step = 0.5: out of range; allowed: 0 < time_step <= te / 20 = 0.01 s"),
+    ("drake.time_step=0", "drake.time_step = 0.0: out of range; allowed: 1e-06 <= time_step <= 0.01 s ("),
+    ("drake.dissipation=-1", "drake.dissipation = -1.0: out of range; allowed: 0 <= dissipation <= 10000 s/m ("),
+    ("drake.stiffness=0", "drake.stiffness = 0.0: out of range; allowed: 1 <= stiffness <= 1e+10 N/m ("),
+    ("drake.time_step=0.5", "drake.time_step = 0.5: out of range; allowed: 1e-06 <= time_step <= 0.01 s ("),
 ])
 def test_bad_drake_settings(item: str, message: str) -> None:
     with pytest.raises(ConfigError) as info:
         load_params(sets=[item])
-    assert str(info.value) == message
+    assert str(info.value).startswith(message)
 
 
 def test_forward_replay_rejects_the_free_ground() -> None:
