@@ -16,7 +16,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     from leglab.planner import plan_stance
 
     params = load_params(args.config, args.sets)
-    with staged_output(args.out) as stage:
+    with staged_output(args.out, "leglab plan", args.overwrite) as stage:
         stance = plan_stance(params)
         summary = write_plan(stage, params, stance)
     verdict = "meets" if summary["all_pass"] else "violates"
@@ -29,7 +29,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     from leglab.reproduce import reproduce
 
-    reproduce(args.out, config=args.config, sets=args.sets)
+    reproduce(args.out, config=args.config, sets=args.sets, overwrite=args.overwrite)
     return 0
 
 
@@ -39,10 +39,12 @@ def main(argv: list[str] | None = None) -> int:
     plan = sub.add_parser("plan", help="plan one stance and write plan.csv, plan.json")
     add_config_args(plan)
     plan.add_argument("--out", default="artifacts/plan", metavar="DIR", help="output folder (default: %(default)s)")
+    plan.add_argument("--overwrite", action="store_true", help="replace the contents of a non-empty --out")
     plan.set_defaults(func=_cmd_plan)
     rep = sub.add_parser("reproduce", help="reproduce the paper's tables and figures")
     add_config_args(rep)
     rep.add_argument("--out", default="artifacts/reproduce", metavar="DIR", help="output folder (default: %(default)s)")
+    rep.add_argument("--overwrite", action="store_true", help="replace the contents of a non-empty --out")
     rep.set_defaults(func=_cmd_reproduce)
     args = parser.parse_args(argv)
     return guarded(args.func, args)

@@ -20,3 +20,7 @@ class PlanError(LeglabError):
 
 class SimulationError(LeglabError):
     """A MuJoCo run diverged or raised a warning; the message gives the time and quantity."""
+
+
+class OutputError(LeglabError):
+    """An output file could not be written (a full disk, a read-only folder); the message names it."""

@@ -275,17 +275,43 @@ def parse_set(item: str) -> tuple[str, str, Any]:
     return sec, key, value
 
 
+def read_config(config: str | Path) -> dict[str, Any]:
+    """The TOML file ``config`` as a dict; ConfigError saying what the path is and what is wrong with it."""
+    path = Path(config)
+    allowed = "allowed: a path to a UTF-8 TOML file"
+    if str(config) == "":
+        raise ConfigError(f"--config '': an empty path; {allowed}")
+    if not path.exists():
+        raise ConfigError(f"config file '{path}' not found; {allowed}")
+    if path.is_dir():
+        raise ConfigError(f"config file '{path}' is a folder, not a file; {allowed}")
+    if not path.is_file():
+        raise ConfigError(f"config file '{path}' is not a regular file (a device, pipe or socket); {allowed}")
+    try:
+        data = path.read_bytes()
+    except OSError as exc:
+        raise ConfigError(f"config file '{path}' cannot be read ({exc.strerror}); {allowed}") from None
+    if data.startswith(b"\xef\xbb\xbf"):
+        raise ConfigError(f"config file '{path}' starts with a UTF-8 byte-order mark (BOM), which TOML does not allow; "
+                          f"{allowed} without a BOM (re-save it as plain UTF-8)")
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"config file '{path}' is not UTF-8 text (byte {exc.start}: {exc.reason}); {allowed}") from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"config file '{path}' is not valid TOML: {exc}") from None
+
+
 def load_params(config: str | Path | None = None, sets: Iterable[str] = ()) -> Params:
     """Defaults, then the TOML file ``config`` (if given), then each ``--set`` override."""
-    raw: dict[str, dict[str, Any]] = {}
-    if config is not None:
-        path = Path(config)
-        if not path.is_file():
-            raise ConfigError(f"config file '{path}' not found; allowed: a path to a TOML file")
-        try:
-            raw = tomllib.loads(path.read_text())
-        except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-            raise ConfigError(f"config file '{path}' is not valid TOML: {exc}") from None
+    raw: dict[str, dict[str, Any]] = read_config(config) if config is not None else {}
+    if raw:
+        try:  # the file alone first, so that a bad value in it is reported as the file's
+            _from_raw(copy.deepcopy(raw))
+        except ConfigError as exc:
+            raise ConfigError(f"config file '{config}': {exc}") from None
     for item in sets:
         sec, key, value = parse_set(item)
         if sec not in DEFAULTS:
@@ -295,6 +321,28 @@ def load_params(config: str | Path | None = None, sets: Iterable[str] = ()) -> P
             raise ConfigError(f"[{sec}] in the config file is not a table")
         raw[sec][key] = value
     return _from_raw(raw)
+
+
+def explicit_keys(config: str | Path | None = None, sets: Iterable[str] = ()) -> set[str]:
+    """The "section.key" names given explicitly with a value other than the default (config file or --set).
+
+    A value equal to the default changes nothing, so a command that would not use the key drops nothing.
+    """
+    raw = read_config(config) if config is not None else {}
+    given = {(sec, key): v for sec, values in raw.items() if isinstance(values, Mapping) for key, v in values.items()}
+    given.update({(sec, key): v for sec, key, v in map(parse_set, sets)})
+    out = set()
+    for (sec, key), value in given.items():
+        default = DEFAULTS.get(sec, {}).get(key, (object(),))[0]
+        same = value == default and type(value) is not bool
+        out |= set() if same else {f"{sec}.{key}"}
+    return out
+
+
+def refuse_ignored(given: set[str], ignored: Mapping[str, str]) -> None:
+    """ConfigError if a key a command would not use was given explicitly (``ignored``: key -> why)."""
+    for key in sorted(given & set(ignored)):
+        raise ConfigError(f"{key} is given but {ignored[key]}, so it would be ignored; allowed: leave it out")
 
 
 def default_params() -> Params:

@@ -20,7 +20,7 @@ import numpy as np
 from tqdm import tqdm
 
 from leglab import constraints, figures, fit, planner, tables
-from leglab.artifacts import prepare_out_dir, staged_output, write_csv, write_json
+from leglab.artifacts import check_out_dir, staged_output, write_csv, write_json
 from leglab.defaults import FORMULATIONS
 from leglab.errors import PlanError
 from leglab.params import Params, load_params
@@ -60,7 +60,8 @@ def _eq10(st, mu) -> dict[str, Any]:
     return constraints.evaluate_stance(st, mu)
 
 
-def reproduce(out: str | Path, config: str | Path | None = None, sets: Iterable[str] = (), quick: bool = False) -> dict[str, Any]:
+def reproduce(out: str | Path, config: str | Path | None = None, sets: Iterable[str] = (), quick: bool = False,
+              overwrite: bool = False) -> dict[str, Any]:
     """Run every reproduction and write the files listed in the module docstring into ``out``.
 
     Args:
@@ -74,7 +75,7 @@ def reproduce(out: str | Path, config: str | Path | None = None, sets: Iterable[
     """
     t_start = time.time()
     base = load_params(config, sets).replace(plan=SEC41)
-    prepare_out_dir(out)  # an unwritable --out fails now, not after the computations
+    check_out_dir(out, "leglab reproduce", overwrite)  # a bad --out fails now, not after the computations
     grid = GRIDS["quick" if quick else "full"]
     forms = {f: base.replace(plan={"formulation": f}) for f in FORMULATIONS}
     bar = tqdm(total=2 + 2 + 2 + 4 + 2 * (15 + 7) + 3, desc="reproduce", unit="step", leave=True)
@@ -201,7 +202,7 @@ def reproduce(out: str | Path, config: str | Path | None = None, sets: Iterable[
                                  "paper: the values inside Table III's ranges"))
     report["figure_cases"] = fig_pass
 
-    stage_ctx = staged_output(out)
+    stage_ctx = staged_output(out, "leglab reproduce", overwrite)
     with stage_ctx as stage:
         figures.fig2(stage / name, 0.15, 0.21, base.plan.phi_m_deg, s_vals,
                      {"Table III": 0.924, "phi(te)=0": round(s_root, 3)})

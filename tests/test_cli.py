@@ -13,6 +13,8 @@ import sys
 from pathlib import Path
 
 import numpy as np
+
+from leglab.artifacts import MANIFEST
 import pytest
 
 import leglab.planner
@@ -29,8 +31,8 @@ REPO = Path(__file__).resolve().parents[1]
 
 
 def _files(folder: Path) -> list[str]:
-    """Every file and folder below ``folder`` (hidden ones too); [] if it does not exist."""
-    return sorted(str(f.relative_to(folder)) for f in folder.rglob("*")) if folder.exists() else []
+    """Every file and folder below ``folder`` (hidden ones too, but the outputs manifest); [] if it does not exist."""
+    return sorted(str(f.relative_to(folder)) for f in folder.rglob("*") if f.name != MANIFEST) if folder.exists() else []
 
 
 def _read(out: Path):

@@ -81,7 +81,7 @@ def test_files_and_report(default_run):
     names = {p.name for p in default_run.iterdir()}
     assert {"metrics.json", "report.md", "figures", "validation.rrd", "config.toml", "model_pinned.xml",
             "model_contact.xml"} <= names
-    assert not [n for n in names if n.startswith(".")]  # no staging leftovers
+    assert not [n for n in names if n.startswith(".") and n != ".leglab-outputs"]  # no staging leftovers
     report = (default_run / "report.md").read_text()
     for cid in CASE_IDS:
         assert f"`{cid}`" in report

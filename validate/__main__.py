@@ -15,6 +15,7 @@ def _add_config_args(parser: argparse.ArgumentParser) -> None:
     add_config_args(parser)
     parser.add_argument("--out", metavar="DIR", help="output folder (default: a new folder under artifacts/)")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    parser.add_argument("--overwrite", action="store_true", help="replace the contents of a non-empty --out")
 
 
 def _default_out(kind: str) -> Path:
@@ -23,12 +24,13 @@ def _default_out(kind: str) -> Path:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from leglab.params import load_params
-    from validate.run import check_failures, run
+    from leglab.params import explicit_keys, load_params, refuse_ignored
+    from validate.run import IGNORED_BY_RUN, check_failures, run
 
     params = load_params(args.config, args.sets)
-    out = Path(args.out) if args.out else _default_out("validate")
-    cases, _ = run(params, out, progress=not args.quiet)
+    refuse_ignored(explicit_keys(args.config, args.sets), IGNORED_BY_RUN)
+    out = Path(args.out) if args.out is not None else _default_out("validate")
+    cases, _ = run(params, out, progress=not args.quiet, overwrite=args.overwrite)
     print(f"\n{'case':<28} {'status':<6} {'expected':<9} worst signal (max err / scale)")
     for c in cases:
         name, s = max(c.signals.items(), key=lambda kv: kv[1]["max_rel_err"])

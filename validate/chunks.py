@@ -13,6 +13,8 @@ and the caller recomputes the chunk.
 
 from __future__ import annotations
 
+import errno
+import fcntl
 import hashlib
 import json
 import os
@@ -24,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from leglab.errors import ConfigError, LeglabError
+from leglab.errors import ConfigError, LeglabError, OutputError
 
 SCHEMA = 2  # bump when a chunk's content changes meaning (old cached chunks are then recomputed)
 _META = ("meta|key", "meta|names", "meta|checksum")
@@ -80,10 +82,25 @@ def prepare_store(out: Path) -> Path:
         raise ConfigError(f"--out '{out}': '{cache}' exists and is not a folder (the chunk store); allowed: remove it or "
                           "choose another --out")
     try:
-        cache.mkdir(exist_ok=True)
+        cache.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise ConfigError(f"--out '{out}': cannot create the chunk store '{cache}' ({exc.strerror})") from None
     return cache
+
+
+def lock_store(cache: Path) -> int:
+    """Hold ``cache/.lock`` (flock, released by the kernel when this process dies) for the run; then
+    remove the temporary files of runs that died mid-save. ConfigError if another sweep holds it."""
+    fd = os.open(cache / ".lock", os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        os.close(fd)
+        raise ConfigError(f"--out '{cache.parent}': another sweep is running on this folder (its chunk store is "
+                          "locked); allowed: a folder no running sweep uses") from None
+    for tmp in cache.glob(".tmp-*.npz"):  # only a dead run's: a live one would hold the lock
+        tmp.unlink(missing_ok=True)
+    return fd
 
 
 def save_chunk(path: Path, result: dict[str, np.ndarray], job: Job) -> None:
@@ -102,7 +119,8 @@ def save_chunk(path: Path, result: dict[str, np.ndarray], job: Job) -> None:
             os.fsync(fh.fileno())
         os.replace(tmp, path)
     except OSError as exc:
-        raise LeglabError(f"cannot write chunk '{path}': {exc.strerror or exc}") from None
+        why = "the disk is full" if exc.errno in (errno.ENOSPC, errno.EDQUOT) else (exc.strerror or str(exc))
+        raise OutputError(f"cannot write chunk '{path}': {why}") from None
     finally:
         if tmp is not None and Path(tmp).exists():
             Path(tmp).unlink(missing_ok=True)

@@ -39,6 +39,18 @@ def _number(spec: str, text: str) -> float:
     return v
 
 
+def _count(start: float, stop: float, step: float) -> int:
+    """Values in START:STOP:STEP (STOP included to rounding), in exact integers (no int64 wrap, no inf)."""
+    from fractions import Fraction
+
+    span = Fraction(stop) - Fraction(start)
+    ratio = span / Fraction(step)
+    n = math.floor(ratio)
+    if ratio - n > 1 - Fraction(1, 10**9):  # STOP reached up to rounding of the decimal inputs
+        n += 1
+    return n + 1
+
+
 def parse_axis(spec: str) -> Axis:
     """One ``--grid`` spec -> an axis of values (a range includes STOP, to rounding)."""
     if "=" not in spec:
@@ -61,7 +73,7 @@ def parse_axis(spec: str) -> Axis:
             raise ConfigError(f"--grid {spec!r}: step = {step}; allowed: step > 0")
         if stop < start:
             raise ConfigError(f"--grid {spec!r}: empty range (STOP {stop} < START {start}); allowed: STOP >= START")
-        n = int(math.floor((stop - start) / step + 1e-9)) + 1
+        n = _count(start, stop, step)
         if n > MAX_POINTS:
             raise ConfigError(f"--grid {spec!r}: {n} values; allowed: at most {MAX_POINTS} points in a grid")
         values = start + step * np.arange(n)
@@ -83,7 +95,8 @@ class Block:
 
     @property
     def size(self) -> int:
-        return int(np.prod([a.values.size for a in self.axes]))
+        """Points in the block, an exact Python int (a product of axis sizes can pass 2^63)."""
+        return math.prod(int(a.values.size) for a in self.axes)
 
     def groups(self) -> list[tuple[Params, np.ndarray, np.ndarray]]:
         """(params, phi10 [deg] array, dphi10 [rad/s] array) per combination of the non-batched axes."""
@@ -114,13 +127,20 @@ def _typed(key: str, value: float) -> float | int:
 
 def make_block(name: str, base: Params, specs: Sequence[str]) -> Block:
     """Parse and check every spec (and every grid value against the parameter rules) up front."""
-    axes = tuple(parse_axis(s) for s in specs)
+    axes = []
+    total = 1
+    for spec in specs:  # the product is checked as each axis comes, before the next one is built
+        axis = parse_axis(spec)
+        total *= int(axis.values.size)
+        if total > MAX_POINTS:
+            raise ConfigError(f"--grid: {total} points (the product of the axes so far, {' x '.join(str(a.values.size) for a in axes + [axis])}); "
+                              f"allowed: at most {MAX_POINTS} points in a grid")
+        axes.append(axis)
+    axes = tuple(axes)
     keys = [a.key for a in axes]
     if len(set(keys)) != len(keys):
         raise ConfigError(f"--grid: a key is given twice ({', '.join(keys)}); allowed: each key once")
     block = Block(name, base, axes)
-    if block.size > MAX_POINTS:
-        raise ConfigError(f"--grid: {block.size} points; allowed: at most {MAX_POINTS}")
     for a in axes:  # every value must be a valid parameter (e.g. s = 1 is rejected here)
         sec, key = a.key.split(".")
         for v in (a.values.min(), a.values.max(), *a.values[np.isclose(a.values, 1.0)]):
@@ -131,8 +151,13 @@ def make_block(name: str, base: Params, specs: Sequence[str]) -> Block:
 TABLE3_GRID = ("plan.phi10_deg=37:47:1", "plan.dphi10=-1.5:1.5:0.01")
 
 
+# What the default grid fixes, so that an explicit setting of these is refused rather than dropped.
+DEFAULT_GRID_FIXES = ("plan.Td", "plan.te", "plan.s", "plan.phi10_deg", "plan.dphi10")
+
+
 def default_blocks(base: Params) -> list[Block]:
-    """Table III's grid at Td 0.14 (te 0.2, s 0.947) and at Td 0.15 (te 0.21, s 0.924), mu_s 0.6."""
-    td14 = base.replace(plan={"Td": 0.14, "te": 0.2, "s": 0.947, "mu_s": 0.6})
-    td15 = base.replace(plan={"Td": 0.15, "te": 0.21, "s": 0.924, "mu_s": 0.6})
+    """Table III's grid at Td 0.14 (te 0.2, s 0.947) and at Td 0.15 (te 0.21, s 0.924), at the base's
+    mu_s (0.6, Table III's, unless set) and every other base parameter."""
+    td14 = base.replace(plan={"Td": 0.14, "te": 0.2, "s": 0.947})
+    td15 = base.replace(plan={"Td": 0.15, "te": 0.21, "s": 0.924})
     return [make_block("Td0.14", td14, TABLE3_GRID), make_block("Td0.15", td15, TABLE3_GRID)]

@@ -21,6 +21,12 @@ from validate.compare import fill_metrics
 from validate.tolerances import EXPECTED_TO_AGREE, TOE_SLIP_LIMIT
 
 PLAN_POINTS = ("toe", "ankle", "knee", "hip", "T", "H")
+# The run compares every formulation and ground by design; a setting of these would be dropped.
+IGNORED_BY_RUN = {
+    "plan.formulation": "python -m validate plans with both formulations (consistent and printed) and compares them; "
+                        "for one formulation use python -m leglab plan",
+    "sim.ground": "python -m validate replays on both grounds (pinned and contact) by design",
+}
 
 
 EXTRAS = ("track_phi1", "track_phi2", "loop_closure", "crank_error", "toe_dx", "toe_dz", "toe_drift", "contact",
@@ -167,9 +173,9 @@ def write_outputs(out: Path, p: Params, cases: list[Case], elapsed: float) -> di
     return metrics
 
 
-def run(p: Params, out: Path, progress: bool = True) -> tuple[list[Case], dict[str, Any]]:
+def run(p: Params, out: Path, progress: bool = True, overwrite: bool = False) -> tuple[list[Case], dict[str, Any]]:
     """The whole run; outputs appear in ``out`` only when complete."""
-    with staged_output(out) as stage:
+    with staged_output(out, "validate", overwrite) as stage:
         start = time.perf_counter()
         cases, _ = run_cases(p, progress=progress)
         metrics = write_outputs(stage, p, cases, time.perf_counter() - start)

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import shutil
 import sys
 import time
 from datetime import datetime, timezone
@@ -29,10 +30,10 @@ from typing import Any, Callable
 
 import numpy as np
 
-from leglab.artifacts import prepare_out_dir, staged_output
+from leglab.artifacts import check_out_dir, prepare_out_dir, staged_output
 from leglab.errors import ConfigError
-from leglab.params import Params, load_params
-from validate.chunks import ChunkRejected, Job, chunk_key, load_chunk, prepare_store, save_chunk
+from leglab.params import Params, explicit_keys, load_params, refuse_ignored
+from validate.chunks import ChunkRejected, Job, chunk_key, load_chunk, lock_store, prepare_store, save_chunk
 from validate.executors import Interrupted, dask_client, run_jobs
 from validate.sweep_chunk import (CONTACT_PREDICATES, FORMULATIONS, GROUNDS, PREDICATES, SOURCES,  # noqa: F401
                                   GroupResult, run_chunk)
@@ -51,7 +52,8 @@ def build_parser(add_config_args: Callable[[argparse.ArgumentParser], None]) -> 
     parser.add_argument("--grid", action="append", default=[], metavar="SPEC",
                         help="grid axis section.key=START:STOP:STEP (inclusive) or section.key=V1,V2,... "
                              "(repeatable; default: Table III's grid at Td 0.14 and 0.15)")
-    parser.add_argument("--resume", action="store_true", help="reuse the finished chunks in OUT/.chunks")
+    parser.add_argument("--resume", action="store_true", help="reuse the finished chunks in OUT/.chunks (and replace "
+                        "OUT's other files)")
     parser.add_argument("--threads", type=int, default=1, metavar="N", help="mujoco.rollout threads per worker (default 1)")
     parser.add_argument("--workers", type=int, default=None, metavar="N",
                         help="local worker processes (default: the CPU count; 0 = run in this process)")
@@ -118,23 +120,63 @@ def _resume(jobs: list[Job], cache: Path, results: dict, say: Callable[[str], No
     return todo
 
 
+def _refuse_ignored_settings(args) -> None:
+    """An explicit setting the sweep would drop is refused, saying why (never silently ignored)."""
+    from validate.grid import DEFAULT_GRID_FIXES, parse_axis
+
+    given = explicit_keys(args.config, args.sets)
+    ignored = {"plan.formulation": "the sweep plans with both formulations (consistent and printed)",
+               "sim.ground": "the sweep replays on both grounds (pinned and contact)"}
+    for spec in args.grid:
+        key = parse_axis(spec).key
+        ignored[key] = f"--grid {spec!r} sets it at every grid point"
+    if not args.grid:
+        for key in DEFAULT_GRID_FIXES:
+            ignored[key] = ("the default grid (Table III's: Td, te, s = 0.14, 0.2, 0.947 and 0.15, 0.21, 0.924 over "
+                            "phi10_deg 37..47, dphi10 -1.5..1.5) fixes it; give --grid axes to sweep at your setting")
+    refuse_ignored(given, ignored)
+
+
 def main(args: argparse.Namespace) -> int:
     """Run the sweep described by ``args`` (see :func:`build_parser`); returns the exit status."""
-    from tqdm import tqdm
 
     wall0 = time.perf_counter()
     _check_args(args)
     base = load_params(args.config, args.sets)
+    _refuse_ignored_settings(args)
     blocks = make_blocks(base, args.grid)  # every spec checked here, before any work or file
-    out = Path(args.out) if args.out else Path("artifacts") / f"sweep-{datetime.now(timezone.utc):%Y%m%dT%H%M%SZ}"
+    out = Path(args.out) if args.out is not None else Path("artifacts") / f"sweep-{datetime.now(timezone.utc):%Y%m%dT%H%M%SZ}"
+    check_out_dir(out, "validate sweep", args.overwrite, keep=(".chunks",))
     groups, jobs = _jobs(blocks, args)
-    n_points = sum(g.phi10_deg.size for g in groups)
     if args.scheduler:  # reach the cluster before any folder exists
         dask_client(args.scheduler, timeout="10s").close()
-    quiet = getattr(args, "quiet", False)
-    say = (lambda msg: None) if quiet else (lambda msg: print(msg, flush=True))
+    created = [d for d in (out, *out.parents) if not d.exists()]
     prepare_out_dir(out)
     cache = prepare_store(out)
+    lock = lock_store(cache)
+    try:
+        return _run(args, out, cache, blocks, groups, jobs, base, wall0)
+    except BaseException:
+        if not any(cache.glob("*.npz")):  # nothing worth keeping: leave no folder this run made
+            shutil.rmtree(cache, ignore_errors=True)
+            for d in created:
+                try:
+                    d.rmdir()
+                except OSError:
+                    break
+        raise
+    finally:
+        os.close(lock)
+
+
+def _run(args, out: Path, cache: Path, blocks, groups: list[GroupResult], jobs: list[Job], base: Params,
+         wall0: float) -> int:
+    """The sweep once its folder and chunk store are held: resume, compute, write."""
+    from tqdm import tqdm
+
+    n_points = sum(g.phi10_deg.size for g in groups)
+    quiet = getattr(args, "quiet", False)
+    say = (lambda msg: None) if quiet else (lambda msg: print(msg, flush=True))
     results: dict[tuple[str, int, int], dict[str, np.ndarray]] = {}
     todo = _resume(jobs, cache, results, lambda msg: print(msg, file=sys.stderr)) if args.resume else list(jobs)
     resumed = len(jobs) - len(todo)
@@ -178,7 +220,7 @@ def main(args: argparse.Namespace) -> int:
                 if not args.scheduler else None, "workers_requested": args.workers,
                 "scheduler": args.scheduler, "chunk": args.chunk, "chunks": len(jobs),
                 "engine": info.engine if info.engine != "none" else "cache", **info.extra}
-    with staged_output(out) as stage:
+    with staged_output(out, "validate sweep", args.overwrite, keep=(".chunks",)) as stage:
         write_outputs(stage, blocks, groups, base, settings, timings)
     if not quiet:
         for line in summary_lines(groups):
