@@ -8,7 +8,7 @@ import sys
 from datetime import datetime, timezone
 from pathlib import Path
 
-from leglab.cli import add_config_args, guarded
+from leglab.cli import EXIT_DIVERGED, add_config_args, guarded
 
 
 def _add_config_args(parser: argparse.ArgumentParser) -> None:
@@ -25,7 +25,7 @@ def _default_out(kind: str) -> Path:
 
 def _cmd_run(args: argparse.Namespace) -> int:
     from leglab.params import explicit_keys, load_params, refuse_ignored
-    from validate.run import IGNORED_BY_RUN, check_failures, run
+    from validate.run import IGNORED_BY_RUN, check_failures, diverged_cases, run
 
     params = load_params(args.config, args.sets)
     refuse_ignored(explicit_keys(args.config, args.sets), IGNORED_BY_RUN)
@@ -33,11 +33,18 @@ def _cmd_run(args: argparse.Namespace) -> int:
     cases, _ = run(params, out, progress=not args.quiet, overwrite=args.overwrite)
     print(f"\n{'case':<28} {'status':<6} {'expected':<9} worst signal (max err / scale)")
     for c in cases:
+        if c.diverged:
+            print(f"{c.id:<28} {'FAIL':<6} {c.expectation:<9} MuJoCo diverged: {c.diverged['message']}")
+            continue
         name, s = max(c.signals.items(), key=lambda kv: kv[1]["max_rel_err"])
         print(f"{c.id:<28} {'pass' if c.passed else 'FAIL':<6} {c.expectation:<9} {name} {100 * s['max_rel_err']:.3g}%")
     print("expected 'slip': the plan breaks Eq. 10's friction limit, so the case passes when MuJoCo's toe slips")
     print(f"\nwrote {out}/ (metrics.json, report.md, figures/, validation.rrd, config.toml, model_*.xml)")
     failed = check_failures(cases)
+    diverged = diverged_cases(cases)
+    if diverged:
+        print(f"diverged: {', '.join(diverged)} (recorded in metrics.json and report.md as failures)", file=sys.stderr)
+        return EXIT_DIVERGED
     if args.check and failed:
         print(f"check failed: cases expected to agree fall outside tolerance: {', '.join(failed)}", file=sys.stderr)
         return 1

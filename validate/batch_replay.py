@@ -121,6 +121,9 @@ class BatchReplay:
         if threads < 0:
             raise ConfigError(f"threads = {threads}: allowed: an integer >= 0")
         self.p, self.ground, self.threads = p, ground, int(threads)
+        from validate import mjlog
+
+        mjlog.install()  # a diverging point's warning to stderr, not MUJOCO_LOG.TXT
         self.model = sensor_spec(p, ground).compile()
         self.idx = mm.Index.of(self.model)
         self.datas = [mujoco.MjData(self.model) for _ in range(max(1, self.threads))]

@@ -23,6 +23,7 @@ Keys (printed and written as JSON, default ``artifacts/bench.json``):
 from __future__ import annotations
 
 import argparse
+import errno
 import json
 import os
 import subprocess
@@ -324,11 +325,13 @@ def _run(args: argparse.Namespace) -> int:
     import mujoco
 
     from leglab.artifacts import prepare_out_dir, write_json
-    from leglab.errors import ConfigError
+    from leglab.errors import ConfigError, OutputError
 
     path = Path(args.json)
     if path.is_dir():  # checked before minutes of measuring
         raise ConfigError(f"--json '{path}': is a folder; allowed: a file path")
+    if str(args.json) == "":
+        raise ConfigError("--json '': an empty path; allowed: a file path")
     prepare_out_dir(path.parent if str(path.parent) else ".")
     t_all = time.perf_counter()
     print("bench: planner (batched vs one at a time) ...", flush=True)
@@ -355,13 +358,17 @@ def _run(args: argparse.Namespace) -> int:
         "details": {"planner": planner, "replay": rep, "sweep_10000": mem, "pd_vs_feedforward": ff},
         "bench_wall_s": time.perf_counter() - t_all,
     }
+    # The figures first: minutes of measuring are never lost to a file that cannot be written.
+    print(json.dumps({k: doc[k] for k in ("planner_batch_vs_loop", "replay_vs_raw_step", "sweep_points_per_s", "peak_memory_mb")}, indent=2), flush=True)
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     try:
         write_json(tmp, doc)
         os.replace(tmp, path)
+    except OSError as exc:
+        why = "the disk is full" if exc.errno in (errno.ENOSPC, errno.EDQUOT) else (exc.strerror or str(exc))
+        raise OutputError(f"cannot write '{path}': {why}; the figures are printed above") from None
     finally:
         tmp.unlink(missing_ok=True)
-    print(json.dumps({k: doc[k] for k in ("planner_batch_vs_loop", "replay_vs_raw_step", "sweep_points_per_s", "peak_memory_mb")}, indent=2))
     print(f"wrote {path}")
     return 0
 

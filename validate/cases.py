@@ -47,6 +47,8 @@ class Case:
     # normal-force condition, so on frictional ground physics must show the toe slip or lift.
     expectation: str = "agree"
     passed: bool = False
+    # A replay that diverged is a result: its message, time [s] and quantity (signals are then NaN).
+    diverged: dict[str, Any] | None = None
 
     @property
     def id(self) -> str:

@@ -188,7 +188,10 @@ def _stance_key(spec: mujoco.MjSpec, p: Params) -> None:
 
 
 def build_model(p: Params, ground: str | None = None) -> mujoco.MjModel:
-    """The compiled model of :func:`build_spec`."""
+    """The compiled model of :func:`build_spec` (MuJoCo's warnings then go to stderr, not MUJOCO_LOG.TXT)."""
+    from validate import mjlog
+
+    mjlog.install()
     return build_spec(p, ground).compile()
 
 

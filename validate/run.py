@@ -4,6 +4,7 @@ recording, the resolved config and the compiled MJCF."""
 
 from __future__ import annotations
 
+import re
 import time
 from pathlib import Path
 from typing import Any, Callable
@@ -13,6 +14,7 @@ from tqdm import tqdm
 
 from leglab import constraints, kinematics
 from leglab.artifacts import staged_output, write_json
+from leglab.errors import SimulationError
 from leglab.params import Params, to_toml
 from leglab.planner import Stance, plan_stance
 from validate import diagnose
@@ -89,6 +91,32 @@ def _forward_case(p: Params, stance: Stance, ground: str, replay: Callable[..., 
     return case
 
 
+def _diverged(exc: SimulationError) -> dict[str, Any]:
+    """What a SimulationError says: the message, the time [s] and the quantity (parsed from it)."""
+    text = str(exc)
+    t = re.search(r"t = ([-+0-9.eE]+) s", text)
+    q = re.search(r"diverged, (.+)$", text)
+    return {"message": text, "t_s": float(t.group(1)) if t else None, "quantity": q.group(1) if q else None}
+
+
+def _guard(replay: Callable[..., dict], t: np.ndarray, record: list) -> Callable[..., dict]:
+    """``replay`` whose divergence gives NaN signals (and is recorded) instead of ending the run."""
+
+    def call(*args, **kwargs):
+        try:
+            return replay(*args, **kwargs)
+        except SimulationError as exc:
+            record.append(_diverged(exc))
+            nan = np.full(t.size, np.nan)
+            out = {k: nan.copy() for k in ("Ff", "Fn", "tau1", "tau2", "phi", "x", "z", "dx", "dz", "ankle_residual",
+                                            "toe_drift", "contact", *EXTRAS)}
+            out.update({f"xz_{name}": np.full((t.size, 2), np.nan) for name in PLAN_POINTS})
+            out["t"] = t
+            return out
+
+    return call
+
+
 def _first(t: np.ndarray, bad: np.ndarray) -> float | None:
     return float(t[np.argmax(bad)]) if bad.any() else None
 
@@ -108,10 +136,15 @@ def run_cases(p: Params, progress: bool = True) -> tuple[list[Case], dict[str, S
         if formulation not in stances:
             stances[formulation] = plan_stance(pf, t_eval=t)
         stance = stances[formulation]
+        record: list[dict[str, Any]] = []
         if replay == "inverse":
-            cases.append(_inverse_case(pf, stance, inverse_replay))
+            case = _inverse_case(pf, stance, _guard(inverse_replay, t, record))
         else:
-            cases.append(_forward_case(pf, stance, ground, forward_replay))
+            case = _forward_case(pf, stance, ground, _guard(forward_replay, t, record))
+        if record:  # the run goes on; the case fails, with where and what diverged
+            case.diverged, case.passed = record[0], False
+            bar.write(f"validate: {case.id} diverged: {record[0]['message']}")
+        cases.append(case)
     return cases, stances
 
 
@@ -119,6 +152,9 @@ def headline(cases: list[Case]) -> list[str]:
     """One line per case: status and the worst normalized error."""
     lines = []
     for c in cases:
+        if c.diverged:
+            lines.append(f"`{c.id}`: FAIL, MuJoCo diverged: {c.diverged['message']}")
+            continue
         worst = max(c.signals.items(), key=lambda kv: kv[1]["max_rel_err"])
         eq10 = ""
         if c.constraints:
@@ -138,6 +174,7 @@ def case_record(c: Case) -> dict[str, Any]:
     return {"id": c.id, "formulation": c.formulation, "replay": c.replay, "ground": c.ground,
             "signals": c.signals, "ankle_residual_max": c.ankle_residual_max, "constraints": c.constraints,
             "plan_constraints": c.plan_constraints, "expectation": c.expectation, "pass": c.passed,
+            "diverged": c.diverged,
             "diagnosis": {k: v for k, v in c.diagnosis.items()} if c.diagnosis else None}
 
 
@@ -180,6 +217,11 @@ def run(p: Params, out: Path, progress: bool = True, overwrite: bool = False) ->
         cases, _ = run_cases(p, progress=progress)
         metrics = write_outputs(stage, p, cases, time.perf_counter() - start)
     return cases, metrics
+
+
+def diverged_cases(cases: list[Case]) -> list[str]:
+    """Cases whose MuJoCo replay diverged."""
+    return [c.id for c in cases if c.diverged]
 
 
 def check_failures(cases: list[Case]) -> list[str]:
