@@ -1,7 +1,8 @@
 """The planner over a grid of initial states in one vectorized call (issue 5).
 
-All (phi10, dphi10) points share one stacked ``solve_ivp`` system (so one adaptive step
-sequence), and everything after it is numpy over (grid, time). Chunks bound the memory.
+All (phi10, dphi10) points are integrated in one vectorized RK45 (:mod:`leglab.ode`), each point
+with its own step sizes (so a point's plan does not depend on its neighbours), and everything
+after it is numpy over (grid, time). Chunks bound the memory.
 """
 
 from __future__ import annotations
@@ -33,12 +34,12 @@ def _concat(parts: list[Stance]) -> Stance:
 
 def plan_batch(p: Params, phi10, dphi10, t_eval: np.ndarray) -> Stance:
     """Stances for every (phi10 [rad], dphi10 [rad/s]) pair; arrays shaped (G, N) (q: (3, G, N))."""
-    p1, p1d, sol = integrate_phi1(p, phi10, dphi10, t_eval)
+    p1, p1d, sol = integrate_phi1(p, phi10, dphi10, t_eval, raise_on_failure=False)
     t = np.asarray(t_eval, float)
     parts = [assemble(p, t, p1[i:i + ASSEMBLE_SLICE], p1d[i:i + ASSEMBLE_SLICE], diagnostics=False)
              for i in range(0, p1.shape[0], ASSEMBLE_SLICE)]
     stance = _concat(parts)
-    stance.meta["solver"] = {"method": "RK45", "rtol": p.plan.rtol, "atol": p.plan.atol, "nfev": int(sol.nfev),
+    stance.meta["solver"] = {"method": "RK45", "rtol": p.plan.rtol, "atol": p.plan.atol, "nfev": int(sol.nfev.sum()), "failed": sol.failed,
                              "stacked_points": int(np.size(phi10))}
     return stance
 

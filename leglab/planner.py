@@ -31,9 +31,8 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
-from leglab import deflection, dynamics, kinematics
+from leglab import deflection, dynamics, kinematics, ode
 from leglab.errors import PlanError
 from leglab.formulation import damping_row3, generalized_forces, row3, spring_row3
 from leglab.params import Params
@@ -47,11 +46,7 @@ CSV_UNITS = (
     "N/m", "m", "m", "m/s", "m/s", "N", "N", "N m", "N m", "N m",
 )
 _H = 1e-20  # complex-step size: exact first derivatives without subtractive cancellation
-MAX_RHS_CALLS = 20_000  # a normal stance needs ~600 at rtol 1e-10 (a grid chunk ~1000): 20x headroom
-
-
-class _Budget(Exception):
-    """Raised inside solve_ivp's right-hand side when MAX_RHS_CALLS is exceeded."""
+MAX_RHS_CALLS = 20_000  # per point: a normal stance needs ~600 at rtol 1e-10: 30x headroom
 
 
 @dataclass
@@ -169,48 +164,42 @@ def _vibration(p: Params, values: dict[str, Any] | None = None) -> dict[str, Any
     }
 
 
-def integrate_phi1(p: Params, phi10, dphi10, t_eval: np.ndarray):
-    """Integrate the phi1 ODE of Eq. 8 for one or many initial states at once (stacked system).
+def integrate_phi1(p: Params, phi10, dphi10, t_eval: np.ndarray, raise_on_failure: bool = True):
+    """Integrate the phi1 ODE of Eq. 8 for one or many initial states at once.
+
+    Every point has its own RK45 step sizes and error control (:mod:`leglab.ode`), so its result does
+    not depend on the other points of a batch.
 
     Args:
         phi10, dphi10: initial thigh angle [rad] and rate [rad/s], scalars or arrays of shape (G,).
         t_eval: output times [s] within [0, te].
+        raise_on_failure: PlanError for a point that fails (budget, non-finite); else its rows are NaN
+            and the reason is in ``result.failed``.
 
     Returns:
-        phi1, phi1' at t_eval, each of shape (G, N), and the solve_ivp result.
+        phi1, phi1' at t_eval, each of shape (G, N), and the :class:`leglab.ode.Result`.
     """
     plan = p.plan
     vib = _vibration(p)
     phi10, dphi10 = np.broadcast_arrays(np.atleast_1d(np.asarray(phi10, float)), np.atleast_1d(np.asarray(dphi10, float)))
-    n = phi10.size
     v = plan_values(p)
     damped = bool(p.spring.damping)
 
-    calls = [0]
-
-    def rhs(t: float, y: np.ndarray) -> np.ndarray:
-        calls[0] += 1
-        if calls[0] > MAX_RHS_CALLS:
-            raise _Budget(t)
-        p1, p1d = y[:n], y[n:]
+    def rhs(t: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """(phi1', phi1'') at each point's own time t (G',), elementwise over points."""
+        p1, p1d = y
         forcing = vib["F0"] * np.sin(vib["omega"] * t)
         dphi = (deflection.deflection(t, vib["phi_m"], v["Td"], v["s"], order=1, phi0=v["phi0"], dphi0=v["dphi0"])
                 if damped else 0.0)
-        return np.concatenate([p1d, _phi1_acceleration(p, t, p1, p1d, forcing, dphi=dphi)])
+        return np.stack([p1d, _phi1_acceleration(p, t, p1, p1d, forcing, dphi=dphi)])
 
-    try:
-        sol = solve_ivp(rhs, (0.0, plan.te), np.concatenate([phi10, dphi10]), method="RK45",
-                        rtol=plan.rtol, atol=plan.atol, dense_output=True)
-    except _Budget as stop:
-        raise PlanError(f"phi1 ODE (RK45) needed more than {MAX_RHS_CALLS} evaluations by t = {stop.args[0]:.6g} s "
-                        f"(Td = {plan.Td} s, te = {plan.te} s, rtol = {plan.rtol}): the input is too stiff or "
-                        "out of any physical range") from None
-    if not sol.success:
-        raise PlanError(f"phi1 ODE (RK45) failed at t = {sol.t[-1]:.6g} s: {sol.message}")
-    y = sol.sol(t_eval)
-    if not np.all(np.isfinite(y)):
-        raise PlanError("phi1 ODE produced non-finite values")
-    return y[:n], y[n:], sol
+    res = ode.solve(rhs, plan.te, np.stack([phi10, dphi10]), np.asarray(t_eval, float), plan.rtol, plan.atol,
+                    MAX_RHS_CALLS)
+    if raise_on_failure and (res.failed != "").any():
+        why = str(res.failed[res.failed != ""][0])
+        raise PlanError(f"phi1 ODE (RK45) failed: {why} (Td = {plan.Td} s, te = {plan.te} s, rtol = {plan.rtol}): "
+                        "the input is too stiff or out of any physical range")
+    return res.y[0], res.y[1], res
 
 
 def _time_grid(p: Params, t_eval) -> np.ndarray:
@@ -291,6 +280,6 @@ def plan_stance(p: Params, t_eval=None) -> Stance:
     from leglab import feasibility  # imports leglab.planner's neighbours only
 
     feasibility.check(p, stance)  # finite, k > 0, every joint above the ground
-    stance.meta["solver"] = {"method": "RK45", "rtol": plan.rtol, "atol": plan.atol, "nfev": int(sol.nfev),
-                             "library": "scipy.integrate.solve_ivp"}
+    stance.meta["solver"] = {"method": "RK45", "rtol": plan.rtol, "atol": plan.atol, "nfev": int(sol.nfev.sum()),
+                             "library": "leglab.ode (scipy's RK45, per-point step control)"}
     return stance

@@ -89,7 +89,7 @@ def test_a_stiff_input_hits_the_solver_budget(monkeypatch):
     from leglab import planner
 
     monkeypatch.setattr(planner, "MAX_RHS_CALLS", 50)  # a normal stance needs ~600
-    with pytest.raises(PlanError, match=r"phi1 ODE \(RK45\) needed more than 50 evaluations"):
+    with pytest.raises(PlanError, match=r"phi1 ODE \(RK45\) failed: more than 50 evaluations at t = "):
         plan_stance(default_params())
 
 

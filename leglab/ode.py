@@ -1,0 +1,162 @@
+"""Dormand-Prince 5(4) (scipy's ``RK45``) for many independent initial-value problems at once, each with
+its own step sizes and error control.
+
+A stacked ``solve_ivp`` shares one step-size sequence over all its points, so a point's result
+depends on its neighbours (to ~rtol). Here every point takes the step sequence it would take alone:
+the arithmetic is elementwise over points (stage sums are explicit loops over stages, never a
+reduction over points), so a point's trajectory is the same in any batch, of any size, in any order.
+
+The algorithm is scipy's ``RK45`` step by step (Dormand & Prince 1980; Hairer, Norsett & Wanner,
+Solving ODEs I, Sec. II.4-5): the same tableau, the initial step of ``select_initial_step``, the
+error norm (RMS over a point's components of err / (atol + rtol max(|y|, |y_new|))), the step
+factors (safety 0.9, 0.2..10, exponent -1/5, no growth right after a rejection) and the quartic
+dense output, evaluated at the requested times.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+C = np.array([0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1])
+A = [
+    [],
+    [1 / 5],
+    [3 / 40, 9 / 40],
+    [44 / 45, -56 / 15, 32 / 9],
+    [19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729],
+    [9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656],
+]
+B = [35 / 384, 0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84]
+E = [-71 / 57600, 0, 71 / 16695, -71 / 1920, 17253 / 339200, -22 / 525, 1 / 40]
+P = np.array([
+    [1, -8048581381 / 2820520608, 8663915743 / 2820520608, -12715105075 / 11282082432],
+    [0, 0, 0, 0],
+    [0, 131558114200 / 32700410799, -68118460800 / 10900136933, 87487479700 / 32700410799],
+    [0, -1754552775 / 470086768, 14199869525 / 1410260304, -10690763975 / 1880347072],
+    [0, 127303824393 / 49829197408, -318862633887 / 49829197408, 701980252875 / 199316789632],
+    [0, -282668133 / 205662961, 2019193451 / 616988883, -1453857185 / 822651844],
+    [0, 40617522 / 29380423, -110615467 / 29380423, 69997945 / 29380423],
+])
+SAFETY, MIN_FACTOR, MAX_FACTOR = 0.9, 0.2, 10.0
+EXPONENT = -1 / 5  # -1 / (error estimator order + 1)
+
+
+@dataclass
+class Result:
+    """``y``: (n_components, G, N) at the requested times; per point: rhs calls and a failure ("" = none)."""
+
+    y: np.ndarray
+    nfev: np.ndarray
+    failed: np.ndarray
+
+
+def _rms(x: np.ndarray) -> np.ndarray:
+    """RMS over the component axis (0), elementwise over points."""
+    acc = x[0] * x[0]
+    for row in x[1:]:
+        acc = acc + row * row
+    return np.sqrt(acc / x.shape[0])
+
+
+def _stage_sum(coeffs, ks: list[np.ndarray]) -> np.ndarray:
+    acc = np.zeros_like(ks[0])
+    for c, k in zip(coeffs, ks):
+        if c:
+            acc = acc + c * k
+    return acc
+
+
+def solve(fun: Callable[[np.ndarray, np.ndarray], np.ndarray], t_end: float, y0: np.ndarray, t_eval: np.ndarray,
+          rtol: float, atol: float, max_calls: int) -> Result:
+    """Integrate y' = fun(t, y) from 0 to ``t_end`` for every point (column of ``y0``).
+
+    ``fun(t, y)``: t (G',), y (n, G') for the active points -> (n, G'), elementwise over points.
+    A point exceeding ``max_calls`` evaluations or reaching a non-finite state stops with a
+    failure message and NaN from there on.
+    """
+    y0 = np.asarray(y0, float)
+    n, g = y0.shape
+    t_eval = np.asarray(t_eval, float)
+    out = np.full((n, g, t_eval.size), np.nan)
+    out[:, :, t_eval <= 0.0] = y0[:, :, None]
+    t = np.zeros(g)
+    y = y0.copy()
+    f = fun(t, y)
+    nfev = np.ones(g, int)
+    failed = np.full(g, "", dtype=object)
+    # scipy's select_initial_step, per point
+    scale = atol + np.abs(y) * rtol
+    d0, d1 = _rms(y / scale), _rms(f / scale)
+    h0 = np.where((d0 < 1e-5) | (d1 < 1e-5), 1e-6, 0.01 * d0 / np.where(d1 > 0, d1, 1.0))
+    h0 = np.minimum(h0, t_end)
+    f1 = fun(h0, y + h0 * f)
+    nfev += 1
+    d2 = _rms((f1 - f) / scale) / h0
+    big = np.maximum(d1, d2)
+    h1 = np.where((d1 <= 1e-15) & (d2 <= 1e-15), np.maximum(1e-6, h0 * 1e-3),
+                  (0.01 / np.where(big > 0, big, 1.0)) ** (1 / 5))
+    h_abs = np.minimum(np.minimum(100 * h0, h1), t_end)
+    rejected = np.zeros(g, bool)
+    active = np.arange(g)
+    while active.size:
+        ta, ya, fa, ha = t[active], y[:, active], f[:, active], h_abs[active]
+        min_step = 10 * np.abs(np.nextafter(ta, np.inf) - ta)
+        ha = np.maximum(ha, min_step)
+        t_new = np.minimum(ta + ha, t_end)
+        h = t_new - ta
+        ks = [fa]
+        for s in range(1, 6):
+            ks.append(fun(ta + C[s] * h, ya + h * _stage_sum(A[s], ks)))
+        y_new = ya + h * _stage_sum(B, ks)
+        f_new = fun(t_new, y_new)
+        ks.append(f_new)
+        nfev[active] += 6
+        scale = atol + np.maximum(np.abs(ya), np.abs(y_new)) * rtol
+        err = _rms(h * _stage_sum(E, ks) / scale)
+        ok = err < 1
+        with np.errstate(divide="ignore"):
+            grow = np.where(err == 0, MAX_FACTOR, np.minimum(MAX_FACTOR, SAFETY * err ** EXPONENT))
+        grow = np.where(rejected[active], np.minimum(1.0, grow), grow)
+        shrink = np.maximum(MIN_FACTOR, SAFETY * err ** EXPONENT)
+        bad = ~np.isfinite(err) | ~np.all(np.isfinite(y_new), axis=0)
+        h_abs[active] = np.where(ok, ha * grow, ha * shrink)
+        rejected[active] = ~ok
+        acc = np.flatnonzero(ok & ~bad)
+        if acc.size:
+            _dense(out, active[acc], ta[acc], h[acc], ya[:, acc], [k[:, acc] for k in ks], t_eval)
+            t[active[acc]] = t_new[acc]
+            y[:, active[acc]] = y_new[:, acc]
+            f[:, active[acc]] = f_new[:, acc]
+        too_small = ~ok & (h_abs[active] < 10 * np.abs(np.nextafter(ta, np.inf) - ta))
+        over = nfev[active] > max_calls
+        for j in np.flatnonzero(bad | too_small | over):
+            pt = active[j]
+            failed[pt] = ("non-finite state" if bad[j] else "step size too small" if too_small[j] else
+                          f"more than {max_calls} evaluations") + f" at t = {t[pt]:.6g} s"
+        done = (t[active] >= t_end) | (failed[active] != "")
+        active = active[~done]
+    return Result(out, nfev, failed.astype(str))
+
+
+def _dense(out: np.ndarray, pts: np.ndarray, t_old: np.ndarray, h: np.ndarray, y_old: np.ndarray,
+           ks: list[np.ndarray], t_eval: np.ndarray) -> None:
+    """Fill ``out`` at the t_eval in (t_old, t_old + h] of each accepted step (scipy's RkDenseOutput)."""
+    lo = np.searchsorted(t_eval, t_old, side="right")
+    hi = np.searchsorted(t_eval, t_old + h, side="right")
+    counts = hi - lo
+    width = int(counts.max()) if counts.size else 0
+    if width == 0:
+        return
+    q = [_stage_sum(P[:, k], ks) for k in range(4)]  # each (n, G'): Q = K^T P, summed over stages
+    cols = np.arange(width)
+    for c in range(width):  # one sample column at a time: elementwise over points
+        sel = np.flatnonzero(counts > c)
+        j = lo[sel] + cols[c]
+        x = (t_eval[j] - t_old[sel]) / h[sel]
+        acc = q[3][:, sel] * x
+        for k in (2, 1, 0):
+            acc = (acc + q[k][:, sel]) * x
+        out[:, pts[sel], j] = y_old[:, sel] + h[sel] * acc
