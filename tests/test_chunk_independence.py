@@ -1,0 +1,53 @@
+"""A grid point's result does not depend on its neighbours: equal across chunk sizes, chunk order
+and rollout threads to 1e-12 relative, in the plan and in every verdict (the sweep's contract)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from leglab.params import default_params
+from leglab.planner import integrate_phi1
+from validate.chunks import Job
+from validate.replay import sim_times
+from validate.sweep_chunk import run_chunk
+
+REL = 1e-12
+
+
+def _close(a: np.ndarray, b: np.ndarray) -> bool:
+    fin = np.isfinite(a)
+    if not np.array_equal(fin, np.isfinite(b)):
+        return False
+    return bool(np.all(np.abs(a[fin] - b[fin]) <= REL * np.abs(a[fin])))
+
+
+def test_the_planner_is_independent_of_the_chunk_size() -> None:
+    p = default_params()
+    t = sim_times(p)
+    phi = np.deg2rad(np.repeat([37.0, 41.0, 44.0, 47.0], 3))
+    dphi = np.tile([-1.5, 0.0, 1.5], 4)
+    ref = integrate_phi1(p, phi, dphi, t)[0]
+    for chunk in (5, 8):
+        parts = [integrate_phi1(p, phi[i:i + chunk], dphi[i:i + chunk], t)[0] for i in range(0, phi.size, chunk)]
+        assert _close(ref, np.concatenate(parts)), chunk
+    for j in (0, 7):  # alone
+        assert _close(ref[j], integrate_phi1(p, phi[j], dphi[j], t)[0][0]), j
+    rev = integrate_phi1(p, phi[::-1], dphi[::-1], t)[0][::-1]  # neighbours in the other order
+    assert _close(ref, rev)
+
+
+def test_every_verdict_is_independent_of_the_chunk_and_threads() -> None:
+    pd = default_params().to_dict()
+    # two points outside Table III's ranges on contact ground (toe slips, lifts), two inside
+    phi, dphi = np.array([37.0, 39.0, 41.0, 44.0]), np.array([-1.4, -1.0, 0.3, 0.4])
+    whole = run_chunk(Job("a", "b", 0, 0, pd, phi, dphi, threads=2, feedforward=True))
+    parts = [run_chunk(Job("a", "b", 0, i, pd, phi[s], dphi[s], threads=1, feedforward=True))
+             for i, s in enumerate((slice(0, 1), slice(1, 4)))]
+    for name, value in whole.items():
+        if name.startswith("timing/"):
+            continue
+        split = np.concatenate([np.atleast_1d(p[name]) for p in parts])
+        if value.dtype.kind in "fc":
+            assert _close(value, split), name
+        else:
+            assert np.array_equal(value, split), name
