@@ -61,7 +61,7 @@ def verdicts(p: Params, stance: Stance) -> dict[str, Any]:
 
 
 def plan_verdicts(p: Params, phi10, dphi10, t_eval: np.ndarray, chunk: int = 512) -> dict[str, np.ndarray]:
-    """:func:`verdicts` over a grid, ``chunk`` points per stacked solve (memory ~ chunk x N)."""
+    """:func:`verdicts` over a grid, ``chunk`` points per vectorized solve (memory ~ chunk x N)."""
     phi10, dphi10 = np.broadcast_arrays(np.atleast_1d(phi10), np.atleast_1d(dphi10))
     parts = []
     for i in range(0, phi10.size, chunk):

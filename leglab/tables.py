@@ -12,7 +12,7 @@ t1 = te - Td. The paper gives neither Mv nor the s of each cell, so both are rec
   tested beside it.
 
 Table III and Sec. 3.2 are searches over initial states (phi10, dphi10) for plans meeting Eq. 10;
-they run the planner of :mod:`leglab.planner` batched over the grid (one stacked solve_ivp).
+they run the planner of :mod:`leglab.planner` batched over the grid (one vectorized RK45, per-point step control).
 """
 
 from __future__ import annotations

@@ -3,7 +3,7 @@
 Keys (printed and written as JSON, default ``artifacts/bench.json``):
 
 - ``planner_batch_vs_loop``: grid throughput (points/s) of :func:`leglab.batch.plan_batch` (one
-  stacked solve_ivp per chunk of 256 points, as the sweep runs it) over a loop of
+  vectorized RK45 (per-point step control) per chunk of 256 points, as the sweep runs it) over a loop of
   :func:`leglab.planner.plan_stance`, on the same points and the same time grid (the MuJoCo step
   times). The loop is timed on an evenly spaced subsample of the grid and scaled. Goal >= 50.
 - ``replay_vs_raw_step``: MuJoCo steps/s of the sweep's batch replay (controls, initial states
