@@ -8,6 +8,7 @@ Eq. 11's coefficients; J_i = m_i l_i^2 / 12 (slender rods, the documented assump
 from __future__ import annotations
 
 import tomllib
+from pathlib import Path
 
 import pytest
 
@@ -118,7 +119,7 @@ def test_unknown_key():
 def test_unknown_key_in_file(tmp_path):
     cfg = tmp_path / "p.toml"
     cfg.write_text("[spring]\nk = 3\n")
-    assert _error(config=cfg) == "unknown key 'spring.k'; allowed keys in [spring]: l30, law, damping"
+    assert _error(config=cfg) == f"config file '{cfg}': unknown key 'spring.k'; allowed keys in [spring]: l30, law, damping"
 
 
 def test_unknown_section():
@@ -128,13 +129,13 @@ def test_unknown_section():
 def test_unknown_section_in_file(tmp_path):
     cfg = tmp_path / "p.toml"
     cfg.write_text("[robot]\nm = 3\n")
-    assert _error(config=cfg) == "unknown section [robot]; allowed sections: leg, spring, plan, sim, drake"
+    assert _error(config=cfg) == f"config file '{cfg}': unknown section [robot]; allowed sections: leg, spring, plan, sim, drake"
 
 
 def test_section_that_is_not_a_table(tmp_path):
     cfg = tmp_path / "p.toml"
     cfg.write_text("leg = 3\n")
-    assert _error(config=cfg) == "[leg] = 3: not a table; allowed: a TOML table of keys"
+    assert _error(config=cfg) == f"config file '{cfg}': [leg] = 3: not a table; allowed: a TOML table of keys"
 
 
 @pytest.mark.parametrize("item, message", [
@@ -225,11 +226,11 @@ def test_malformed_set(item):
 
 def test_missing_file(tmp_path):
     path = tmp_path / "nope.toml"
-    assert _error(config=path) == f"config file '{path}' not found; allowed: a path to a TOML file"
+    assert _error(config=path) == f"config file '{path}' not found; allowed: a path to a UTF-8 TOML file"
 
 
 def test_directory_is_not_a_config_file(tmp_path):
-    assert _error(config=tmp_path) == f"config file '{tmp_path}' not found; allowed: a path to a TOML file"
+    assert _error(config=tmp_path) == f"config file '{tmp_path}' is a folder, not a file; allowed: a path to a UTF-8 TOML file"
 
 
 @pytest.mark.parametrize("text", ["[leg\nm = 2\n", "[leg]\nm = \n", "[leg]\nm = 2\nm = 3\n"])
@@ -244,7 +245,7 @@ def test_malformed_toml(tmp_path, text):
 def test_file_that_is_not_text(tmp_path):
     cfg = tmp_path / "bin.toml"
     cfg.write_bytes(b"\xff\xfe\x00[leg]")
-    assert _error(config=cfg).startswith(f"config file '{cfg}' is not valid TOML: ")
+    assert _error(config=cfg).startswith(f"config file '{cfg}' is not UTF-8 text (byte 0: ")
 
 
 def test_every_key_has_a_rule():
@@ -262,3 +263,17 @@ def test_every_key_has_a_rule():
                 assert value in rule.choices, (sec, key)
             elif value is not None and rule.kind != "numbers":
                 assert (rule.lo is None or value >= rule.lo) and (rule.hi is None or value <= rule.hi), (sec, key)
+
+
+@pytest.mark.parametrize("make, says", [
+    (lambda d: d, "is a folder, not a file"),
+    (lambda d: Path("/dev/null"), "is not a regular file (a device, pipe or socket)"),
+    (lambda d: (d / "bom.toml", (d / "bom.toml").write_bytes(b"\xef\xbb\xbf[leg]\nm = 2.0\n"))[0],
+     "starts with a UTF-8 byte-order mark (BOM), which TOML does not allow"),
+    (lambda d: (d / "e.toml", (d / "e.toml").write_text("[plan]\nphi2_coeffs_deg = []\n"))[0],
+     ": plan.phi2_coeffs_deg = []: an empty list; allowed: a non-empty list of numbers"),
+])
+def test_config_messages_say_what_the_file_is(tmp_path, make, says):
+    path = make(tmp_path)
+    msg = _error(config=path)
+    assert msg.startswith(f"config file '{path}'") and says in msg
