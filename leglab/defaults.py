@@ -71,23 +71,48 @@ DEFAULTS: dict[str, dict[str, tuple[Any, str]]] = {
         "contact_solref": (5e-4, "time constant of the toe-floor contact [s]"),
         "contact_solimp": (0.9999, "impedance of the toe-floor contact [-] (validate.timestep_study)"),
         "toe_radius": (2e-4, "toe sphere radius [m]; it rolls: the toe moves radius x foot rotation (validate.timestep_study)"),
+        # Frictional ground (ground = "contact"): chosen by `python -m validate.contact_study`
+        # (table in models/README.md, "Frictional ground").
+        "contact_model": ("slides", "toe-floor model on frictional ground: 'slides' = one-sided limit on the toe's z slide and "
+                                    "Coulomb friction mu Fn (Fn of the previous step) as the x slide's frictionloss; 'geom' = "
+                                    "MuJoCo's toe-sphere/floor contact, whose convex cone lifts a sliding toe (validate.contact_study)"),
+        "contact_dampratio": (1.0, "damping ratio of the toe-floor normal constraint [-] (critical; validate.contact_study)"),
+        "cone": ("elliptic", "friction cone of the 'geom' contact model (validate.contact_study)"),
+        "impratio": (1.0, "MuJoCo's friction-to-normal impedance ratio (MuJoCo default; validate.contact_study)"),
+        "noslip_iterations": (0, "MuJoCo noslip solver iterations (MuJoCo default 0: off; validate.contact_study)"),
+        "solver_iterations": (100, "MuJoCo constraint solver iterations (MuJoCo default)"),
+        "solver_tolerance": (1e-8, "MuJoCo constraint solver tolerance (MuJoCo default)"),
+        "toe_geom": ("sphere", "toe geom of the 'geom' contact model: sphere (radius toe_radius) or box (half-size toe_radius)"),
     },
     # The second engine (validate/drake_model.py); chosen by measurement: `python -m validate.drake_study`.
     "drake": {
         "time_step": (1e-4, "Drake discrete time step [s] (validate.drake_study)"),
         "approximation": ("tamsi", "discrete contact approximation; TAMSI and Lagged treat sliding without the convex "
                                    "formulations' gliding (Drake docs; validate.drake_study)"),
-        "stiffness": (1e6, "point-contact stiffness of the toe-floor pair [N/m] (validate.drake_study)"),
+        "stiffness": (1e7, "point-contact stiffness of the toe-floor pair [N/m]; 1e6 bounces at touch-down (validate.drake_study)"),
         "dissipation": (20.0, "Hunt-Crossley dissipation of the toe-floor pair [s/m] (validate.drake_study)"),
         "stiction": (1e-4, "friction regularization: sliding speed below which the toe counts as stuck [m/s]"),
         "toe_radius": (2e-4, "toe sphere radius [m], as MuJoCo's sim.toe_radius"),
     },
 }
 
+# Named stances: [plan] overrides of the defaults (consistent formulation), each with its source.
+STANCES: dict[str, tuple[dict[str, Any], str]] = {
+    "feasible": (
+        {"formulation": "consistent", "phi10_deg": 15.36, "dphi10": 2.0, "Td": 0.1022, "te": 0.3498, "s": 0.9644,
+         "phi_m_deg": 2.955},
+        "best stance of `python -m validate design --seed 0` (default space, objective margin; 104,420 candidates), "
+        "rounded to 4 significant digits: plan margin +0.294 (friction binds at 34 ms), MuJoCo on frictional ground "
+        "+0.293, toe slip 0.07 mm; te 0.35 s runs Eq. 11's cubic 150 ms past the paper's 0.2 s"),
+}
+
 FORMULATIONS = ("consistent", "printed")
 SPRING_LAWS = ("torsional", "linear")
 GROUNDS = ("pinned", "contact")
 INTEGRATORS = ("Euler", "implicit", "implicitfast", "RK4")
+CONTACT_MODELS = ("slides", "geom")
+CONES = ("elliptic", "pyramidal")
+TOE_GEOMS = ("sphere", "box")
 DRAKE_APPROXIMATIONS = ("tamsi", "lagged", "sap", "similar")
 
 
@@ -195,6 +220,16 @@ RULES: dict[str, dict[str, Rule]] = {
         "contact_solref": number(1e-6, 1.0, "the contact's time constant [s]"),
         "contact_solimp": number(1e-4, 0.9999, "MuJoCo's impedance range (0.9999 is its maximum)"),
         "toe_radius": number(1e-6, 0.05, "a toe sphere of 1 um to 5 cm"),
+        "contact_model": choice(CONTACT_MODELS, "the toe-floor models validate implements"),
+        "contact_dampratio": number(0.0, 100.0, "a damping ratio of the normal constraint: > 0, and beyond 100 the "
+                                                "contact is a dashpot", lo_open=True),
+        "cone": choice(CONES, "MuJoCo's friction cones"),
+        "impratio": number(0.0, 1e4, "MuJoCo's friction-to-normal impedance ratio (> 0)", lo_open=True),
+        "noslip_iterations": integer(0, 10_000, "MuJoCo's noslip iterations (0 = off; beyond 1e4 a step takes seconds)"),
+        "solver_iterations": integer(1, 100_000, "MuJoCo's solver iterations (at least 1)"),
+        "solver_tolerance": number(0.0, 1e-2, "MuJoCo's solver tolerance (0 = run all iterations); above 1e-2 the "
+                                              "constraint forces are not converged"),
+        "toe_geom": choice(TOE_GEOMS, "the toe geoms validate builds"),
     },
     "drake": {
         "time_step": number(1e-6, 1e-2, "Drake's discrete step, 1 us to 10 ms; te / 20 bounds it too"),

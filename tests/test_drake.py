@@ -19,9 +19,9 @@ from leglab.params import Params, load_params
 from leglab.planner import plan_stance
 from validate import drake_model as dm
 from validate import drake_replay as dr
-from validate.drake_study import contact_summary
+from validate.engines import contact_summary
 from validate.replay import sim_times
-from validate.tolerances import TOLERANCES
+from validate.tolerances import TOE_SLIP_LIMIT, TOLERANCES
 
 FWD_PINNED, FWD_CONTACT = TOLERANCES[("forward", "pinned")], TOLERANCES[("forward", "contact")]
 # Drake's inverse dynamics and the plan are the same equations of the same rigid bodies (no
@@ -52,8 +52,9 @@ def _rel(a, b) -> float:
 @pytest.mark.parametrize("ground", ["pinned", "free"])
 @pytest.mark.parametrize("law", ["torsional", "linear"])
 def test_identity_with_the_consistent_model(ground: str, law: str) -> None:
-    """Mass matrix, bias, gravity and spring at random states, mapped to q by Jq = A (qj = A q)."""
+    """Mass matrix, bias, gravity, spring and damper at random states, mapped to q by Jq = A (qj = A q)."""
     p = load_params(sets=[f"spring.law={law}"])
+    damped = p.replace(spring={"damping": 0.05})
     leg = dm.build(p, ground)
     _, pc = leg.context()
     jq = np.zeros((leg.plant.num_velocities(), 3))
@@ -70,11 +71,14 @@ def test_identity_with_the_consistent_model(ground: str, law: str) -> None:
         np.testing.assert_allclose(grav, dyn.gravity(p, q), rtol=0, atol=1e-12 * np.abs(grav).max())
         spring, length = leg.spring_force(pc, p, k)
         np.testing.assert_allclose(-jq.T @ spring, dyn.spring(p, q, k), rtol=0, atol=1e-9)
+        both, _ = leg.spring_force(pc, damped, k)
+        np.testing.assert_allclose(-jq.T @ (both - spring), dyn.damping(damped, q, qd), rtol=0, atol=1e-12)
         assert length == pytest.approx(float(dyn.spring_length(p, q)), abs=1e-14)
 
 
-def test_inverse_replay_equals_the_plan() -> None:
-    p, stance = _plan()
+@pytest.mark.parametrize("sets", [(), ("spring.damping=0.02",), ("spring.law=linear", "spring.damping=2.0")])
+def test_inverse_replay_equals_the_plan(sets: tuple[str, ...]) -> None:
+    p, stance = _plan(sets)
     inv = dr.inverse_replay(p, stance)
     for name in ("tau1", "tau2", "Ff", "Fn"):
         assert _rel(inv[name], getattr(stance, name)) < ROUNDING_REL, name
@@ -111,7 +115,7 @@ def test_contact_with_large_friction_sticks() -> None:
     sets = ("plan.mu_s=2.0",)
     p, stance = _plan(sets)
     f = _forward(sets, "contact")
-    assert np.abs(f["toe_dx"]).max() < 5e-5
+    assert np.abs(f["toe_dx"]).max() < 0.2 * TOE_SLIP_LIMIT  # 0.2 mm x 14 deg of rolling: 0.05 mm
     rolling = -p.drake.toe_radius * (f["phi3"] - f["phi3"][0])
     assert np.abs(f["toe_dx"] - rolling).max() < 5e-6  # the contact point itself creeps < 5 um
     assert np.all(f["contact"] == 1)
