@@ -224,7 +224,7 @@ RULES: dict[str, dict[str, Rule]] = {
         "contact_dampratio": number(0.0, 100.0, "a damping ratio of the normal constraint: > 0, and beyond 100 the "
                                                 "contact is a dashpot", lo_open=True),
         "cone": choice(CONES, "MuJoCo's friction cones"),
-        "impratio": number(0.0, 1e4, "MuJoCo's friction-to-normal impedance ratio (> 0)", lo_open=True),
+        "impratio": number(0.0, 1e4, "MuJoCo's friction-to-normal impedance ratio, > 0", lo_open=True),
         "noslip_iterations": integer(0, 10_000, "MuJoCo's noslip iterations (0 = off; beyond 1e4 a step takes seconds)"),
         "solver_iterations": integer(1, 100_000, "MuJoCo's solver iterations (at least 1)"),
         "solver_tolerance": number(0.0, 1e-2, "MuJoCo's solver tolerance (0 = run all iterations); above 1e-2 the "

@@ -134,9 +134,9 @@ def test_agrees_with_the_pd_servo_reference_within_every_target(default_run) -> 
     ("sim.toe_geom", '"cone"', "allowed: sphere, box"),
     ("sim.noslip_iterations", "-1", "noslip_iterations"),
     ("sim.solver_iterations", "0", "solver_iterations"),
-    ("sim.impratio", "0", "impratio > 0"),
-    ("sim.contact_dampratio", "-1", "contact_dampratio > 0"),
-    ("sim.solver_tolerance", "-1e-3", "solver_tolerance >= 0"),
+    ("sim.impratio", "0", "0 < impratio <= 10000"),
+    ("sim.contact_dampratio", "-1", "0 < contact_dampratio <= 100"),
+    ("sim.solver_tolerance", "-1e-3", "0 <= solver_tolerance <= 0.01"),
 ])
 def test_bad_contact_settings_are_config_errors(key, value, match) -> None:
     with pytest.raises(ConfigError, match=match):
