@@ -1,7 +1,8 @@
 """The planner over a grid of initial states in one vectorized call (issue 5).
 
-All (phi10, dphi10) points share one stacked ``solve_ivp`` system (so one adaptive step
-sequence), and everything after it is numpy over (grid, time). Chunks bound the memory.
+All (phi10, dphi10) points are integrated in one vectorized RK45 (:mod:`leglab.ode`), each point
+with its own step sizes (so a point's plan does not depend on its neighbours), and everything
+after it is numpy over (grid, time). Chunks bound the memory.
 """
 
 from __future__ import annotations
@@ -10,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from leglab import constraints
+from leglab import constraints, feasibility
 from leglab.params import Params
 from leglab.planner import Stance, assemble, integrate_phi1
 
@@ -33,12 +34,12 @@ def _concat(parts: list[Stance]) -> Stance:
 
 def plan_batch(p: Params, phi10, dphi10, t_eval: np.ndarray) -> Stance:
     """Stances for every (phi10 [rad], dphi10 [rad/s]) pair; arrays shaped (G, N) (q: (3, G, N))."""
-    p1, p1d, sol = integrate_phi1(p, phi10, dphi10, t_eval)
+    p1, p1d, sol = integrate_phi1(p, phi10, dphi10, t_eval, raise_on_failure=False)
     t = np.asarray(t_eval, float)
     parts = [assemble(p, t, p1[i:i + ASSEMBLE_SLICE], p1d[i:i + ASSEMBLE_SLICE], diagnostics=False)
              for i in range(0, p1.shape[0], ASSEMBLE_SLICE)]
     stance = _concat(parts)
-    stance.meta["solver"] = {"method": "RK45", "rtol": p.plan.rtol, "atol": p.plan.atol, "nfev": int(sol.nfev),
+    stance.meta["solver"] = {"method": "RK45", "rtol": p.plan.rtol, "atol": p.plan.atol, "nfev": int(sol.nfev.sum()), "failed": sol.failed,
                              "stacked_points": int(np.size(phi10))}
     return stance
 
@@ -50,7 +51,9 @@ def verdicts(p: Params, stance: Stance) -> dict[str, Any]:
     out.update({f"{name}_pass": np.asarray(r["pass"]) for name, r in res.items()})
     # A plan whose stiffness is not positive and finite is not realizable by any spring.
     out["k_positive"] = np.all(np.isfinite(stance.k) & (stance.k > 0), axis=-1)
-    out["all_pass"] = constraints.all_pass(res) & out["k_positive"]
+    # A plan with non-finite outputs or a joint below the ground is no stance (leglab.feasibility).
+    out["problem"] = feasibility.problems(p, stance)
+    out["all_pass"] = constraints.all_pass(res) & out["k_positive"] & (out["problem"] == "")
     out["binding"] = constraints.binding(res)
     out["k_min"] = stance.k.min(axis=-1)
     out["k_max"] = stance.k.max(axis=-1)
@@ -58,7 +61,7 @@ def verdicts(p: Params, stance: Stance) -> dict[str, Any]:
 
 
 def plan_verdicts(p: Params, phi10, dphi10, t_eval: np.ndarray, chunk: int = 512) -> dict[str, np.ndarray]:
-    """:func:`verdicts` over a grid, ``chunk`` points per stacked solve (memory ~ chunk x N)."""
+    """:func:`verdicts` over a grid, ``chunk`` points per vectorized solve (memory ~ chunk x N)."""
     phi10, dphi10 = np.broadcast_arrays(np.atleast_1d(phi10), np.atleast_1d(dphi10))
     parts = []
     for i in range(0, phi10.size, chunk):

@@ -247,7 +247,7 @@ def test_result_columns(default_run):
 
 @pytest.mark.parametrize("mu_k", [-0.1, 0.61])
 def test_mu_k_out_of_range(mu_k):
-    with pytest.raises(ConfigError, match=r"plan.mu_k = .*allowed: 0 <= mu_k <= mu_s = 0.6"):
+    with pytest.raises(ConfigError, match=rf"plan.mu_k = {mu_k}: .*allowed: 0 <= mu_k"):
         default_params().replace(plan={"mu_k": mu_k})
 
 

@@ -8,6 +8,7 @@ Eq. 11's coefficients; J_i = m_i l_i^2 / 12 (slender rods, the documented assump
 from __future__ import annotations
 
 import tomllib
+from pathlib import Path
 
 import pytest
 
@@ -90,7 +91,7 @@ def test_replace_revalidates():
     assert p.plan.s == 0.947  # the original is unchanged
     with pytest.raises(ConfigError) as info:
         p.replace(plan={"s": 1.0})
-    assert str(info.value) == "plan.s = 1.0: resonance (Eq. 9 divides by 1 - s^2); allowed: s > 0 and s != 1"
+    assert str(info.value) == "plan.s = 1.0: resonance (Eq. 9 divides by 1 - s^2); allowed: 0.1 <= s <= 10 and s != 1"
     with pytest.raises(ConfigError) as info:
         p.replace(legs={"m": 1.0})
     assert str(info.value) == "unknown section [legs]; allowed sections: leg, spring, plan, sim, drake"
@@ -118,7 +119,7 @@ def test_unknown_key():
 def test_unknown_key_in_file(tmp_path):
     cfg = tmp_path / "p.toml"
     cfg.write_text("[spring]\nk = 3\n")
-    assert _error(config=cfg) == "unknown key 'spring.k'; allowed keys in [spring]: l30, law, damping"
+    assert _error(config=cfg) == f"config file '{cfg}': unknown key 'spring.k'; allowed keys in [spring]: l30, law, damping"
 
 
 def test_unknown_section():
@@ -128,13 +129,13 @@ def test_unknown_section():
 def test_unknown_section_in_file(tmp_path):
     cfg = tmp_path / "p.toml"
     cfg.write_text("[robot]\nm = 3\n")
-    assert _error(config=cfg) == "unknown section [robot]; allowed sections: leg, spring, plan, sim, drake"
+    assert _error(config=cfg) == f"config file '{cfg}': unknown section [robot]; allowed sections: leg, spring, plan, sim, drake"
 
 
 def test_section_that_is_not_a_table(tmp_path):
     cfg = tmp_path / "p.toml"
     cfg.write_text("leg = 3\n")
-    assert _error(config=cfg) == "[leg] = 3: not a table; allowed: a TOML table of keys"
+    assert _error(config=cfg) == f"config file '{cfg}': [leg] = 3: not a table; allowed: a TOML table of keys"
 
 
 @pytest.mark.parametrize("item, message", [
@@ -152,33 +153,33 @@ def test_non_numeric_and_non_finite(item, message):
 
 
 @pytest.mark.parametrize("item, message", [
-    ("leg.m=0", "leg.m = 0.0: out of range; allowed: a mass > 0 kg"),
-    ("leg.m1=-0.1", "leg.m1 = -0.1: out of range; allowed: a mass > 0 kg"),
-    ("leg.m2=0", "leg.m2 = 0.0: out of range; allowed: a mass > 0 kg"),
-    ("leg.m3=-1", "leg.m3 = -1.0: out of range; allowed: a mass > 0 kg"),
+    ("leg.m=0", "leg.m = 0.0: out of range; allowed: 0.0001 <= m <= 1000 kg ("),
+    ("leg.m1=-0.1", "leg.m1 = -0.1: out of range; allowed: 0.0001 <= m1 <= 1000 kg ("),
+    ("leg.m2=0", "leg.m2 = 0.0: out of range; allowed: 0.0001 <= m2 <= 1000 kg ("),
+    ("leg.m3=-1", "leg.m3 = -1.0: out of range; allowed: 0.0001 <= m3 <= 1000 kg ("),
 ])
 def test_mass_not_positive(item, message):
-    assert _error(item) == message
+    assert _error(item).startswith(message)  # then the rule's reason
 
 
 @pytest.mark.parametrize("item, message", [
-    ("leg.l1=0", "leg.l1 = 0.0: out of range; allowed: a length > 0 m"),
-    ("leg.l2=-0.17", "leg.l2 = -0.17: out of range; allowed: a length > 0 m"),
-    ("leg.l3=0", "leg.l3 = 0.0: out of range; allowed: a length > 0 m"),
-    ("spring.l30=0", "spring.l30 = 0.0: out of range; allowed: a length > 0 m"),
+    ("leg.l1=0", "leg.l1 = 0.0: out of range; allowed: 0.001 <= l1 <= 10 m ("),
+    ("leg.l2=-0.17", "leg.l2 = -0.17: out of range; allowed: 0.001 <= l2 <= 10 m ("),
+    ("leg.l3=0", "leg.l3 = 0.0: out of range; allowed: 0.001 <= l3 <= 10 m ("),
+    ("spring.l30=0", "spring.l30 = 0.0: out of range; allowed: 0.0001 <= l30 <= 1 m ("),
 ])
 def test_length_not_positive(item, message):
-    assert _error(item) == message
+    assert _error(item).startswith(message)  # then the rule's reason
 
 
 @pytest.mark.parametrize("item, message", [
-    ("leg.ls1=0", "leg.ls1 = 0.0: out of range; allowed: 0 < ls1 < l1 = 0.145 m"),
+    ("leg.ls1=0", "leg.ls1 = 0.0: out of range; allowed: 0 < ls1 m ("),
     ("leg.ls1=0.145", "leg.ls1 = 0.145: out of range; allowed: 0 < ls1 < l1 = 0.145 m"),
     ("leg.ls2=0.2", "leg.ls2 = 0.2: out of range; allowed: 0 < ls2 < l2 = 0.17 m"),
-    ("leg.ls3=-0.01", "leg.ls3 = -0.01: out of range; allowed: 0 < ls3 < l3 = 0.107 m"),
+    ("leg.ls3=-0.01", "leg.ls3 = -0.01: out of range; allowed: 0 < ls3 m ("),
 ])
 def test_com_outside_segment(item, message):
-    assert _error(item) == message
+    assert _error(item).startswith(message)  # then the rule's reason
 
 
 def test_com_limit_follows_overridden_length():
@@ -186,23 +187,23 @@ def test_com_limit_follows_overridden_length():
 
 
 def test_inertia_negative():
-    assert _error("leg.J2=-0.001") == "leg.J2 = -0.001: out of range; allowed: an inertia >= 0 kg m^2"
+    assert _error("leg.J2=-0.001").startswith("leg.J2 = -0.001: out of range; allowed: 0 <= J2 kg m^2 (")
     assert load_params(sets=["leg.J2=0"]).leg.J2 == 0.0  # zero is allowed
 
 
 @pytest.mark.parametrize("item, message", [
-    ("plan.s=0", "plan.s = 0.0: out of range; allowed: s > 0 and s != 1"),
-    ("plan.s=-0.9", "plan.s = -0.9: out of range; allowed: s > 0 and s != 1"),
-    ("plan.s=1", "plan.s = 1.0: resonance (Eq. 9 divides by 1 - s^2); allowed: s > 0 and s != 1"),
-    ("plan.s=1.0", "plan.s = 1.0: resonance (Eq. 9 divides by 1 - s^2); allowed: s > 0 and s != 1"),
-    ("plan.Td=0", "plan.Td = 0.0: out of range; allowed: Td > 0"),
-    ("plan.Td=-0.14", "plan.Td = -0.14: out of range; allowed: Td > 0"),
-    ("plan.te=0", "plan.te = 0.0: out of range; allowed: te > 0"),
-    ("plan.mu_s=0", "plan.mu_s = 0.0: out of range; allowed: mu_s > 0"),
-    ("plan.mu_s=-0.6", "plan.mu_s = -0.6: out of range; allowed: mu_s > 0"),
+    ("plan.s=0", "plan.s = 0.0: out of range; allowed: 0.1 <= s <= 10 ("),
+    ("plan.s=-0.9", "plan.s = -0.9: out of range; allowed: 0.1 <= s <= 10 ("),
+    ("plan.s=1", "plan.s = 1.0: resonance (Eq. 9 divides by 1 - s^2); allowed: 0.1 <= s <= 10 and s != 1"),
+    ("plan.s=1.0", "plan.s = 1.0: resonance (Eq. 9 divides by 1 - s^2); allowed: 0.1 <= s <= 10 and s != 1"),
+    ("plan.Td=0", "plan.Td = 0.0: out of range; allowed: 0.01 <= Td <= 10 s ("),
+    ("plan.Td=-0.14", "plan.Td = -0.14: out of range; allowed: 0.01 <= Td <= 10 s ("),
+    ("plan.te=0", "plan.te = 0.0: out of range; allowed: 0.01 <= te <= 10 s ("),
+    ("plan.mu_s=0", "plan.mu_s = 0.0: out of range; allowed: 0 < mu_s <= 5 ("),
+    ("plan.mu_s=-0.6", "plan.mu_s = -0.6: out of range; allowed: 0 < mu_s <= 5 ("),
 ])
 def test_plan_ranges(item, message):
-    assert _error(item) == message
+    assert _error(item).startswith(message)  # then the rule's reason
 
 
 def test_s_above_one_is_allowed():
@@ -225,11 +226,11 @@ def test_malformed_set(item):
 
 def test_missing_file(tmp_path):
     path = tmp_path / "nope.toml"
-    assert _error(config=path) == f"config file '{path}' not found; allowed: a path to a TOML file"
+    assert _error(config=path) == f"config file '{path}' not found; allowed: a path to a UTF-8 TOML file"
 
 
 def test_directory_is_not_a_config_file(tmp_path):
-    assert _error(config=tmp_path) == f"config file '{tmp_path}' not found; allowed: a path to a TOML file"
+    assert _error(config=tmp_path) == f"config file '{tmp_path}' is a folder, not a file; allowed: a path to a UTF-8 TOML file"
 
 
 @pytest.mark.parametrize("text", ["[leg\nm = 2\n", "[leg]\nm = \n", "[leg]\nm = 2\nm = 3\n"])
@@ -244,4 +245,35 @@ def test_malformed_toml(tmp_path, text):
 def test_file_that_is_not_text(tmp_path):
     cfg = tmp_path / "bin.toml"
     cfg.write_bytes(b"\xff\xfe\x00[leg]")
-    assert _error(config=cfg).startswith(f"config file '{cfg}' is not valid TOML: ")
+    assert _error(config=cfg).startswith(f"config file '{cfg}' is not UTF-8 text (byte 0: ")
+
+
+def test_every_key_has_a_rule():
+    """Every default has its range rule beside it (leglab/defaults.py, RULES: how to add one is written there)."""
+    from leglab.defaults import DEFAULTS, RULES
+
+    missing = [f"{sec}.{key}" for sec, keys in DEFAULTS.items() for key in keys if key not in RULES.get(sec, {})]
+    assert not missing, f"add a rule to leglab.defaults.RULES for: {', '.join(missing)}"
+    extra = [f"{sec}.{key}" for sec, rules in RULES.items() for key in rules if key not in DEFAULTS.get(sec, {})]
+    assert not extra, f"rules without a default: {', '.join(extra)}"
+    for sec, keys in DEFAULTS.items():  # each default obeys its own rule
+        for key, (value, _) in keys.items():
+            rule = RULES[sec][key]
+            if rule.kind == "choice":
+                assert value in rule.choices, (sec, key)
+            elif value is not None and rule.kind != "numbers":
+                assert (rule.lo is None or value >= rule.lo) and (rule.hi is None or value <= rule.hi), (sec, key)
+
+
+@pytest.mark.parametrize("make, says", [
+    (lambda d: d, "is a folder, not a file"),
+    (lambda d: Path("/dev/null"), "is not a regular file (a device, pipe or socket)"),
+    (lambda d: (d / "bom.toml", (d / "bom.toml").write_bytes(b"\xef\xbb\xbf[leg]\nm = 2.0\n"))[0],
+     "starts with a UTF-8 byte-order mark (BOM), which TOML does not allow"),
+    (lambda d: (d / "e.toml", (d / "e.toml").write_text("[plan]\nphi2_coeffs_deg = []\n"))[0],
+     ": plan.phi2_coeffs_deg = []: an empty list; allowed: a non-empty list of numbers"),
+])
+def test_config_messages_say_what_the_file_is(tmp_path, make, says):
+    path = make(tmp_path)
+    msg = _error(config=path)
+    assert msg.startswith(f"config file '{path}'") and says in msg

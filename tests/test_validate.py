@@ -114,7 +114,7 @@ def test_files_and_report(default_run):
     names = {p.name for p in default_run.iterdir()}
     assert {"metrics.json", "report.md", "figures", "validation.rrd", "config.toml", "model_pinned.xml",
             "model_contact.xml"} <= names
-    assert not [n for n in names if n.startswith(".")]  # no staging leftovers
+    assert not [n for n in names if n.startswith(".") and n != ".leglab-outputs"]  # no staging leftovers
     report = (default_run / "report.md").read_text()
     for cid in CASE_IDS:
         assert f"`{cid}`" in report
@@ -199,7 +199,7 @@ def test_check_fails_on_perturbed_mujoco(tmp_path, monkeypatch, capsys):
     "args, message",
     [
         (["--set", "leg.nope=1"], "unknown key 'leg.nope'"),
-        (["--set", "leg.m=-2"], "leg.m = -2.0: out of range; allowed: a mass > 0 kg"),
+        (["--set", "leg.m=-2"], "leg.m = -2.0: out of range; allowed: 0.0001 <= m <= 1000 kg"),
         (["--set", "plan.s=1"], "resonance"),
         (["--set", "sim.timestep=0"], "sim.timestep = 0.0: out of range"),
         (["--set", "sim.ground=mud"], "sim.ground = 'mud': unknown option; allowed: pinned, contact"),

@@ -8,13 +8,14 @@ import sys
 from datetime import datetime, timezone
 from pathlib import Path
 
-from leglab.cli import add_config_args, guarded
+from leglab.cli import EXIT_DIVERGED, add_config_args, guarded
 
 
 def _add_config_args(parser: argparse.ArgumentParser) -> None:
     add_config_args(parser)
     parser.add_argument("--out", metavar="DIR", help="output folder (default: a new folder under artifacts/)")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    parser.add_argument("--overwrite", action="store_true", help="replace the contents of a non-empty --out")
 
 
 def _default_out(kind: str) -> Path:
@@ -23,22 +24,30 @@ def _default_out(kind: str) -> Path:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from leglab.params import load_params
-    from validate.run import check_failures, run
+    from leglab.params import explicit_keys, load_params, refuse_ignored
+    from validate.run import IGNORED_BY_RUN, check_failures, diverged_cases, run
 
     params = load_params(args.config, args.sets)
-    out = Path(args.out) if args.out else _default_out("validate")
-    cases, _ = run(params, out, progress=not args.quiet)
+    refuse_ignored(explicit_keys(args.config, args.sets), IGNORED_BY_RUN)
+    out = Path(args.out) if args.out is not None else _default_out("validate")
+    cases, _ = run(params, out, progress=not args.quiet, overwrite=args.overwrite)
     from validate.verdict import EXPECTATION_TEXT, short
 
     print(f"\n{'case':<28} {'expected':<9} {'verdict':<22} worst signal (max err / scale)")
     for c in cases:
+        if c.diverged:
+            print(f"{c.id:<28} {c.expectation:<9} {'FAIL (diverged)':<22} {c.diverged['message']}")
+            continue
         name, s = max(c.signals.items(), key=lambda kv: kv[1]["max_rel_err"])
         print(f"{c.id:<28} {c.expectation:<9} {short(c):<22} {name} {100 * s['max_rel_err']:.3g}%")
     for key in sorted({c.expectation for c in cases}):
         print(f"expected '{key}': {EXPECTATION_TEXT.get(key, key)}")
     print(f"\nwrote {out}/ (metrics.json, report.md, figures/, validation.rrd, config.toml, model_*.xml)")
     failed = check_failures(cases)
+    diverged = diverged_cases(cases)
+    if diverged:
+        print(f"diverged: {', '.join(diverged)} (recorded in metrics.json and report.md as failures)", file=sys.stderr)
+        return EXIT_DIVERGED
     if args.check and failed:
         print(f"check failed: cases expected to agree fall outside tolerance: {', '.join(failed)}", file=sys.stderr)
         return 1

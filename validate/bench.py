@@ -3,7 +3,7 @@
 Keys (printed and written as JSON, default ``artifacts/bench.json``):
 
 - ``planner_batch_vs_loop``: grid throughput (points/s) of :func:`leglab.batch.plan_batch` (one
-  stacked solve_ivp per chunk of 256 points, as the sweep runs it) over a loop of
+  vectorized RK45 (per-point step control) per chunk of 256 points, as the sweep runs it) over a loop of
   :func:`leglab.planner.plan_stance`, on the same points and the same time grid (the MuJoCo step
   times). The loop is timed on an evenly spaced subsample of the grid and scaled. Goal >= 50.
 - ``replay_vs_raw_step``: MuJoCo steps/s of the sweep's batch replay (controls, initial states
@@ -31,6 +31,7 @@ Keys (printed and written as JSON, default ``artifacts/bench.json``):
 from __future__ import annotations
 
 import argparse
+import errno
 import json
 import os
 import subprocess
@@ -376,11 +377,13 @@ def _run(args: argparse.Namespace) -> int:
     import mujoco
 
     from leglab.artifacts import prepare_out_dir, write_json
-    from leglab.errors import ConfigError
+    from leglab.errors import ConfigError, OutputError
 
     path = Path(args.json)
     if path.is_dir():  # checked before minutes of measuring
         raise ConfigError(f"--json '{path}': is a folder; allowed: a file path")
+    if str(args.json) == "":
+        raise ConfigError("--json '': an empty path; allowed: a file path")
     prepare_out_dir(path.parent if str(path.parent) else ".")
     t_all = time.perf_counter()
     print("bench: planner (batched vs one at a time) ...", flush=True)
@@ -418,14 +421,18 @@ def _run(args: argparse.Namespace) -> int:
                     "design": des},
         "bench_wall_s": time.perf_counter() - t_all,
     }
+    # The figures first: minutes of measuring are never lost to a file that cannot be written.
+    print(json.dumps({k: doc[k] for k in ("planner_batch_vs_loop", "replay_vs_raw_step", "sweep_points_per_s", "peak_memory_mb",
+                                          "stride_s", "design_points_per_s", "design_default_wall_s")}, indent=2), flush=True)
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     try:
         write_json(tmp, doc)
         os.replace(tmp, path)
+    except OSError as exc:
+        why = "the disk is full" if exc.errno in (errno.ENOSPC, errno.EDQUOT) else (exc.strerror or str(exc))
+        raise OutputError(f"cannot write '{path}': {why}; the figures are printed above") from None
     finally:
         tmp.unlink(missing_ok=True)
-    print(json.dumps({k: doc[k] for k in ("planner_batch_vs_loop", "replay_vs_raw_step", "sweep_points_per_s", "peak_memory_mb",
-                                          "stride_s", "design_points_per_s", "design_default_wall_s")}, indent=2))
     print(f"wrote {path}")
     return 0
 

@@ -57,6 +57,8 @@ class Case:
     contact_meta: dict[str, Any] = field(default_factory=dict)
     contact_series: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)  # quantity -> route -> (N,)
     plan_signals: dict[str, dict[str, Any]] = field(default_factory=dict)  # frictional ground: vs the plan, for information
+    # A replay that diverged is a result: its message, time [s] and quantity (signals are then NaN).
+    diverged: dict[str, Any] | None = None
 
     @property
     def id(self) -> str:

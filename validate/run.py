@@ -4,6 +4,7 @@ recording, the resolved config and the compiled MJCF."""
 
 from __future__ import annotations
 
+import re
 import time
 from pathlib import Path
 from typing import Any, Callable
@@ -13,6 +14,7 @@ from tqdm import tqdm
 
 from leglab import constraints, kinematics
 from leglab.artifacts import staged_output, write_json
+from leglab.errors import PlanError, SimulationError
 from leglab.params import Params, to_toml
 from leglab.planner import Stance, plan_stance
 from validate import diagnose
@@ -23,6 +25,12 @@ from validate.engines import engine_record
 from validate.tolerances import EXPECTED_TO_AGREE, TOE_SLIP_LIMIT
 
 PLAN_POINTS = ("toe", "ankle", "knee", "hip", "T", "H")
+# The run compares every formulation and ground by design; a setting of these would be dropped.
+IGNORED_BY_RUN = {
+    "plan.formulation": "python -m validate plans with both formulations (consistent and printed) and compares them; "
+                        "for one formulation use python -m leglab plan",
+    "sim.ground": "python -m validate replays on both grounds (pinned and contact) by design",
+}
 
 
 EXTRAS = ("track_phi1", "track_phi2", "loop_closure", "crank_error", "toe_dx", "toe_dz", "toe_drift", "contact",
@@ -91,7 +99,12 @@ def _forward_case(p: Params, stance: Stance, ground: str, replay: Callable[..., 
         drake = _drake_contact(p, stance, case)
         if drake is not None:
             engines["drake"] = drake
-        judge_case(case, p, stance, engines)
+        try:
+            judge_case(case, p, stance, engines)
+        except PlanError as exc:  # the reference itself has no answer (e.g. Painleve's case while sliding)
+            case.diagnosis.setdefault("notes", []).append(f"contact reference: {exc}")
+            case.passed = False
+            return case
         case.signals = case.contact_checks["mujoco"]["signals"]
         if "drake" in case.contact_checks and "error" not in case.engines["drake"]:
             case.engines["drake"]["pass"] = case.contact_checks["drake"]["pass"]  # Drake judged the same way
@@ -123,6 +136,32 @@ def _drake_contact(p: Params, stance: Stance, case: Case) -> dict[str, np.ndarra
     except SimulationError as exc:
         case.diagnosis.setdefault("notes", []).append(f"Drake on frictional ground: {exc}")
         return None
+
+
+def _diverged(exc: SimulationError) -> dict[str, Any]:
+    """What a SimulationError says: the message, the time [s] and the quantity (parsed from it)."""
+    text = str(exc)
+    t = re.search(r"t = ([-+0-9.eE]+) s", text)
+    q = re.search(r"diverged, (.+)$", text)
+    return {"message": text, "t_s": float(t.group(1)) if t else None, "quantity": q.group(1) if q else None}
+
+
+def _guard(replay: Callable[..., dict], t: np.ndarray, record: list) -> Callable[..., dict]:
+    """``replay`` whose divergence gives NaN signals (and is recorded) instead of ending the run."""
+
+    def call(*args, **kwargs):
+        try:
+            return replay(*args, **kwargs)
+        except SimulationError as exc:
+            record.append(_diverged(exc))
+            nan = np.full(t.size, np.nan)
+            out = {k: nan.copy() for k in ("Ff", "Fn", "tau1", "tau2", "phi", "x", "z", "dx", "dz", "ankle_residual",
+                                            "toe_drift", "contact", *EXTRAS)}
+            out.update({f"xz_{name}": np.full((t.size, 2), np.nan) for name in PLAN_POINTS})
+            out["t"] = t
+            return out
+
+    return call
 
 
 def _first(t: np.ndarray, bad: np.ndarray) -> float | None:
@@ -157,13 +196,18 @@ def run_cases(p: Params, progress: bool = True) -> tuple[list[Case], dict[str, S
         if name not in stances:
             stances[name] = plan_stance(pf, t_eval=time_grid(pf))
         stance = stances[name]
+        t = stance.t
+        record: list[dict[str, Any]] = []
         if replay == "inverse":
-            case = _inverse_case(pf, stance, inverse_replay)
+            case = _inverse_case(pf, stance, _guard(inverse_replay, t, record))
         else:
-            case = _forward_case(pf, stance, ground, forward_replay)
+            case = _forward_case(pf, stance, ground, _guard(forward_replay, t, record))
         case.formulation = name  # the plan's label (a formulation, or a named stance)
         if name != pf.plan.formulation and case.expectation == "agree":
             fill_metrics(case, pf)  # again under its label (a sticking plan's tolerances)
+        if record:  # the run goes on; the case fails, with where and what diverged
+            case.diverged, case.passed = record[0], False
+            bar.write(f"validate: {case.id} diverged: {record[0]['message']}")
         cases.append(case)
     return cases, stances
 
@@ -174,6 +218,9 @@ def headline(cases: list[Case]) -> list[str]:
 
     lines = []
     for c in cases:
+        if c.diverged:
+            lines.append(f"`{c.id}`: FAIL, MuJoCo diverged: {c.diverged['message']}")
+            continue
         worst = max(c.signals.items(), key=lambda kv: kv[1]["max_rel_err"])
         eq10 = ""
         if c.constraints:
@@ -223,6 +270,7 @@ def case_record(c: Case) -> dict[str, Any]:
     return {"id": c.id, "formulation": c.formulation, "replay": c.replay, "ground": c.ground,
             "signals": c.signals, "ankle_residual_max": c.ankle_residual_max, "constraints": c.constraints,
             "plan_constraints": c.plan_constraints, "expectation": c.expectation, "pass": c.passed,
+            "diverged": c.diverged,
             "diagnosis": {k: v for k, v in c.diagnosis.items()} if c.diagnosis else None,
             "engines": {name: {k: v for k, v in rec.items() if k != "series"} for name, rec in c.engines.items()},
             **({"contact": c.contact, "contact_checks": c.contact_checks, "contact_reference": c.contact_meta,
@@ -268,13 +316,18 @@ def write_outputs(out: Path, p: Params, cases: list[Case], elapsed: float) -> di
     return metrics
 
 
-def run(p: Params, out: Path, progress: bool = True) -> tuple[list[Case], dict[str, Any]]:
+def run(p: Params, out: Path, progress: bool = True, overwrite: bool = False) -> tuple[list[Case], dict[str, Any]]:
     """The whole run; outputs appear in ``out`` only when complete."""
-    with staged_output(out) as stage:
+    with staged_output(out, "validate", overwrite) as stage:
         start = time.perf_counter()
         cases, _ = run_cases(p, progress=progress)
         metrics = write_outputs(stage, p, cases, time.perf_counter() - start)
     return cases, metrics
+
+
+def diverged_cases(cases: list[Case]) -> list[str]:
+    """Cases whose MuJoCo replay diverged."""
+    return [c.id for c in cases if c.diverged]
 
 
 def check_failures(cases: list[Case]) -> list[str]:
