@@ -96,8 +96,14 @@ class _Drive:
 
     def __init__(self, p: Params, residual: bool, servo: tuple[float, float] | None):
         plan = p.plan
-        _, _, self.sol = planner.integrate_phi1(p, np.deg2rad(plan.phi10_deg), plan.dphi10, np.zeros(1))
         self.p, self.residual, self.servo = p, residual, servo
+        # the plan's phi1 ODE (Eq. 8, phi1'' from planner.drive), integrated as the planner does
+        # (RK45, the plan's tolerances) but with a dense output: the servos are asked at any t
+        self.sol = solve_ivp(lambda t, y: [y[1], float(planner.drive(p, t, y[0], y[1])[2][0])], (0.0, plan.te),
+                             [np.deg2rad(plan.phi10_deg), plan.dphi10], method="RK45", rtol=plan.rtol, atol=plan.atol,
+                             dense_output=True)
+        if not self.sol.success:
+            raise PlanError(f"contact reference: the plan's phi1 ODE failed: {self.sol.message}")
         self._t, self._val = None, None
 
     def __call__(self, t: float):

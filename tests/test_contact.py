@@ -94,7 +94,7 @@ def test_free_toe_reduces_to_pinned_chain():
 def _pinned_route(p, stance, residual):
     """phi3(t) by integrating row 3 of the pinned consistent dynamics directly (an independent route)."""
     plan = p.plan
-    _, _, sol = planner.integrate_phi1(p, np.deg2rad(plan.phi10_deg), plan.dphi10, np.zeros(1))
+    sol = contact._Drive(p, False, None).sol  # phi1(t) as the servos get it
     m33 = dynamics.inertia_constants(p)["M33"]
 
     def rhs(t, y):
@@ -114,9 +114,9 @@ def _pinned_route(p, stance, residual):
 
 @pytest.mark.parametrize("law", ["torsional", "linear"])
 def test_large_mu_is_the_pinned_toe(law):
-    """mu = 1e6: the toe never moves; phi3 equals the pinned row-3 integration, and with the plan's
+    """mu = 5 (the plan asks at most 0.74): the toe never moves; phi3 equals the pinned row-3 integration, and with the plan's
     residual at the ankle it equals the plan itself (the residual makes the plan exact)."""
-    p = default_params().replace(plan={"mu_s": 1e6, "n_samples": 81}, spring={"law": law})
+    p = default_params().replace(plan={"mu_s": 5.0, "n_samples": 81}, spring={"law": law})
     stance = planner.plan_stance(p)
     passive = contact.simulate(p, stance)
     assert passive.transitions == [] and np.all(passive.mode == contact.STICK)
@@ -205,7 +205,7 @@ def test_work_energy_balance_while_sliding(spring):
 
 def test_touchdown_deflection_is_the_initial_state():
     """plan.phi0_deg, plan.dphi0 set the ankle at t = 0 (toe at rest at the origin)."""
-    p = default_params().replace(plan={"phi0_deg": 2.0, "dphi0": 0.5, "mu_s": 1e6, "n_samples": 11})
+    p = default_params().replace(plan={"phi0_deg": 2.0, "dphi0": 0.5, "mu_s": 5.0, "n_samples": 61})
     stance = planner.plan_stance(p)
     r = contact.simulate(p, stance, residual=True)
     assert r.phi[0] == pytest.approx(np.deg2rad(2.0), abs=1e-15)
