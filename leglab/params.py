@@ -28,7 +28,7 @@ _CHOICES = {
     ("drake", "approximation"): DRAKE_APPROXIMATIONS,
 }
 _INTEGER = {("plan", "n_samples")}
-_COUNT = {("sim", "noslip_iterations"): 0, ("sim", "solver_iterations"): 1}  # integer keys -> minimum
+_COUNT = {("sim", "noslip_iterations"): 0, ("sim", "solver_iterations"): 1, ("sim", "friction_update_steps"): 1}  # integer keys -> minimum
 MIN_STEPS_PER_STANCE = 20  # a MuJoCo replay needs at least this many steps over [0, te]
 MAX_STANCE_S = 10.0  # s: te and Td beyond this are not a stance (and would run for hours)
 MAX_SAMPLES = 1_000_000

@@ -62,17 +62,18 @@ def apply(spec: mujoco.MjSpec, p: Params) -> None:
     jx.solimp_friction = solimp
 
 
-def next_bound(fn, fn_prev, vx, mu_s: float, mu_k: float) -> np.ndarray:
+def next_bound(fn, fn_prev, vx, mu_s: float, mu_k: float, ahead: float = 1.0) -> np.ndarray:
     """Coulomb's bound [N] for the next step: mu times Fn extrapolated one step ahead.
 
     Fn of step i+1 is predicted linearly, 2 Fn_i - Fn_{i-1} (clipped at 0): a bound lagging a
     rising Fn by one step costs 1-4 % of the friction while the default plan slides (its toe then
     slides 7 % too far); the prediction removes it. mu = mu_k where |vx| > SLIDING_SPEED [m/s]
-    (vx: the toe's velocity after the step), else mu_s.
+    (vx: the toe's velocity after the step), else mu_s. ``ahead``: steps to predict over (the
+    middle of the next held interval, (k + 1) / 2 for sim.friction_update_steps = k).
     """
     mu = np.where(np.abs(vx) > SLIDING_SPEED, mu_k, mu_s)
     fn = np.asarray(fn, float)
-    return mu * np.maximum(2.0 * fn - np.asarray(fn_prev) if PREDICT else fn, 0.0)
+    return mu * np.maximum(fn + ahead * (fn - np.asarray(fn_prev)) if PREDICT else fn, 0.0)
 
 
 class LaggedFriction:
@@ -82,7 +83,9 @@ class LaggedFriction:
         self.joint = model.joint("toe_z").id
         self.dof_x = int(model.jnt_dofadr[model.joint("toe_x").id])
         self.mu_s, self.mu_k = mu_pair(p)
+        self.every = int(p.sim.friction_update_steps)
         self._prev: float | None = None
+        self._steps = 0
 
     def normal_force(self, data: mujoco.MjData) -> float:
         """Fn [N]: the toe_z limit's constraint force (0 when the limit is inactive)."""
@@ -110,7 +113,10 @@ class LaggedFriction:
         fn = self.normal_force(data)
         prev = fn if self._prev is None else self._prev
         self._prev = fn
-        model.dof_frictionloss[self.dof_x] = float(next_bound(fn, prev, data.qvel[self.dof_x], self.mu_s, self.mu_k))
+        self._steps += 1
+        if self._steps % self.every == 0:  # held for sim.friction_update_steps steps
+            model.dof_frictionloss[self.dof_x] = float(next_bound(fn, prev, data.qvel[self.dof_x], self.mu_s, self.mu_k,
+                                                                  0.5 * (self.every + 1)))
 
 
 def rollout_lagged(pool, model: mujoco.MjModel, datas, p: Params, state0: np.ndarray, ctrl: np.ndarray,
@@ -133,14 +139,22 @@ def rollout_lagged(pool, model: mujoco.MjModel, datas, p: Params, state0: np.nda
         fric.start(models[j], d)
         fn[j], bound[j] = fric.normal_force(d), models[j].dof_frictionloss[dof_x]
     cur, prev = np.ascontiguousarray(state0), fn
-    st, se = np.empty((g, 1, nstate)), np.empty((g, 1, model.nsensordata))
-    for i in range(n):
+    warm = None  # qacc of the step before (Euler: (qvel_i+1 - qvel_i) / dt), as mj_step's warmstart
+    vel = slice(1 + model.nq, 1 + model.nq + model.nv)
+    k = fric.every
+    for i in range(0, n, k):
+        kk = min(k, n - i)
         for j in range(g):
             models[j].dof_frictionloss[dof_x] = bound[j]
-        pool.rollout(models, datas, cur, np.ascontiguousarray(ctrl[:, i:i + 1]), nstep=1,
+        st, se = np.empty((g, kk, nstate)), np.empty((g, kk, model.nsensordata))
+        pool.rollout(models, datas, cur, np.ascontiguousarray(ctrl[:, i:i + kk]), nstep=kk, initial_warmstart=warm,
                      control_spec=mujoco.mjtState.mjSTATE_CTRL, skip_checks=True, state=st, sensordata=se)
-        state[:, i], sens[:, i] = st[:, 0], se[:, 0]
-        fn = se[:, 0, fn_adr].copy()
-        bound = next_bound(fn, prev, st[:, 0, qvel0 + dof_x], fric.mu_s, fric.mu_k)
-        cur, prev = np.ascontiguousarray(state[:, i]), fn
+        before = cur[:, vel] if kk == 1 else st[:, -2, vel]
+        warm = np.ascontiguousarray((st[:, -1, vel] - before) / model.opt.timestep)
+        state[:, i:i + kk], sens[:, i:i + kk] = st, se
+        fn = se[:, -1, fn_adr].copy()
+        if kk > 1:
+            prev = se[:, -2, fn_adr].copy()
+        bound = next_bound(fn, prev, st[:, -1, qvel0 + dof_x], fric.mu_s, fric.mu_k, 0.5 * (k + 1))
+        cur, prev = np.ascontiguousarray(st[:, -1]), fn
     return state, sens
