@@ -55,6 +55,7 @@ SETTINGS: dict[str, list[str]] = {
     "slides, dt 1e-4, kp 1e5, kv 50": ["sim.timestep=1e-4", "sim.kp=1e5", "sim.kv=50"],
     "slides, dt 5e-5, kp 2e5, kv 100": ["sim.timestep=5e-5", "sim.kp=2e5", "sim.kv=100"],
     "slides, Fn lagged (no prediction)": ["@no_prediction"],
+    "slides, bound held 2 steps": ["sim.friction_update_steps=2"],
     "geom (stock contact)": GEOM,
     "geom, pyramidal": GEOM + ["sim.cone=pyramidal"],
     "geom, impratio 100": GEOM + ["sim.impratio=100"],
