@@ -1,4 +1,4 @@
-"""Command line: ``python -m leglab plan|reproduce`` (see README.md)."""
+"""Command line: ``python -m leglab plan|reproduce|design`` (see README.md)."""
 
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     from leglab.planner import plan_stance
 
     params = load_params(args.config, args.sets)
-    with staged_output(args.out) as stage:
+    with staged_output(args.out, "leglab plan", args.overwrite) as stage:
         stance = plan_stance(params)
         summary = write_plan(stage, params, stance)
     verdict = "meets" if summary["all_pass"] else "violates"
@@ -29,8 +29,14 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     from leglab.reproduce import reproduce
 
-    reproduce(args.out, config=args.config, sets=args.sets)
+    reproduce(args.out, config=args.config, sets=args.sets, overwrite=args.overwrite)
     return 0
+
+
+def _cmd_design(args: argparse.Namespace) -> int:
+    from leglab.design_cli import run
+
+    return run(args)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -39,11 +45,21 @@ def main(argv: list[str] | None = None) -> int:
     plan = sub.add_parser("plan", help="plan one stance and write plan.csv, plan.json")
     add_config_args(plan)
     plan.add_argument("--out", default="artifacts/plan", metavar="DIR", help="output folder (default: %(default)s)")
+    plan.add_argument("--overwrite", action="store_true", help="replace the contents of a non-empty --out")
     plan.set_defaults(func=_cmd_plan)
     rep = sub.add_parser("reproduce", help="reproduce the paper's tables and figures")
     add_config_args(rep)
     rep.add_argument("--out", default="artifacts/reproduce", metavar="DIR", help="output folder (default: %(default)s)")
+    rep.add_argument("--overwrite", action="store_true", help="replace the contents of a non-empty --out")
     rep.set_defaults(func=_cmd_reproduce)
+    from leglab.design_cli import add_design_args
+
+    des = sub.add_parser("design", help="search stances meeting Eq. 10 with margin (analytic; no physics check)")
+    add_config_args(des)
+    add_design_args(des)
+    des.add_argument("--out", default="artifacts/design-plan", metavar="DIR", help="output folder (default: %(default)s)")
+    des.add_argument("--quiet", action="store_true", help="no progress lines")
+    des.set_defaults(func=_cmd_design)
     args = parser.parse_args(argv)
     return guarded(args.func, args)
 

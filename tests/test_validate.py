@@ -14,7 +14,8 @@ from rerun.chunk import RrdReader
 from validate import mjmodel
 from validate.__main__ import main
 
-CASE_IDS = [f"{f}/{r}" for f in ("consistent", "printed") for r in ("inverse/pinned", "forward/pinned", "forward/contact")]
+CASE_IDS = [f"{f}/{r}" for f in ("consistent", "printed", "feasible")
+            for r in ("inverse/pinned", "forward/pinned", "forward/contact")]
 
 
 @pytest.fixture(scope="module")
@@ -52,6 +53,22 @@ def test_default_plan_breaks_friction_so_contact_shows_slip(default_run):
     assert case["pass"] is True
 
 
+def test_feasible_stance_sticks_and_agrees_on_frictional_ground(default_run):
+    # The design search's named stance meets Eq. 10 with margin in its plan, so on frictional ground
+    # the toe must stick and MuJoCo must agree with the plan within issue 3's pinned targets: phi
+    # within 0.1 deg, GRF within 1% of body weight, torques within 2% of their peak.
+    cases = {c["id"]: c for c in _metrics(default_run)["cases"]}
+    case = cases["feasible/forward/contact"]
+    assert all(r["pass"] for r in case["plan_constraints"].values())
+    assert case["expectation"] == "agree" and case["pass"] is True
+    assert all(r["pass"] for r in case["constraints"].values()), case["constraints"]
+    sig = case["signals"]
+    assert sig["phi"]["max_abs_err"] < np.radians(0.1)
+    assert sig["Ff"]["max_rel_err"] < 0.01 and sig["Fn"]["max_rel_err"] < 0.01
+    assert sig["tau1"]["max_rel_err"] < 0.02 and sig["tau2"]["max_rel_err"] < 0.02
+    assert cases["feasible/forward/pinned"]["pass"] and cases["feasible/inverse/pinned"]["pass"]
+
+
 def test_printed_formulation_disagrees_with_physics(default_run):
     # The printed G_q, F_q and M_sq differ from the chain's physics (design notes sec. 3): MuJoCo
     # replaying the printed plan must not reproduce its torques.
@@ -82,7 +99,7 @@ def test_files_and_report(default_run):
     names = {p.name for p in default_run.iterdir()}
     assert {"metrics.json", "report.md", "figures", "validation.rrd", "config.toml", "model_pinned.xml",
             "model_contact.xml"} <= names
-    assert not [n for n in names if n.startswith(".")]  # no staging leftovers
+    assert not [n for n in names if n.startswith(".") and n != ".leglab-outputs"]  # no staging leftovers
     report = (default_run / "report.md").read_text()
     for cid in CASE_IDS:
         assert f"`{cid}`" in report
@@ -113,7 +130,12 @@ def test_no_row_contradicts_its_cases_verdict(default_run):
 
 
 def test_recording_reads_back(default_run):
-    n = len(np.arange(0, 0.2 + 1e-12, 2.5e-4))  # one sample per MuJoCo step over te = 0.2 s
+    from leglab.defaults import STANCES
+
+    def n_of(cid: str) -> int:  # one sample per MuJoCo step over te (0.2 s; the feasible stance's own te)
+        te = STANCES["feasible"][0]["te"] if cid.startswith("feasible/") else 0.2
+        return len(np.arange(0, te + 1e-12, 2.5e-4))
+
     rows: dict[str, int] = {}
     for chunk in RrdReader(default_run / "validation.rrd").stream():
         if not chunk.is_static:
@@ -122,7 +144,7 @@ def test_recording_reads_back(default_run):
     for cid in CASE_IDS:
         for sig in ("Ff", "Fn", "tau1", "tau2"):
             for kind in ("plan", "mujoco", "error"):
-                assert rows.get(f"/signals/{sig}/{cid}/{kind}") == n, (sig, cid, kind)
+                assert rows.get(f"/signals/{sig}/{cid}/{kind}") == n_of(cid), (sig, cid, kind)
     assert any(p.startswith("/leg/consistent/forward/pinned/mujoco") for p in rows)
 
 
@@ -162,7 +184,7 @@ def test_check_fails_on_perturbed_mujoco(tmp_path, monkeypatch, capsys):
     "args, message",
     [
         (["--set", "leg.nope=1"], "unknown key 'leg.nope'"),
-        (["--set", "leg.m=-2"], "leg.m = -2.0: out of range; allowed: a mass > 0 kg"),
+        (["--set", "leg.m=-2"], "leg.m = -2.0: out of range; allowed: 0.0001 <= m <= 1000 kg"),
         (["--set", "plan.s=1"], "resonance"),
         (["--set", "sim.timestep=0"], "sim.timestep = 0.0: out of range"),
         (["--set", "sim.ground=mud"], "sim.ground = 'mud': unknown option; allowed: pinned, contact"),
@@ -180,3 +202,18 @@ def test_unwritable_out(tmp_path, capsys):
     blocker.write_text("x")
     assert main(["--out", str(blocker / "sub"), "--quiet"]) == 2
     assert "--out" in capsys.readouterr().err
+
+
+def test_drake_runs_beside_mujoco(default_run):
+    """Every forward case carries Drake's replay of the same plan, compared the same way; the
+    consistent pinned case meets the issue's targets in Drake too, and on frictional ground
+    Drake's toe slides (the default plan breaks the friction limit at touch-down)."""
+    m = _metrics(default_run)
+    assert m["drake"]["drake_version"] == "1.51.1" and m["drake"]["approximation"] == m["parameters"]["drake"]["approximation"]
+    cases = {c["id"]: c for c in m["cases"]}
+    for cid, c in cases.items():
+        assert ("drake" in c["engines"]) == (c["replay"] == "forward"), cid
+    pinned = cases["consistent/forward/pinned"]["engines"]["drake"]
+    assert pinned["pass"] and set(pinned["signals"]) == {"Ff", "Fn", "tau1", "tau2", "phi", "x", "z"}
+    contact = cases["consistent/forward/contact"]["engines"]["drake"]["contact"]
+    assert contact["slip_onset_s"] is not None and contact["steps_off_floor"] == 0

@@ -4,6 +4,7 @@ recording, the resolved config and the compiled MJCF."""
 
 from __future__ import annotations
 
+import re
 import time
 from pathlib import Path
 from typing import Any, Callable
@@ -13,14 +14,22 @@ from tqdm import tqdm
 
 from leglab import constraints, kinematics
 from leglab.artifacts import staged_output, write_json
+from leglab.errors import SimulationError
 from leglab.params import Params, to_toml
 from leglab.planner import Stance, plan_stance
 from validate import diagnose
 from validate.cases import FORMULATIONS, REPLAYS, Case
 from validate.compare import fill_metrics
+from validate.engines import engine_record
 from validate.tolerances import EXPECTED_TO_AGREE, TOE_SLIP_LIMIT
 
 PLAN_POINTS = ("toe", "ankle", "knee", "hip", "T", "H")
+# The run compares every formulation and ground by design; a setting of these would be dropped.
+IGNORED_BY_RUN = {
+    "plan.formulation": "python -m validate plans with both formulations (consistent and printed) and compares them; "
+                        "for one formulation use python -m leglab plan",
+    "sim.ground": "python -m validate replays on both grounds (pinned and contact) by design",
+}
 
 
 EXTRAS = ("track_phi1", "track_phi2", "loop_closure", "crank_error", "toe_dx", "toe_dz", "toe_drift", "contact",
@@ -77,6 +86,7 @@ def _forward_case(p: Params, stance: Stance, ground: str, replay: Callable[..., 
         if not held:
             case.expectation = "slip"
     fill_metrics(case, p)
+    case.engines["drake"] = engine_record(p, stance, case, "drake")  # beside MuJoCo, same comparison
     if p.plan.formulation not in EXPECTED_TO_AGREE:
         phi_dev = float(np.degrees(np.max(np.abs(mujoco["phi"] - stance.phi))))
         case.diagnosis.setdefault("notes", []).append(
@@ -87,6 +97,9 @@ def _forward_case(p: Params, stance: Stance, ground: str, replay: Callable[..., 
     if case.expectation == "slip":
         # Judged on the verdict, not the signals: does MuJoCo's toe slip or lift as the plan implies?
         case.passed = not (case.constraints["toe_slip"]["pass"] and case.constraints["toe_contact"]["pass"])
+        drake = case.engines["drake"]
+        if "contact" in drake:  # the same verdict on Drake's toe: it slipped or lifted
+            drake["pass"] = drake["contact"]["slip_onset_s"] is not None or drake["contact"]["liftoff_s"] is not None
         return case
     return _judge(case)
 
@@ -100,29 +113,77 @@ def _judge(case: Case) -> Case:
     return case
 
 
+def _diverged(exc: SimulationError) -> dict[str, Any]:
+    """What a SimulationError says: the message, the time [s] and the quantity (parsed from it)."""
+    text = str(exc)
+    t = re.search(r"t = ([-+0-9.eE]+) s", text)
+    q = re.search(r"diverged, (.+)$", text)
+    return {"message": text, "t_s": float(t.group(1)) if t else None, "quantity": q.group(1) if q else None}
+
+
+def _guard(replay: Callable[..., dict], t: np.ndarray, record: list) -> Callable[..., dict]:
+    """``replay`` whose divergence gives NaN signals (and is recorded) instead of ending the run."""
+
+    def call(*args, **kwargs):
+        try:
+            return replay(*args, **kwargs)
+        except SimulationError as exc:
+            record.append(_diverged(exc))
+            nan = np.full(t.size, np.nan)
+            out = {k: nan.copy() for k in ("Ff", "Fn", "tau1", "tau2", "phi", "x", "z", "dx", "dz", "ankle_residual",
+                                            "toe_drift", "contact", *EXTRAS)}
+            out.update({f"xz_{name}": np.full((t.size, 2), np.nan) for name in PLAN_POINTS})
+            out["t"] = t
+            return out
+
+    return call
+
+
 def _first(t: np.ndarray, bad: np.ndarray) -> float | None:
     return float(t[np.argmax(bad)]) if bad.any() else None
 
 
+def planned_stances(p: Params) -> list[tuple[str, Params]]:
+    """The plans a run replays: each formulation's plan of ``p``, then the named stance ``feasible``
+    (leglab.defaults.STANCES: consistent, from the design search) with p's other sections. A named
+    stance was found for the Table I leg: it is replayed only when p's leg and spring are the defaults'."""
+    from leglab.defaults import STANCES
+    from leglab.params import default_params
+
+    plans = [(f, p.replace(plan={"formulation": f})) for f in FORMULATIONS]
+    d = default_params()
+    if dict(p.leg) != dict(d.leg) or dict(p.spring) != dict(d.spring):
+        return plans
+    return plans + [(name, p.replace(plan=values)) for name, (values, _) in STANCES.items()]
+
+
 def run_cases(p: Params, progress: bool = True) -> tuple[list[Case], dict[str, Stance]]:
-    """Plan with both formulations and replay each plan; every case with its metrics."""
+    """Plan every stance of :func:`planned_stances` and replay each plan; every case with its metrics."""
     from validate.replay import forward_replay, inverse_replay
 
-    t = time_grid(p)
     cases: list[Case] = []
     stances: dict[str, Stance] = {}
-    steps = [(f, r, g) for f in FORMULATIONS for r, g in REPLAYS]
+    plans = planned_stances(p)
+    steps = [(name, pf, r, g) for name, pf in plans for r, g in REPLAYS]
     bar = tqdm(steps, desc="validate", unit="case", disable=not progress)
-    for formulation, replay, ground in bar:
-        bar.set_postfix_str(f"{formulation}/{replay}/{ground}")
-        pf = p.replace(plan={"formulation": formulation})
-        if formulation not in stances:
-            stances[formulation] = plan_stance(pf, t_eval=t)
-        stance = stances[formulation]
+    for name, pf, replay, ground in bar:
+        bar.set_postfix_str(f"{name}/{replay}/{ground}")
+        if name not in stances:
+            stances[name] = plan_stance(pf, t_eval=time_grid(pf))
+        stance = stances[name]
+        t = stance.t
+        record: list[dict[str, Any]] = []
         if replay == "inverse":
-            cases.append(_inverse_case(pf, stance, inverse_replay))
+            case = _inverse_case(pf, stance, _guard(inverse_replay, t, record))
         else:
-            cases.append(_forward_case(pf, stance, ground, forward_replay))
+            case = _forward_case(pf, stance, ground, _guard(forward_replay, t, record))
+        case.formulation = name  # the plan's label (a formulation, or a named stance)
+        if name != pf.plan.formulation and case.expectation == "agree":
+            fill_metrics(case, pf)  # again under its label (a sticking plan's tolerances)
+        if record:  # the run goes on; the case fails, with where and what diverged
+            case.diverged, case.passed = record[0], False
+            bar.write(f"validate: {case.id} diverged: {record[0]['message']}")
+        cases.append(case)
     return cases, stances
 
 
@@ -132,6 +193,9 @@ def headline(cases: list[Case]) -> list[str]:
 
     lines = []
     for c in cases:
+        if c.diverged:
+            lines.append(f"`{c.id}`: FAIL, MuJoCo diverged: {c.diverged['message']}")
+            continue
         worst = max(c.signals.items(), key=lambda kv: kv[1]["max_rel_err"])
         eq10 = ""
         if c.constraints:
@@ -148,8 +212,23 @@ def headline(cases: list[Case]) -> list[str]:
             expl = ", ".join(f"{row} {100 * v:.0f} %" for row, v in c.diagnosis["explained"].items())
             detail = f" (the printed terms explain {expl} of MuJoCo - plan)"
         lines.append(f"`{c.id}` (expected: {c.expectation}): **{short(c)}**{detail}; worst {worst[0]} at "
-                     f"{100 * worst[1]['max_rel_err']:.3g}% of scale{eq10}")
+                     f"{100 * worst[1]['max_rel_err']:.3g}% of scale{eq10}{_engines_line(c)}")
     return lines
+
+
+def _engines_line(c: Case) -> str:
+    """"; Drake: pass, worst Fn at 0.06% of scale" for every other engine of the case."""
+    out = ""
+    for name, rec in c.engines.items():
+        if "error" in rec:
+            out += f"; {name.capitalize()}: {rec['error']}"
+            continue
+        worst = max(rec["signals"].items(), key=lambda kv: kv[1]["max_rel_err"])
+        out += (f"; {name.capitalize()}: {'pass' if rec['pass'] else 'FAIL'}, worst {worst[0]} at "
+                f"{100 * worst[1]['max_rel_err']:.3g}% of scale")
+        if "contact" in rec and rec["contact"]["slip_onset_s"] is not None:
+            out += f", slip from t = {rec['contact']['slip_onset_s']:.4g} s, {1e3 * rec['contact']['slip_final_m']:.3g} mm"
+    return out
 
 
 def case_record(c: Case) -> dict[str, Any]:
@@ -157,7 +236,9 @@ def case_record(c: Case) -> dict[str, Any]:
     return {"id": c.id, "formulation": c.formulation, "replay": c.replay, "ground": c.ground,
             "signals": c.signals, "ankle_residual_max": c.ankle_residual_max, "constraints": c.constraints,
             "plan_constraints": c.plan_constraints, "expectation": c.expectation, "pass": c.passed,
-            "diagnosis": {k: v for k, v in c.diagnosis.items()} if c.diagnosis else None}
+            "diverged": c.diverged,
+            "diagnosis": {k: v for k, v in c.diagnosis.items()} if c.diagnosis else None,
+            "engines": {name: {k: v for k, v in rec.items() if k != "series"} for name, rec in c.engines.items()}}
 
 
 def mujoco_settings(p: Params) -> dict[str, Any]:
@@ -169,6 +250,13 @@ def mujoco_settings(p: Params) -> dict[str, Any]:
     return s
 
 
+def drake_settings(p: Params) -> dict[str, Any]:
+    """The Drake settings beside MuJoCo's (metrics.json ``drake``)."""
+    from importlib.metadata import version
+
+    return {**dict(p.drake), "drake_version": version("drake")}
+
+
 def write_outputs(out: Path, p: Params, cases: list[Case], elapsed: float) -> dict[str, Any]:
     """Everything the run writes, into ``out`` (a staging folder)."""
     from validate.figures import write_figures
@@ -177,7 +265,7 @@ def write_outputs(out: Path, p: Params, cases: list[Case], elapsed: float) -> di
     from validate.report import render
 
     settings = mujoco_settings(p)
-    metrics = {"schema": 1, "parameters": p.to_dict(), "mujoco": settings,
+    metrics = {"schema": 1, "parameters": p.to_dict(), "mujoco": settings, "drake": drake_settings(p),
                "cases": [case_record(c) for c in cases], "elapsed_s": elapsed,
                "units": "SI: N, N m, rad, m, s; max_rel_err = max_abs_err / scale"}
     write_json(out / "metrics.json", metrics)
@@ -192,13 +280,18 @@ def write_outputs(out: Path, p: Params, cases: list[Case], elapsed: float) -> di
     return metrics
 
 
-def run(p: Params, out: Path, progress: bool = True) -> tuple[list[Case], dict[str, Any]]:
+def run(p: Params, out: Path, progress: bool = True, overwrite: bool = False) -> tuple[list[Case], dict[str, Any]]:
     """The whole run; outputs appear in ``out`` only when complete."""
-    with staged_output(out) as stage:
+    with staged_output(out, "validate", overwrite) as stage:
         start = time.perf_counter()
         cases, _ = run_cases(p, progress=progress)
         metrics = write_outputs(stage, p, cases, time.perf_counter() - start)
     return cases, metrics
+
+
+def diverged_cases(cases: list[Case]) -> list[str]:
+    """Cases whose MuJoCo replay diverged."""
+    return [c.id for c in cases if c.diverged]
 
 
 def check_failures(cases: list[Case]) -> list[str]:

@@ -66,7 +66,7 @@ def compare(routes: dict[str, list[dict[str, float]]]) -> dict[str, Any]:
     return out
 
 
-def run(p: Params, n: int, out: Path, swing: float | None = None) -> dict[str, Any]:
+def run(p: Params, n: int, out: Path, swing: float | None = None, overwrite: bool = False) -> dict[str, Any]:
     """The whole command; outputs appear in ``out`` only when complete."""
     from leglab import gait
     from validate.stride_engines import engine_run
@@ -105,7 +105,7 @@ def run(p: Params, n: int, out: Path, swing: float | None = None) -> dict[str, A
         "units": "SI: m, m/s, s, N, rad; apex = the whole leg's COM in flight; comparison_pct = 100 (engine - leglab) / |leglab|",
     }
     result["elapsed_s"] = time.perf_counter() - start
-    with staged_output(out) as stage:
+    with staged_output(out, "validate stride", overwrite) as stage:
         write_json(stage / "stride.json", result)
         (stage / "config.toml").write_text(to_toml(p))
         from validate.stride_figures import write_figures, write_recording
@@ -118,10 +118,12 @@ def run(p: Params, n: int, out: Path, swing: float | None = None) -> dict[str, A
 def main(args: argparse.Namespace) -> int:
     check_args(args)
     params = load_params(args.config, args.sets)
+    from leglab.artifacts import check_out_dir
     from validate.__main__ import _default_out
 
-    out = Path(args.out) if args.out else _default_out("stride")
-    res = run(params, args.strides, out, args.swing)
+    out = Path(args.out) if args.out is not None else _default_out("stride")
+    check_out_dir(out, "validate stride", args.overwrite)  # before the computations, not after
+    res = run(params, args.strides, out, args.swing, args.overwrite)
     fp = res["fixed_point"]
     print(f"gait: {'periodic' if res['periodic'] else 'NO fixed point'} (residual {res['residual']:.3g}); "
           f"design phi0 {res['design']['phi0_deg']:.4g} deg, dphi0 {res['design']['dphi0_radps']:.4g} rad/s, "
