@@ -191,6 +191,8 @@ RELATIONS: list[tuple[str, Any, Any]] = [
        (lambda r, i=i: f"0 <= J{i} <= m{i} l{i}^2 = {r['leg'][f'm{i}'] * r['leg'][f'l{i}'] ** 2:.6g} kg m^2 (a "
                        "radius of gyration longer than the link is not a link)")) for i in (1, 2, 3)],
     ("plan.s", lambda r: r["plan"]["s"] != 1, lambda r: "s != 1 (resonance: Eq. 9 divides by 1 - s^2)"),
+    ("plan.mu_k", lambda r: r["plan"]["mu_k"] <= r["plan"]["mu_s"],
+     lambda r: f"0 <= mu_k <= mu_s = {r['plan']['mu_s']} (kinetic friction cannot exceed static)"),
     ("plan.n_samples", lambda r: r["plan"]["n_samples"] >= min_samples(r["plan"]),
      lambda r: f"n_samples >= {min_samples(r['plan'])} (Eq. 10's extremes over [0, te] sampled to 1e-3 of the fastest "
                f"motion, w = {_fastest_rate(r['plan']):.4g} rad/s)"),
@@ -243,6 +245,10 @@ def _from_raw(raw: Mapping[str, Any]) -> Params:
         if leg[f"J{i}"] is None:
             leg[f"J{i}"] = leg[f"m{i}"] * leg[f"l{i}"] ** 2 / 12.0
             derived.add(f"leg.J{i}")
+    plan = merged["plan"]
+    if plan["mu_k"] is None:  # one coefficient unless told otherwise: kinetic = static
+        plan["mu_k"] = plan["mu_s"]
+        derived.add("plan.mu_k")
     given_samples = "n_samples" in (raw.get("plan") or {})
     if not given_samples and isinstance(merged["plan"]["n_samples"], int):
         # The default sample count grows with a long or fast stance so that Eq. 10 stays meaningful.

@@ -42,6 +42,7 @@ import numpy as np
 
 from leglab.errors import LeglabError
 from validate import record_leg, verdict
+from validate.contact_views import contact_tab, log_contact
 from validate.cases import Case
 from validate.figures import allowed_error, compared_signals, replay_rank
 from validate.record_style import LOG_ERROR_FLOOR, display, rgb, route
@@ -93,6 +94,7 @@ def write_recording(path: Path, cases: Sequence[Case], report_md: str, recording
         for c in sorted(cases, key=_case_order):
             _log_signals(rec, c)
             _log_extras(rec, c)
+        log_contact(rec, cases)
         for c in _leg_cases(cases):
             record_leg.log_leg(rec, c)
         if _leg_cases(cases):
@@ -295,6 +297,9 @@ def build_blueprint(cases: Sequence[Case], figure_names: Sequence[str] = ()):
                                [factor * _extra_series(c)[k] for c in mine], room=1.3))
         tabs.append(rrb.Grid(*views, name="diagnostics"))
 
+    contact = contact_tab(cases)
+    if contact is not None:
+        tabs.append(contact)
     main = rrb.Horizontal(rrb.Vertical(*left, row_shares=[3, 2] if legs else None),
                           rrb.Tabs(*tabs, name="signals") if tabs else rrb.TextDocumentView(origin="/report"),
                           column_shares=[1, 1])
