@@ -78,6 +78,8 @@ DEFAULTS: dict[str, dict[str, tuple[Any, str]]] = {
         "contact_model": ("slides", "toe-floor model on frictional ground: 'slides' = one-sided limit on the toe's z slide and "
                                     "Coulomb friction mu Fn (Fn of the previous step) as the x slide's frictionloss; 'geom' = "
                                     "MuJoCo's toe-sphere/floor contact, whose convex cone lifts a sliding toe (validate.contact_study)"),
+        "friction_update_steps": (1, "steps between updates of the slides model's Coulomb bound mu Fn (1: every step; "
+                                     "k > 1: held k steps, predicted to their middle, k x fewer rollout calls; validate.contact_study)"),
         "contact_dampratio": (1.0, "damping ratio of the toe-floor normal constraint [-] (critical; validate.contact_study)"),
         "cone": ("elliptic", "friction cone of the 'geom' contact model (validate.contact_study)"),
         "impratio": (1.0, "MuJoCo's friction-to-normal impedance ratio (MuJoCo default; validate.contact_study)"),
@@ -224,6 +226,7 @@ RULES: dict[str, dict[str, Rule]] = {
         "contact_solimp": number(1e-4, 0.9999, "MuJoCo's impedance range (0.9999 is its maximum)"),
         "toe_radius": number(1e-6, 0.05, "a toe sphere of 1 um to 5 cm"),
         "contact_model": choice(CONTACT_MODELS, "the toe-floor models validate implements"),
+        "friction_update_steps": integer(1, 1000, "steps the slides model holds its Coulomb bound (1 = every step)"),
         "contact_dampratio": number(0.0, 100.0, "a damping ratio of the normal constraint: > 0, and beyond 100 the "
                                                 "contact is a dashpot", lo_open=True),
         "cone": choice(CONES, "MuJoCo's friction cones"),
