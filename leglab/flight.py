@@ -129,6 +129,20 @@ class Ankle:
         qdd3 = -r0 / a
         return qdd3, fx - b3 * c3 * qdd3, fz - b3 * s3 * qdd3
 
+    def solve_sliding(self, q, qd, qdd12, k, sigma: float, mu: float) -> tuple[float, float, float, float]:
+        """(X'', phi3'', Ff, Fn) with the toe sliding on the floor (Z = 0) in direction sigma = sign(X'):
+        Ff = -sigma mu Fn. Rows X and phi3 of the free chain with V' = (X'', 0):
+        M_tot X'' + F_x(phi3'') = Ff,  R3 + M_tot Jc[:, 2] . V' = R3 - b3 cos(phi3) X'' = 0, Fn = F_z(phi3'')."""
+        qdd3_pin, fx0, fz0 = self.solve(q, qd, qdd12, k, False)
+        b3, c3, s3 = self.b[2], math.cos(q[2]), math.sin(q[2])
+        # With the pinned solution (X'' = 0): R3 = m33 (qdd3 - qdd3_pin); F(qdd3) = F_pin + b3 e3' (qdd3 - qdd3_pin).
+        # Unknowns u = X'', w = qdd3 - qdd3_pin:  m33 w - b3 c3 u = 0;  M u + fx0 - b3 c3 w = -sigma mu (fz0 - b3 s3 w).
+        a = np.array([[-b3 * c3, self.m33], [self.mt, -b3 * c3 - sigma * mu * b3 * s3]])
+        rhs = np.array([0.0, -sigma * mu * fz0 - fx0])
+        u, w = np.linalg.solve(a, rhs)
+        fn = fz0 - b3 * s3 * w
+        return float(u), qdd3_pin + float(w), -sigma * mu * fn, fn
+
 
 def pinned_rhs(p: Params, ref: RefFn) -> Callable[[float, np.ndarray], np.ndarray]:
     """d/dt (phi3, phi3') with the toe pinned, motors on ``ref`` (t -> q12, q12', q12'', k)."""

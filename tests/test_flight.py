@@ -125,3 +125,29 @@ def test_impact_balances_momentum(mu, mode):
         else:
             assert abs(imp.P[0]) == pytest.approx(mu * imp.P[1], rel=1e-12)
             assert np.sign(imp.P[0]) == -np.sign(imp.v_toe[0])  # friction opposes the slide
+
+
+@pytest.mark.parametrize("sigma", [1.0, -1.0])
+def test_sliding_toe_solves_the_5dof_equations(sigma):
+    """Ankle.solve_sliding vs the free chain's five equations solved here with M5 and the bias from
+    leglab.dynamics: unknowns X'', phi3'', Fn, tau1, tau2 with Z'' = 0 and Ff = -sigma mu Fn."""
+    from leglab import dynamics
+    from leglab.impact import mass_matrix5
+
+    p, mu = _p(), 0.6
+    ankle = flight.Ankle(p)
+    rng = np.random.default_rng(9)
+    for _ in range(5):
+        q, qd, qdd12, k = rng.uniform(0.2, 1.0, 3), rng.normal(0, 3, 3), rng.normal(0, 30, 2), 2e4
+        xdd, qdd3, ff, fn = ankle.solve_sliding(q, qd, qdd12, k, sigma, mu)
+        m5 = mass_matrix5(p, q)
+        ac0 = kinematics.total_com(p, q, qd, np.zeros(3))[2]
+        h = np.concatenate([p.total_mass * (ac0 + np.array([0.0, p.leg.g])),
+                            dynamics.centrifugal(p, q, qd) + dynamics.gravity(p, q) + dynamics.spring(p, q, k)])
+        a = np.zeros((5, 5))
+        a[:, 0], a[:, 1] = m5[:, 0], m5[:, 4]
+        a[0, 2], a[1, 2], a[2, 3], a[3, 4] = sigma * mu, -1.0, -1.0, -1.0
+        b = -h - m5[:, 2] * qdd12[0] - m5[:, 3] * qdd12[1]
+        x = np.linalg.solve(a, b)
+        np.testing.assert_allclose([xdd, qdd3, fn], x[:3], rtol=1e-9, atol=1e-9)
+        assert ff == pytest.approx(-sigma * mu * fn)
