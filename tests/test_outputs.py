@@ -134,3 +134,24 @@ def test_a_diverged_case_is_recorded_and_the_run_goes_on(monkeypatch) -> None:
     out = run._guard(diverging, np.linspace(0, 0.2, 5), record)()
     assert np.isnan(out["Fn"]).all() and out["xz_hip"].shape == (5, 2)
     assert record == [{"message": "t = 0.270000 s: diverged, qvel[knee] = 1140.62", "t_s": 0.27, "quantity": "qvel[knee] = 1140.62"}]
+
+
+def test_bench_prints_its_figures_before_a_full_disk(tmp_path: Path, capsys, monkeypatch) -> None:
+    from validate import bench
+
+    stub = {"ratio": 1.0, "verdicts_agree": 1, "cases": 1, "feedforward_ms_per_plan": 1.0,
+            "replay_ms_per_plan_and_ground": 1.0, "points_per_s": 2.0, "peak_tree_rss_mb": 3.0, "default_wall_s": 4.0,
+            "default_n_evaluated": 5, "stride_s": 6.0}
+    for name in ("bench_planner", "bench_replay", "bench_feedforward", "bench_sweep_memory", "bench_design", "bench_stride"):
+        monkeypatch.setattr(bench, name, lambda: dict(stub))
+
+    def full(path, data):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr("leglab.artifacts.write_json", full)
+    target = tmp_path / "bench.json"
+    assert bench.main(["--json", str(target)]) == 4
+    out, err = capsys.readouterr()
+    assert '"planner_batch_vs_loop": 1.0' in out and '"stride_s": 6.0' in out  # the figures survive
+    assert f"cannot write '{target}': the disk is full" in err
+    assert list(tmp_path.iterdir()) == []
