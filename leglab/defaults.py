@@ -50,6 +50,8 @@ DEFAULTS: dict[str, dict[str, tuple[Any, str]]] = {
         "phi0_deg": (0.0, "Eq. 9 from rest: the ankle's deflection at touch-down, 0 in the paper [deg]"),
         "dphi0": (0.0, "Eq. 9 from rest: the ankle's deflection rate at touch-down, 0 in the paper [rad/s]"),
         "mu_s": (0.6, "Sec. 4.1 unified parameters, friction coefficient [-]"),
+        "mu_k": (None, "kinetic friction coefficient [-] of the contact reference; derived: equal to mu_s "
+                       "(the paper gives one coefficient)"),
         "phi2_coeffs_deg": ([2124.4, -2082.2, 503.1346, 18.6], "Eq. 11, deg, highest power first"),
         "n_samples": (401, "output samples over [0, te] (solver is adaptive, dense output); raised to "
                              "leglab.params.min_samples when not given and a long or fast stance needs more"),
@@ -195,6 +197,7 @@ RULES: dict[str, dict[str, Rule]] = {
         "phi0_deg": number(-90.0, 90.0, "an ankle deflection within +-90 deg"),
         "dphi0": number(-100.0, 100.0, _RATE),
         "mu_s": number(0.0, 5.0, "a friction coefficient: real pairs are 0.01..2; 5 bounds any rubber", lo_open=True),
+        "mu_k": number(0.0, 5.0, "a kinetic friction coefficient; at most mu_s (a relation)"),
         "phi2_coeffs_deg": numbers(-1e7, 1e7, "Eq. 11's coefficients [deg/s^k]; the plan's geometry is checked too"),
         "n_samples": integer(2, 1_000_000, "samples of the plan over the stance; Eq. 10 needs a minimum (a relation)"),
         # Measured on the default plan against rtol 1e-13: forward velocity error ~0.3 rtol m/s and

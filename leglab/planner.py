@@ -283,3 +283,25 @@ def plan_stance(p: Params, t_eval=None) -> Stance:
     stance.meta["solver"] = {"method": "RK45", "rtol": plan.rtol, "atol": plan.atol, "nfev": int(sol.nfev.sum()),
                              "library": "leglab.ode (scipy's RK45, per-point step control)"}
     return stance
+
+
+def drive(p: Params, t, p1, p1d) -> tuple[np.ndarray, ...]:
+    """What a plan gives the servos and the spring at times t, from phi1(t), phi1'(t).
+
+    Returns (phi1, phi2), their rates and accelerations (each shape (2, ...)) [rad, rad/s,
+    rad/s^2], k(t) [N/m] and the planned deflection (phi, phi', phi'') [rad, rad/s, rad/s^2],
+    computed as :func:`assemble` does (phi1'' from Eq. 8's first line, k from its second) but
+    without the rest of the stance: the contact reference calls it at every solver step.
+    """
+    v = plan_values(p)
+    vib = _vibration(p, v)
+    free = {"phi0": v["phi0"], "dphi0": v["dphi0"]}
+    phi = np.array([deflection.deflection(t, vib["phi_m"], v["Td"], v["s"], order=n, **free) for n in (0, 1, 2)])
+    p2, p2d, p2dd = phi2_trajectory(v["coeffs_deg"], t)
+    p1dd = _phi1_acceleration(p, t, p1, p1d, vib["F0"] * np.sin(vib["omega"] * t), v["coeffs_deg"], phi[1])
+    q0, qd0, qdd0 = _zero_deflection_state(p1, p1d, p1dd, p2, p2d, p2dd)
+    qc = q0.astype(complex)
+    qc[2] = qc[2] + 1j * _H
+    k0 = _row3(p, qc, qd0, qdd0, 0.0).imag / _H
+    k1 = spring_row3(p.plan.formulation, p, qc, 1.0).imag / _H
+    return q0[:2], qd0[:2], qdd0[:2], (vib["Kv"] - k0) / k1, phi

@@ -36,7 +36,7 @@ def _table(header: Sequence[str], rows: Sequence[Sequence[Any]]) -> list[str]:
 def agreement_table(cases: Sequence[Case]) -> list[str]:
     """One row per case and signal: errors, normalized error, tolerances, status.
 
-    Status: pass/FAIL where the case is expected to agree; within/off where it is not (a slip or a
+    Status: pass/FAIL where the case is expected to agree (with the plan or the contact reference); within/off where it is not (a
     formulation that differs from physics), so no row contradicts its case's verdict.
     """
     from validate.record_style import display
@@ -150,6 +150,9 @@ def render(p: Params, cases: Sequence[Case], settings: dict[str, Any], figures: 
                 "The torque [N m] the ankle would need, beyond what the spring gives, for MuJoCo to follow "
                 "the planned motion exactly: how far each plan is from being physically realizable.", ""]
         out += _table(["case", "max |residual| [N m]"], res_rows) + [""]
+    from validate.contact_views import report_lines
+
+    out += report_lines(cases)
     out += ["## Eq. 10: does the plan break it?", "",
             "leglab's Eq. 10 on each formulation's plan (Ff, Fn from the plan's own dynamics).", ""]
     out += plan_constraints_table(cases) + [""]

@@ -14,12 +14,13 @@ from tqdm import tqdm
 
 from leglab import constraints, kinematics
 from leglab.artifacts import staged_output, write_json
-from leglab.errors import SimulationError
+from leglab.errors import PlanError, SimulationError
 from leglab.params import Params, to_toml
 from leglab.planner import Stance, plan_stance
 from validate import diagnose
 from validate.cases import FORMULATIONS, REPLAYS, Case
 from validate.compare import fill_metrics
+from validate.contact_check import judge_case
 from validate.engines import engine_record
 from validate.tolerances import EXPECTED_TO_AGREE, TOE_SLIP_LIMIT
 
@@ -82,24 +83,32 @@ def _forward_case(p: Params, stance: Stance, ground: str, replay: Callable[..., 
         case.constraints["toe_contact"] = {"rule": "the toe presses on the floor throughout", "value": float(lifted.mean()),
                                            "limit": 0.0, "pass": not bool(lifted.any()),
                                            "first_violation_t": _first(stance.t, lifted)}
-        held = case.plan_constraints["friction"]["pass"] and case.plan_constraints["normal_force"]["pass"]
-        if not held:
-            case.expectation = "slip"
+        case.expectation = "reference"
     fill_metrics(case, p)
     case.engines["drake"] = engine_record(p, stance, case, "drake")  # beside MuJoCo, same comparison
-    if p.plan.formulation not in EXPECTED_TO_AGREE:
+    if p.plan.formulation not in EXPECTED_TO_AGREE and ground != "contact":
         phi_dev = float(np.degrees(np.max(np.abs(mujoco["phi"] - stance.phi))))
         case.diagnosis.setdefault("notes", []).append(
             "The servos' feed-forward is MuJoCo's inverse dynamics of the planned motion, including the planned phi3; "
             f"the passive ankle does not follow it (MuJoCo's phi is up to {phi_dev:.3g} deg off the plan's), so the "
             "feed-forward carries torques for a motion that does not happen and the servos correct them. This raises the "
             "GRF a little beyond the physics of the same phi1(t), phi2(t) (README: the printed friction demand).")
-    if case.expectation == "slip":
-        # Judged on the verdict, not the signals: does MuJoCo's toe slip or lift as the plan implies?
-        case.passed = not (case.constraints["toe_slip"]["pass"] and case.constraints["toe_contact"]["pass"])
-        drake = case.engines["drake"]
-        if "contact" in drake:  # the same verdict on Drake's toe: it slipped or lifted
-            drake["pass"] = drake["contact"]["slip_onset_s"] is not None or drake["contact"]["liftoff_s"] is not None
+    if ground == "contact":  # judged against the physics of the plan, sticking or sliding
+        case.plan_signals = case.signals
+        engines = {"mujoco": sim}
+        drake = _drake_contact(p, stance, case)
+        if drake is not None:
+            engines["drake"] = drake
+        try:
+            judge_case(case, p, stance, engines)
+        except PlanError as exc:  # the reference itself has no answer (e.g. Painleve's case while sliding)
+            case.diagnosis.setdefault("notes", []).append(f"contact reference: {exc}")
+            case.passed = False
+            return case
+        case.signals = case.contact_checks["mujoco"]["signals"]
+        if "drake" in case.contact_checks and "error" not in case.engines["drake"]:
+            case.engines["drake"]["pass"] = case.contact_checks["drake"]["pass"]  # Drake judged the same way
+            case.engines["drake"]["signals"] = case.contact_checks["drake"]["signals"]
         return case
     return _judge(case)
 
@@ -111,6 +120,22 @@ def _judge(case: Case) -> Case:
         case.expectation = "differ"
         case.passed = not all(s["pass"] for s in case.signals.values())
     return case
+
+
+def _drake_contact(p: Params, stance: Stance, case: Case) -> dict[str, np.ndarray] | None:
+    """Drake's frictional-ground replay of the case's plan (its run beside MuJoCo when the case has
+    one; None, with the reason in the case's diagnosis, when Drake diverges)."""
+    rec = getattr(case, "engines", {}).get("drake", {})
+    if "series" in rec:
+        return {"t": np.asarray(case.t), **rec["series"]}
+    from leglab.errors import SimulationError
+    from validate.drake_replay import forward_replay
+
+    try:
+        return forward_replay(p, stance, ground="contact")
+    except SimulationError as exc:
+        case.diagnosis.setdefault("notes", []).append(f"Drake on frictional ground: {exc}")
+        return None
 
 
 def _diverged(exc: SimulationError) -> dict[str, Any]:
@@ -204,16 +229,25 @@ def headline(cases: list[Case]) -> list[str]:
             eq10 = "; Eq. 10 in MuJoCo: met" if not broken else (
                 f"; Eq. 10 in MuJoCo: broken ({', '.join(broken)}; the plan itself breaks {', '.join(also) or 'none of them'})")
         detail = ""
-        if c.expectation == "slip":
-            slip = c.constraints["toe_slip"]
-            seen = f"slip from t = {slip['first_violation_t']:.4g} s" if not slip["pass"] else "no slip"
-            detail = f" (the plan breaks the friction limit; MuJoCo shows {seen})"
+        if c.contact:
+            detail = " (vs the contact reference: " + "; ".join(
+                f"{name} {_contact_line(c.contact[name])}" for name in c.contact) + ")"
         elif c.expectation == "differ" and c.diagnosis.get("explained"):
             expl = ", ".join(f"{row} {100 * v:.0f} %" for row, v in c.diagnosis["explained"].items())
             detail = f" (the printed terms explain {expl} of MuJoCo - plan)"
         lines.append(f"`{c.id}` (expected: {c.expectation}): **{short(c)}**{detail}; worst {worst[0]} at "
                      f"{100 * worst[1]['max_rel_err']:.3g}% of scale{eq10}{_engines_line(c)}")
     return lines
+
+
+def _contact_line(fig: dict[str, Any]) -> str:
+    """"slides from 8 ms, 5.65 mm, sticks 41 ms, no lift-off, Fn max 64.6 N"."""
+    fmt = lambda v, k=1e3, u="ms": "-" if v is None else f"{k * v:.3g} {u}"  # noqa: E731
+    line = (f"slip from {fmt(fig['slip_onset_s'])}, {fmt(fig['slip_final_m'], 1e3, 'mm')}, ends {fmt(fig['slip_end_s'])}, "
+            f"lift-off {fmt(fig['liftoff_s'])}, Fn max {fig['max_Fn_N']:.3g} N")
+    if "steps_off_floor" in fig:
+        line += f", {fig['steps_off_floor']} steps off the floor"
+    return line
 
 
 def _engines_line(c: Case) -> str:
@@ -238,7 +272,9 @@ def case_record(c: Case) -> dict[str, Any]:
             "plan_constraints": c.plan_constraints, "expectation": c.expectation, "pass": c.passed,
             "diverged": c.diverged,
             "diagnosis": {k: v for k, v in c.diagnosis.items()} if c.diagnosis else None,
-            "engines": {name: {k: v for k, v in rec.items() if k != "series"} for name, rec in c.engines.items()}}
+            "engines": {name: {k: v for k, v in rec.items() if k != "series"} for name, rec in c.engines.items()},
+            **({"contact": c.contact, "contact_checks": c.contact_checks, "contact_reference": c.contact_meta,
+                "signals_vs_plan": c.plan_signals} if c.contact else {})}
 
 
 def mujoco_settings(p: Params) -> dict[str, Any]:
@@ -295,8 +331,8 @@ def diverged_cases(cases: list[Case]) -> list[str]:
 
 
 def check_failures(cases: list[Case]) -> list[str]:
-    """Cases of the consistent formulation (expected to agree, or to slip where the plan breaks
-    Eq. 10) that did not turn out as expected."""
+    """Cases of the consistent formulation (expected to agree with the plan, toe pinned, or with the
+    contact reference, frictional ground) that did not turn out as expected."""
     return [c.id for c in cases if c.formulation in EXPECTED_TO_AGREE and not c.passed]
 
 

@@ -4,8 +4,9 @@ Expectations (what the project finds, set by :mod:`validate.run`):
 
 - ``agree``: the consistent formulation is the chain's physics, so MuJoCo must reproduce the plan
   within tolerance (``--check`` enforces these);
-- ``slip``: the plan breaks Eq. 10's friction or normal-force condition, so on frictional ground
-  MuJoCo's toe must slip or lift; its signals are then not expected to match;
+- ``reference``: on frictional ground (either formulation) MuJoCo must reproduce the analytic
+  contact reference of the same plan (leglab.contact: the toe sticks, slides or lifts as Coulomb
+  friction and the normal constraint say), signal by signal and on the slip figures;
 - ``differ``: the printed formulation is not the chain's physics (design notes Sec. 3), so MuJoCo
   must differ from its plan; the diagnosis says how much each printed term explains.
 
@@ -19,17 +20,17 @@ from validate.cases import Case
 
 EXPECTATION_TEXT = {
     "agree": "MuJoCo reproduces the plan within tolerance",
-    "slip": "the plan breaks Eq. 10 (friction), so MuJoCo's toe slips or lifts",
+    "reference": "on frictional ground MuJoCo reproduces the analytic contact reference of the same plan (sticking or sliding)",
     "differ": "the printed formulation differs from physics, so MuJoCo differs from the plan",
 }
 
 
 def short(c: Case) -> str:
-    """A few words, e.g. ``agrees: pass``, ``slips as expected``, ``differs as expected``."""
+    """A few words, e.g. ``agrees: pass``, ``matches the reference``, ``differs as expected``."""
     if c.expectation == "agree":
         return "agrees: pass" if c.passed else "FAIL: outside tolerance"
-    if c.expectation == "slip":
-        return "slips as expected" if c.passed else "UNEXPECTED: no slip"
+    if c.expectation == "reference":
+        return "matches the reference" if c.passed else "FAIL: off the reference"
     if c.expectation == "differ":
         return "differs as expected" if c.passed else "UNEXPECTED: agrees"
     return "as expected" if c.passed else "UNEXPECTED"
@@ -37,6 +38,6 @@ def short(c: Case) -> str:
 
 def row_status(c: Case, within: bool) -> str:
     """Status of one signal row, in words that cannot contradict the case's verdict."""
-    if c.expectation == "agree":
+    if c.expectation in ("agree", "reference"):
         return "pass" if within else "FAIL"
     return "within" if within else "off"
