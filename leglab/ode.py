@@ -117,10 +117,11 @@ def solve(fun: Callable[[np.ndarray, np.ndarray], np.ndarray], t_end: float, y0:
         scale = atol + np.maximum(np.abs(ya), np.abs(y_new)) * rtol
         err = _rms(h * _stage_sum(E, ks) / scale)
         ok = err < 1
-        with np.errstate(divide="ignore"):
-            grow = np.where(err == 0, MAX_FACTOR, np.minimum(MAX_FACTOR, SAFETY * err ** EXPONENT))
+        with np.errstate(divide="ignore"):  # err == 0: grow by MAX_FACTOR; shrink is unused (ok)
+            factor = SAFETY * err ** EXPONENT
+        grow = np.where(err == 0, MAX_FACTOR, np.minimum(MAX_FACTOR, factor))
         grow = np.where(rejected[active], np.minimum(1.0, grow), grow)
-        shrink = np.maximum(MIN_FACTOR, SAFETY * err ** EXPONENT)
+        shrink = np.maximum(MIN_FACTOR, factor)
         bad = ~np.isfinite(err) | ~np.all(np.isfinite(y_new), axis=0)
         h_abs[active] = np.where(ok, ha * grow, ha * shrink)
         rejected[active] = ~ok

@@ -29,6 +29,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
     params = load_params(args.config, args.sets)
     refuse_ignored(explicit_keys(args.config, args.sets), IGNORED_BY_RUN)
+    import validate.figures  # noqa: F401  (matplotlib)
+    import validate.record  # noqa: F401  (rerun)
+    from validate.engines import ENGINES, replays
+
+    # Import every engine and writer before any output exists: an interrupt (SIGTERM) that lands
+    # inside a C extension's import surfaces as SystemError, not as KeyboardInterrupt.
+    for engine in ENGINES:
+        replays(engine)
     out = Path(args.out) if args.out is not None else _default_out("validate")
     cases, _ = run(params, out, progress=not args.quiet, overwrite=args.overwrite)
     from validate.verdict import EXPECTATION_TEXT, short
