@@ -17,7 +17,7 @@ SIGNALS = {
     "forward": ("Ff", "Fn", "tau1", "tau2", "phi", "x", "z"),
 }
 UNITS = {"Ff": "N", "Fn": "N", "tau1": "N m", "tau2": "N m", "phi": "rad", "x": "m", "z": "m",
-         "ankle_residual": "N m", "k": "N/m", "dx": "m/s", "dz": "m/s"}
+         "ankle_residual": "N m", "k": "N/m", "dx": "m/s", "dz": "m/s", "toe_x": "m"}
 
 
 @dataclass
