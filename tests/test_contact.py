@@ -28,7 +28,7 @@ def _pinocchio_model(p):
     Pinocchio's joints are relative rotations about y; R_y(theta) maps z to (sin theta, cos theta),
     so the segment angles are theta3 = -phi3 (foot), theta2 = phi2 (shank), theta1 = -phi1 (thigh).
     """
-    pin = pytest.importorskip("pinocchio")
+    import pinocchio as pin  # a pinned test dependency: its absence fails, never skips
     leg = p.leg
     model = pin.Model()
     model.gravity.linear = np.array([0.0, 0.0, -leg.g])

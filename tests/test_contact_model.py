@@ -7,12 +7,12 @@ contact reference leglab.contact (numpy/scipy; the targets of validate.contact_m
 
 from __future__ import annotations
 
-import inspect
 
 import mujoco
 import numpy as np
 import pytest
 
+from leglab import contact
 from leglab.errors import ConfigError
 from leglab.params import default_params, load_params
 from leglab.planner import plan_stance
@@ -103,7 +103,6 @@ def test_batch_replay_equals_forward_replay_on_slides_ground(default_run) -> Non
 def test_agrees_with_the_analytic_reference_on_the_default_plan(default_run) -> None:
     """Slip onset, end, final displacement and contact within the targets; the GRF within 3 % BW
     RMS away from the stick transition (validate.contact_study: after it, the PD servos ring)."""
-    contact = pytest.importorskip("leglab.contact")
     p, stance, f = default_run
     ref = contact.simulate(p, stance, t_eval=f["t"])
     c = contact_targets.compare(ref, f, BW)
@@ -119,9 +118,6 @@ def test_agrees_with_the_analytic_reference_on_the_default_plan(default_run) -> 
 def test_agrees_with_the_pd_servo_reference_within_every_target(default_run) -> None:
     """With the engines' servo law in the reference too (PD kp, kv + feed-forward), every target of
     validate.contact_targets holds on the default plan (measured: GRF 0.3 % BW RMS, 3.7 % max)."""
-    contact = pytest.importorskip("leglab.contact")
-    if "servo" not in inspect.signature(contact.simulate).parameters:
-        pytest.skip("leglab.contact.simulate has no finite-servo option")
     p, stance, f = default_run
     ref = contact.simulate(p, stance, t_eval=f["t"], servo=(p.sim.kp, p.sim.kv))
     c = contact_targets.compare(ref, f, BW)

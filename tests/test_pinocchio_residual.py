@@ -12,9 +12,8 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-import pytest
 
-pin = pytest.importorskip("pinocchio")
+import pinocchio as pin  # a pinned test dependency: its absence fails, never skips
 
 
 def _chain(p) -> "pin.Model":

@@ -115,7 +115,8 @@ def test_resume_reuses_the_chunks(tiny: Path, tmp_path: Path, monkeypatch) -> No
 
 
 def test_dask_local_cluster_gives_the_local_results(tiny: Path, tmp_path: Path) -> None:
-    distributed = pytest.importorskip("dask.distributed")
+    from dask import distributed  # a pinned test dependency: its absence fails, never skips
+
     out = tmp_path / "dask"
     with distributed.LocalCluster(processes=False, n_workers=1, threads_per_worker=1, dashboard_address=None) as cluster:
         assert cli(["sweep", *TINY, "--scheduler", cluster.scheduler_address, "--out", str(out)]) == 0
