@@ -1,4 +1,4 @@
-"""The planner over a grid of initial states in one vectorized call (issue 5).
+"""The planner over a grid of initial states in one vectorized call.
 
 All (phi10, dphi10) points are integrated in one vectorized RK45 (:mod:`leglab.ode`), each point
 with its own step sizes (so a point's plan does not depend on its neighbours), and everything

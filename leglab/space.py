@@ -19,7 +19,7 @@ import numpy as np
 from leglab.errors import ConfigError
 from leglab.params import Params
 
-# The default space (issue bounds): (key, low, high). The phi2 cubic of Eq. 11 is fitted over
+# The default space (bounds at least as wide as the stated design space): (key, low, high). The phi2 cubic of Eq. 11 is fitted over
 # the paper's 0.2 s; te beyond it extrapolates the cubic (phi2 peaks at 0.160 s, then falls).
 DEFAULT_SPACE: tuple[tuple[str, float, float], ...] = (
     ("plan.phi10_deg", 15.0, 50.0),

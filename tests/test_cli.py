@@ -1,7 +1,7 @@
 """Tests for the command line ``python -m leglab plan`` (leglab.__main__, plan_io, artifacts).
 
-The file names, the CSV header and the JSON keys are the interface later tools read (issue 2,
-"Command line"); they are typed in here from the issue, not taken from the code.
+The file names, the CSV header and the JSON keys are the interface later tools read; they are typed
+in here from their specification (README "Output files and units"), not taken from the code.
 """
 
 from __future__ import annotations

@@ -125,7 +125,7 @@ def test_contact_with_large_friction_sticks() -> None:
 
 
 def test_contact_of_the_default_plan_slides_on_the_floor() -> None:
-    """Onset about 8 ms, about 5.6 mm of slip (issue: independent stick-slip computation, MuJoCo
+    """Onset about 8 ms, about 5.6 mm of slip (measured by an independent stick-slip computation, MuJoCo
     within 3 % of it), the toe on the floor after touch-down and Fn without spikes."""
     p, _ = _plan()
     f = _forward((), "contact")

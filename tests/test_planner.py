@@ -170,7 +170,7 @@ def test_batched_phi1_equals_one_at_a_time():
     dphi10 = np.array([-0.3, 0.0, 0.25])
     batch, batch_d, _ = integrate_phi1(p, phi10, dphi10, t)
     assert batch.shape == (3, 51)
-    # Issue 5's requirement is 1e-6 rad. The level the solver supports: the stacked and the single
+    # The batched planner must agree to 1e-6 rad. The level the solver supports: the stacked and the single
     # RK45 solutions (rtol 1e-10, atol 1e-12) each carry a global error of at most ~100 rtol
     # times the signal's scale (|phi1| ~ 1 rad, |phi1'| < 10 rad/s), so they differ by < 1e-8 rad
     # and < 1e-7 rad/s.

@@ -59,7 +59,7 @@ def test_tiny_sweep_writes_every_file(tiny: Path) -> None:
 
 
 # Plan verdicts: the sweep plans with leglab.batch (one stacked solve_ivp), the check below with
-# plan_stance; issue 5 requires them to agree to 1e-6 (rad), and Eq. 10's values are O(1)
+# plan_stance; they must agree to 1e-6 (rad), and Eq. 10's values are O(1)
 # functions of the plan (measured differences ~1e-12).
 PLAN_VALUE_TOL = 1e-6
 
@@ -157,7 +157,7 @@ def test_batched_planner_equals_one_at_a_time(formulation: str) -> None:
     batch = plan_batch(p, np.deg2rad(phi), dphi, t)
     for j in range(phi.size):
         one = plan_stance(p.replace(plan={"phi10_deg": float(phi[j]), "dphi10": float(dphi[j])}), t_eval=t)
-        assert np.abs(batch.q[0, j] - one.q[0]).max() < 1e-6  # rad: issue 5's requirement
+        assert np.abs(batch.q[0, j] - one.q[0]).max() < 1e-6  # rad: the batched planner's accuracy requirement
         assert np.abs(batch.q[:, j] - one.q).max() < 1e-6
         # The level the solver supports: two RK45 solutions at rtol 1e-10 each within ~100 rtol
         # of the truth (|q| ~ 1 rad), so < 1e-8 rad apart (tests/test_planner.py, same bound).

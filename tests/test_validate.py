@@ -1,4 +1,4 @@
-"""The headless validation run (issue 4): agreement, files, --check and bad input.
+"""The headless validation run: agreement, files, --check and bad input.
 
 Expected agreement comes from an independent route: MuJoCo's own physics of the consistent
 plan (contact/constraint forces, actuator forces, joint states) against leglab's analytic plan.
@@ -36,7 +36,7 @@ def test_default_consistent_cases_agree(default_run):
     for cid in ("consistent/inverse/pinned", "consistent/forward/pinned"):
         assert cases[cid]["pass"], cases[cid]["signals"]
         assert all(s["pass"] for s in cases[cid]["signals"].values())
-    # Issue 3's forward-replay targets, toe pinned: phi within 0.1 deg, GRF within 1% of body
+    # The forward-replay targets (validate/tolerances.py), toe pinned: phi within 0.1 deg, GRF within 1% of body
     # weight, torques within 2% of their peak.
     sig = cases["consistent/forward/pinned"]["signals"]
     assert sig["phi"]["max_abs_err"] < np.radians(0.1)
@@ -65,7 +65,7 @@ def test_contact_cases_are_judged_against_the_reference(default_run):
 
 def test_feasible_stance_sticks_and_agrees_on_frictional_ground(default_run):
     # The design search's named stance meets Eq. 10 with margin in its plan, so on frictional ground
-    # the toe must stick and MuJoCo must agree with the plan within issue 3's pinned targets: phi
+    # the toe must stick and MuJoCo must agree with the plan within the pinned targets: phi
     # within 0.1 deg, GRF within 1% of body weight, torques within 2% of their peak.
     cases = {c["id"]: c for c in _metrics(default_run)["cases"]}
     case = cases["feasible/forward/contact"]

@@ -1,4 +1,4 @@
-"""Forward replays of many plans at once through ``mujoco.rollout`` (issue 5).
+"""Forward replays of many plans at once through ``mujoco.rollout``.
 
 The same physics as :func:`validate.replay.forward_replay` (position servos on phi1, phi2, the
 spring's control k(t), the ankle passive, the toe pinned or in frictional contact), but every

@@ -1,4 +1,4 @@
-"""``python -m validate.bench [--json FILE]``: the sweep's speed figures, measured in one run (issue 5).
+"""``python -m validate.bench [--json FILE]``: the sweep's speed figures, measured in one run.
 
 Keys (printed and written as JSON, default ``artifacts/bench.json``):
 

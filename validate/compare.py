@@ -1,4 +1,4 @@
-"""Per-signal agreement of a plan with what MuJoCo produced (issue 4's metrics)."""
+"""Per-signal agreement of a plan with what MuJoCo produced."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The headless validation run (issue 4): plan with both formulations, replay each plan in
+"""The headless validation run: plan with both formulations, replay each plan in
 MuJoCo three ways, compare on one time base, write metrics.json, report.md, figures, a rerun
 recording, the resolved config and the compiled MJCF."""
 

@@ -3,7 +3,7 @@
 A signal passes when ``max_abs_err <= tol_abs + tol_rel * scale`` (numpy.isclose style), where
 ``scale`` normalizes it: body weight for forces, the planned peak |value| for torques and the
 deflection, the leg length l1 + l2 + l3 for x and z (see :func:`validate.compare.scale_for`).
-Issue 3's targets: forward replay, toe pinned: phi within 0.1 deg, Ff and Fn within 1% of body
+The agreement targets: forward replay, toe pinned: phi within 0.1 deg, Ff and Fn within 1% of body
 weight, tau within 2% of their peak; frictional contact: GRF within 3% of body weight.
 """
 
@@ -32,8 +32,8 @@ TOLERANCES: dict[tuple[str, str], dict[str, tuple[float, float]]] = {
     },
 }
 
-CONTACT_SETTLE_TIME = 0.01  # s: contact cases are compared after the first 10 ms (issue 3)
-TOE_SLIP_LIMIT = 5e-4  # m: a toe that moves more than 0.5 mm has slipped (issue 3)
+CONTACT_SETTLE_TIME = 0.01  # s: contact cases are compared after the first 10 ms (touch-down transient)
+TOE_SLIP_LIMIT = 5e-4  # m: a toe that moves more than 0.5 mm has slipped (Eq. 10's stance: a toe that stays put)
 EXPECTED_TO_AGREE = ("consistent", "feasible")  # plans whose cases --check enforces
 # Plans whose toe sticks (the design search's named stance meets Eq. 10 with margin): on
 # frictional ground they must agree with their plan within the pinned tolerances.
