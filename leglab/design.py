@@ -38,7 +38,7 @@ INFEASIBLE_OFFSET = 1e6  # non-margin objectives: an infeasible stance scores ab
 
 @dataclass
 class Budget:
-    """How much the search evaluates (defaults: the issue's >= 100,000 candidate stances)."""
+    """How much the search evaluates (defaults: at least 100,000 candidate stances)."""
 
     sobol_log2: int = 16  # 2^16 = 65,536 Sobol points
     de_popsize: int = 64  # population = popsize x dimensions

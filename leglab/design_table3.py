@@ -49,9 +49,10 @@ def _runs(ok: np.ndarray) -> tuple[int, int]:
 def touchdown_ratio(p, phi10_deg, dphi10) -> np.ndarray:
     """|Ff| / Fn at t = 0 of the plan (inf where Fn <= 0), for arrays of (phi10 [deg], dphi10 [rad/s]).
 
-    At touch-down the forcing F0 sin(w t) vanishes and, from phi(0) = 0, so does phi''(0) =
-    -w0^2 phi0: the state (q, q', q'') at t = 0, hence the GRF, depends on phi10, dphi10, Eq. 11
-    and dphi0 only, whatever Td, te, s and phi_m (design notes sec. 8: look at t = 0 first).
+    At touch-down the forcing F0 sin(w t) vanishes, so phi''(0) = -w0^2 phi0 (w0 = pi / (Td s)): with
+    phi0 = 0 the state (q, q', q'') at t = 0, hence the GRF, depends on phi10, dphi10, Eq. 11 and
+    dphi0 only, whatever Td, te, s and phi_m; with phi0 != 0 it depends on Td and s through w0
+    (design notes sec. 8: look at t = 0 first).
     """
     from leglab import constraints, deflection, dynamics, planner
 

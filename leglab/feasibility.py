@@ -40,7 +40,7 @@ def problems(p: Params, stance) -> np.ndarray:
                                                    "s, phi_m and the initial state)")
     coeffs = kinematics.coefficients(p)
     q = np.nan_to_num(np.asarray(stance.q))
-    for joint in reversed(JOINTS):  # the hip first: it is what the issue of a wrong phi10 shows
+    for joint in reversed(JOINTS):  # the hip first: a wrong phi10 shows there first
         z = kinematics.point(coeffs[joint], q)[0][1]
         flag(z < -GROUND_TOL, lambda idx, i, joint=joint, z=z: f"the plan puts the {joint} below the ground (z = "
                                                                f"{z[idx][i]:.4g} m at t = {t[i]:.6g} s); allowed: "

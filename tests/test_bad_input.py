@@ -69,7 +69,7 @@ def test_a_plan_needing_negative_stiffness_is_an_error():
 
 
 def test_the_hip_below_the_ground_is_refused():
-    # phi10 = 130 deg leans the thigh past horizontal: the hip is at z < 0 from t = 0 (the case).
+    # phi10 = 130 deg leans the thigh past horizontal: the hip is at z < 0 from t = 0.
     with pytest.raises(PlanError, match=r"the plan puts the hip below the ground \(z = -.* m at t = 0 s\)"):
         plan_stance(load_params(sets=["plan.phi10_deg=130"]))
 

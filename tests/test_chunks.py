@@ -66,7 +66,7 @@ def test_resume_recomputes_bad_chunks_and_says_why(tmp_path: Path, monkeypatch, 
     assert cli(["sweep", *TINY, "--out", str(out)]) == 0
     rows = (out / "sweep.csv").read_text()
     c0, c1 = sorted((out / ".chunks").glob("*.npz"))
-    shutil.copy(c0, c1)  # one chunk copied over the other's name (the case)
+    shutil.copy(c0, c1)  # one chunk copied over the other's name: a foreign chunk
     calls = []
     real = sweep.run_chunk
     monkeypatch.setattr(sweep, "run_chunk", lambda job: calls.append(job.index) or real(job))

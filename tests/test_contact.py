@@ -160,7 +160,7 @@ def _event_value(p, r, before, after):
 
 def test_transitions_located_to_a_microsecond():
     """Each transition is where its event function, sampled just before it in the old mode and
-    extrapolated linearly, crosses zero: to well within 1e-6 s (the issue's bound)."""
+    extrapolated linearly, crosses zero: to well within 1e-6 s (the required location accuracy)."""
     p = default_params().replace(plan={"mu_s": 0.4})
     r = contact.simulate(p)
     kinds = {(a, b) for _, a, b in r.transitions}

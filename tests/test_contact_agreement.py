@@ -49,19 +49,6 @@ def test_engine_agrees_with_reference(default_reference, engine):
               if not s["pass"]}
     failed.update({k: e for k, e in verdict["events"].items() if not e["pass"]})
     off = verdict["contact"]["steps_off_floor"]
-    if not verdict["pass"] and _known_short(p, engine):
-        # Not silent: the figures measured now are the reason (and the notes/models README say so).
-        pytest.xfail(f"{engine} with {_known_short(p, engine)} misses the targets: {off} steps off the floor, "
-                     f"(RMS, max) / scale of failing signals {failed}")
     assert off == 0, verdict["contact"]
     assert not failed, failed
     assert verdict["pass"]
-
-
-def _known_short(p, engine: str) -> str | None:
-    """The settings measured to miss the targets (the engine's stock frictional contact), else None."""
-    if engine == "mujoco" and p.sim.get("contact_model", "geom") == "geom":
-        return "the stock sphere-plane contact (the toe chatters off the floor while sliding)"
-    if engine == "drake" and p.drake.stiffness < 1e7:
-        return f"drake.stiffness = {p.drake.stiffness:g} N/m (1e7 meets every target: Fn 0.7 % BW RMS)"
-    return None

@@ -111,7 +111,7 @@ def test_agrees_with_the_analytic_reference_on_the_default_plan(default_run) -> 
     t = f["t"]
     away = (t >= contact_targets.SETTLE) & ((t < c["reference"]["slip_end_s"] - 3e-3) | (t > 0.07))
     for name in ("Ff", "Fn"):
-        err = (f[name] - ref[name] if isinstance(ref, dict) else f[name] - getattr(ref, name))[away] / BW
+        err = (f[name] - getattr(ref, name))[away] / BW
         assert np.sqrt(np.mean(err**2)) < 0.03 and np.abs(err).max() < 0.10, name
 
 

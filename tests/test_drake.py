@@ -1,8 +1,8 @@
 """Drake, the second engine: identity with leglab's consistent model, inverse and forward replays.
 
 Expected values: leglab's analytic model (an independent route: closed-form Lagrangian vs Drake's
-rigid-body algorithms), the plan itself, the issue's targets (validate/tolerances.py), rolling
-kinematics, and for the sliding toe the independent stick-slip figures of the issue (onset about
+rigid-body algorithms), the plan itself, the agreement targets (validate/tolerances.py), rolling
+kinematics, and for the sliding toe the figures of an independent stick-slip computation (onset about
 8 ms, about 5.6 mm of slip, the toe on the floor throughout).
 """
 

@@ -35,8 +35,8 @@ def test_plan_starts_at_the_touchdown_state(formulation):
     w0 = np.pi / (p.plan.Td * p.plan.s)
     ddphi = st.qdd[2] - st.qdd[0]
     lhs = ddphi + w0**2 * st.phi
-    rhs = ddphi[0] + w0**2 * st.phi[0]  # sin(0) = 0: the forcing vanishes at touch-down
-    assert lhs[0] == pytest.approx(rhs)
+    # sin(0) = 0: the forcing vanishes at touch-down, so the free term alone balances there
+    assert lhs[0] == pytest.approx(0.0, abs=1e-9 * w0**2 * abs(st.phi[0]))
     forcing = st.meta["F0"] / st.meta["Mv"] * np.sin(np.pi / p.plan.Td * st.t)
     np.testing.assert_allclose(lhs, forcing, atol=1e-9 * np.abs(forcing).max())
     # The rate is the derivative of the deflection (central differences, O(dt^2)).

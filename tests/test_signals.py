@@ -4,6 +4,7 @@ while stopping and say so; an interrupted run leaves no output folder."""
 from __future__ import annotations
 
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -90,7 +91,8 @@ def test_an_interrupt_keeps_the_running_jobs_and_says_so(tmp_path: Path, sig) ->
     assert proc.returncode == 130, err
     kept = log.read_text().splitlines() if log.exists() else []
     assert len(kept) >= 2  # the jobs that were running finished and were handed over
-    assert "letting 2 running job(s) finish" in err or "running job(s) finish" in err
+    # the pool counts the job queued for the next free worker as running too (max_workers + 1)
+    assert re.search(r"letting [1-9]\d* running job\(s\) finish", err), err
     assert f"interrupted: {len(kept)} job(s) finished and kept" in err
 
 

@@ -1,5 +1,5 @@
 """``python -m validate stride``: bad input exits 2 and writes nothing; a one-stride run writes stride.json
-with the keys the issue names (values are the engines' and leglab's own; compared in test_stride.py)."""
+with the keys stride.json specifies (README) (values are the engines' and leglab's own; compared in test_stride.py)."""
 
 from __future__ import annotations
 

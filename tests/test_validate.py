@@ -221,7 +221,7 @@ def test_unwritable_out(tmp_path, capsys):
 
 def test_drake_runs_beside_mujoco(default_run):
     """Every forward case carries Drake's replay of the same plan, compared the same way; the
-    consistent pinned case meets the issue's targets in Drake too, and on frictional ground
+    consistent pinned case meets the pinned targets in Drake too, and on frictional ground
     Drake's toe slides (the default plan breaks the friction limit at touch-down)."""
     m = _metrics(default_run)
     assert m["drake"]["drake_version"] == "1.51.1" and m["drake"]["approximation"] == m["parameters"]["drake"]["approximation"]

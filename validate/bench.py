@@ -379,11 +379,11 @@ def _run(args: argparse.Namespace) -> int:
     from leglab.artifacts import prepare_out_dir, write_json
     from leglab.errors import ConfigError, OutputError
 
+    if str(args.json) == "":
+        raise ConfigError("--json '': an empty path; allowed: a file path")
     path = Path(args.json)
     if path.is_dir():  # checked before minutes of measuring
         raise ConfigError(f"--json '{path}': is a folder; allowed: a file path")
-    if str(args.json) == "":
-        raise ConfigError("--json '': an empty path; allowed: a file path")
     prepare_out_dir(path.parent if str(path.parent) else ".")
     t_all = time.perf_counter()
     print("bench: planner (batched vs one at a time) ...", flush=True)

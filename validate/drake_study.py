@@ -16,7 +16,8 @@ from typing import Any
 import numpy as np
 
 from leglab.params import Params, load_params
-from validate.engines import SETTLE, contact_summary
+from validate.contact_metrics import SETTLE
+from validate.engines import contact_summary
 
 def pinned_errors(p: Params, stance: Any, out: dict[str, np.ndarray]) -> dict[str, float]:
     """Max |replay - plan|: phi [deg], Ff, Fn [% body weight], tau1, tau2 [% of the planned peak]."""

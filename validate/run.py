@@ -128,6 +128,9 @@ def _drake_contact(p: Params, stance: Stance, case: Case) -> dict[str, np.ndarra
     rec = getattr(case, "engines", {}).get("drake", {})
     if "series" in rec:
         return {"t": np.asarray(case.t), **rec["series"]}
+    if "error" in rec:  # the run beside MuJoCo already diverged: the same replay would again
+        case.diagnosis.setdefault("notes", []).append(f"Drake on frictional ground: {rec['error']}")
+        return None
     from leglab.errors import SimulationError
     from validate.drake_replay import forward_replay
 

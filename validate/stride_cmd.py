@@ -78,8 +78,7 @@ def run(p: Params, n: int, out: Path, swing: float | None = None, overwrite: boo
     else:
         theta = np.array([p.plan.phi0_deg, p.plan.dphi0, swing])
         g = gait.Gait(theta=dict(zip(gait.NAMES, map(float, theta))),
-                      residual=float(np.linalg.norm(gait.residual(p, theta))), periodic=False)
-        g.periodic = g.residual < gait.RESIDUAL_TOL
+                      residual=(r := float(np.linalg.norm(gait.residual(p, theta)))), periodic=r < gait.RESIDUAL_TOL)
     theta = np.array([g.theta[k] for k in gait.NAMES])
     pd, sw = gait.design_params(p, theta)
     ref = Reference(pd, sw)

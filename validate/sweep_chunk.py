@@ -52,8 +52,7 @@ def _replayer(p: Params, ground: str, threads: int):
     key = (json.dumps(p.to_dict(), sort_keys=True, default=str), ground, threads)
     if key not in cache:
         if len(cache) >= 8:
-            _, old = cache.popitem()
-            old.close()
+            cache.pop(next(iter(cache))).close()  # the oldest (dicts keep insertion order)
         cache[key] = BatchReplay(p, ground, threads)
     return cache[key]
 
