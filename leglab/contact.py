@@ -19,7 +19,8 @@ toe held (else it slides back), lift-off when F_z reaches 0, touch-down when toe
 Touch-down is a plastic impact with the servo velocities kept (they are prescribed):
 
     M (Q'+ - Q'-) = (P_x, P_z, I1, I2, 0),  phi1'+ = phi1'-, phi2'+ = phi2'-,
-    toe_z'+ = 0 and toe_x'+ = 0 if |P_x| <= mu_s P_z, else P_x = -sign(toe_x'-) mu_k P_z.
+    toe_z'+ = 0 and toe_x'+ = 0 if |P_x| <= mu_s P_z, else P_x = -sign(toe_x'+) mu_k P_z (the toe
+    slides the way the sticking impulse would have held it back from).
 
 Pure numpy/scipy (no engine). A printed plan runs with the consistent physics on its own
 phi1(t), phi2(t) and k(t): the physics of the printed motion.
@@ -204,8 +205,13 @@ def impact(p: Params, q: np.ndarray, v: np.ndarray, ideal: bool = True) -> tuple
     x = solve(STICK)
     mode = STICK
     if abs(x[5]) > mu_s * x[6]:
-        mode = SLIDE_FWD if v[0] > 0 else SLIDE_BACK
+        # the toe slides the way the sticking impulse had to hold it back from, if that is consistent
+        mode = SLIDE_BACK if x[5] > 0 else SLIDE_FWD
         x = solve(mode)
+        if x[6] <= 0 or mode * (v[0] + x[0]) < -_ACC_ROUNDING:
+            raise PlanError(f"touch-down impact has no consistent solution: the sticking impulse is outside the "
+                            f"friction cone (mu_s = {mu_s}) and sliding gives P_z = {x[6]:.3g} N s, toe_x' = "
+                            f"{v[0] + x[0]:.3g} m/s")
     return v + x[:5], x[5:7], mode
 
 
@@ -341,31 +347,57 @@ def simulate(p: Params, stance: Any = None, t_eval=None, residual: bool = False,
     if t_eval is None:
         t_eval = stance.t if stance is not None else None
     t_out = planner._time_grid(p, t_eval)
-    drive = _Drive(p, residual, servo)
-    hy = _Hybrid(p, drive)
-    y = _initial_state(drive)
-    mode = hy.settle(0.0, y)
-    t0, te = 0.0, plan.te
+    hy = _Hybrid(p, _Drive(p, residual, servo))
+    y = _initial_state(hy.drive)
+    run = integrate(hy, 0.0, plan.te, y, hy.settle(0.0, y))
+    return _sample(p, hy, run.segments, t_out, run.transitions)
+
+
+@dataclass
+class Run:
+    """What :func:`integrate` did: the segments (t0, t1, mode, dense output), the transitions
+    (time [s], from, to), and where it stopped (time, state, mode; ``touchdown`` the impact's
+    impulse (P_x, P_z) [N s] and mode when it stopped at a touch-down, else None)."""
+
+    segments: list[tuple[float, float, int, Any]]
+    transitions: list[tuple[float, str, str]]
+    t: float
+    y: np.ndarray
+    mode: int
+    touchdown: tuple[np.ndarray, int] | None = None
+
+
+def integrate(hy: _Hybrid, t0: float, t_end: float, y: np.ndarray, mode: int,
+              stop_clearance: float | None = None) -> Run:
+    """The hybrid motion from (t0, y) in ``mode`` until t_end [s]: each mode a solve_ivp run with
+    terminal events, each transition resolved as the module docstring says.
+
+    stop_clearance: stop after the impact that ends a flight in which the toe rose at least this
+    high [m] (a stride's touch-down); shorter hops are part of the stance.
+    """
+    p = hy.p
     segments: list[tuple[float, float, int, Any]] = []
     transitions: list[tuple[float, str, str]] = []
     stalls = 0
+    y = np.array(y, float)
     while True:
         evs = hy.events(mode)
         funcs = []
         for fn, _ in evs:
             fn.terminal, fn.direction = True, -1
             funcs.append(fn)
-        sol = solve_ivp(hy.rhs(mode), (t0, te), y, method=METHOD["ideal" if hy.ideal else "servo"], rtol=plan.rtol, atol=plan.atol,
-                        events=funcs, dense_output=True)
+        sol = solve_ivp(hy.rhs(mode), (t0, t_end), y, method=METHOD["ideal" if hy.ideal else "servo"], rtol=p.plan.rtol,
+                        atol=p.plan.atol, events=funcs, dense_output=True)
         if not sol.success:
             raise PlanError(f"contact reference ({MODES[mode]}) failed at t = {sol.t[-1]:.6g} s: {sol.message}")
         t1 = float(sol.t[-1])
         segments.append((t0, t1, mode, sol.sol))
-        if sol.status == 0 or t1 >= te:
-            break
+        if sol.status == 0 or t1 >= t_end:
+            return Run(segments, transitions, t1, sol.y[:, -1].copy(), mode)
         fired = next(i for i, te_i in enumerate(sol.t_events) if len(te_i))
         y = sol.y_events[fired][0].copy()
         new = evs[fired][1]
+        touchdown = None
         if mode in (SLIDE_FWD, SLIDE_BACK) and new is None:  # the toe's velocity crossed zero
             y[5] = 0.0
             if t1 - t0 < _STALL and transitions and transitions[-1][1] == "stick":
@@ -381,8 +413,9 @@ def simulate(p: Params, stance: Any = None, t_eval=None, residual: bool = False,
             y[1] = 0.0
             q, qd, _ = hy.state(t1, y)
             v = np.concatenate([y[5:7], qd])
-            v_after, _, new = impact(p, q, v, hy.ideal)
+            v_after, impulse, new = impact(p, q, v, hy.ideal)
             y[5:] = v_after
+            touchdown = (impulse, new)
             new = hy.settle(t1, y) if new == STICK else hy.slide(t1, y, new)
         elif new == FLIGHT:
             new = hy.leave(t1, y)
@@ -391,13 +424,16 @@ def simulate(p: Params, stance: Any = None, t_eval=None, residual: bool = False,
         else:  # stick -> slide at the friction cone
             new = hy.slide(t1, y, new)
         transitions.append((t1, MODES[mode], MODES[new]))
+        if touchdown is not None and stop_clearance is not None:
+            rise = float(np.max(sol.sol(np.linspace(t0, t1, 64))[1]))
+            if rise >= stop_clearance:
+                return Run(segments, transitions, t1, y, new, touchdown)
         stalls = stalls + 1 if t1 - t0 < _STALL else 0
         if stalls > 5 or len(transitions) > MAX_TRANSITIONS:
             raise PlanError(f"contact reference chatters near t = {t1:.6g} s ({len(transitions)} transitions, "
                             f"last {MODES[mode]} -> {MODES[new]}); allowed: a stance with at most "
                             f"{MAX_TRANSITIONS} contact transitions")
         t0, mode = t1, new
-    return _sample(p, hy, segments, t_out, transitions)
 
 
 def _sample(p: Params, hy: _Hybrid, segments, t_out: np.ndarray, transitions) -> ContactResult:

@@ -6,12 +6,12 @@ one period T = te + Ts, the planned stance's phi1(t), phi2(t), k(t) on [0, te]
 of phi1, phi2 and k over Ts from the stance's end (position, rate, acceleration) back to its start,
 so the reference is C2 in phi1, phi2 and repeats each stride.
 
-Motion (consistent equations, :mod:`leglab.flight`): the motors are ideal position sources, the
-ankle is passive. Stance: the toe pinned, until the normal force reaches zero (lift-off, an
-event; if the planned stance ends loaded the toe stays down, pinned, while the swing starts, until
-Fn = 0). Flight: the COM ballistic, the toe free, until the toe reaches the ground (touch-down, an
-event), then the impact (:mod:`leglab.impact`) and the next stance. The analytic toe never slides
-(its friction demand |Ff|/Fn is recorded; the sliding reference is the contact module's job).
+Motion: the analytic contact reference's hybrid physics (:mod:`leglab.contact`: the free-toe
+consistent equations, ideal position servos, a passive ankle under k(t) and its damper, Coulomb
+friction mu_s / mu_k): the toe sticks, slides, lifts off and lands as the physics says. A stride
+runs from one touch-down (after its plastic impact) to the impact that ends the next flight in
+which the toe rose at least :data:`MIN_CLEARANCE` (shorter hops belong to the stance). In flight
+the whole leg's COM is ballistic (the rig holds the rack level), so the apex is exact.
 """
 
 from __future__ import annotations
@@ -21,12 +21,10 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from scipy.integrate import solve_ivp
 from scipy.interpolate import CubicHermiteSpline
 
-from leglab import flight, kinematics
+from leglab import contact, flight, kinematics
 from leglab.errors import ConfigError, PlanError
-from leglab.impact import impact
 from leglab.params import Params
 from leglab.planner import Stance, plan_stance
 
@@ -92,12 +90,15 @@ class StrideRecord:
     apex_z_m: float  # highest COM height in flight [m]
     apex_dx_mps: float  # COM forward velocity in flight [m/s]
     max_Fn_N: float
-    slip_m: float  # 0: the analytic toe is pinned in stance
-    max_friction_ratio: float  # max |Ff|/Fn in stance
+    slip_m: float  # the toe's displacement from touch-down to lift-off [m]
+    max_friction_ratio: float  # max |Ff|/Fn in stance (<= mu_s: the toe slides rather than exceed it)
     impact: dict[str, Any] = field(default_factory=dict)
     phi_td: float = 0.0  # ankle deflection at the closing touch-down [rad]
     dphi_td: float = 0.0  # and its rate after the impact [rad/s]
     toe_x_td: float = 0.0  # [m]
+    toe_dx_td: float = 0.0  # the toe's velocity after the impact [m/s] (0: it sticks)
+    modes: list[str] = field(default_factory=list)  # the contact modes the stance went through
+    transitions: list[tuple[float, str, str]] = field(default_factory=list)
     traj: dict[str, np.ndarray] = field(default_factory=dict)
 
     def summary(self) -> dict[str, float]:
@@ -106,106 +107,105 @@ class StrideRecord:
                 "touchdown_s": self.touchdown_s, "max_Fn_N": self.max_Fn_N, "slip_m": self.slip_m}
 
 
-def _state(ref: Reference, t: float, phi3: float, dphi3: float):
-    q12, qd12, qdd12, k = ref(t)
-    return np.array([q12[0], q12[1], phi3]), np.array([qd12[0], qd12[1], dphi3]), qdd12, k
+class _ReferenceDrive:
+    """The reference as :mod:`leglab.contact`'s drive: ideal servos, no ankle torque but the spring's."""
+
+    servo = None
+    residual = False
+
+    def __init__(self, ref: Reference):
+        self.ref = ref
+
+    def __call__(self, t: float):
+        q12, qd12, qdd12, k = self.ref(t)
+        return q12, qd12, qdd12, k, 0.0, None
 
 
-def _pinned_grf(ankle: flight.Ankle, ref: Reference, t: float, y) -> np.ndarray:
-    q, qd, qdd12, k = _state(ref, t, y[0], y[1])
-    return np.array(ankle.solve(q, qd, qdd12, k, False)[1:])
+def _start(hy: contact._Hybrid, t0: float, phi: float, dphi: float, toe_x: float, toe_dx: float):
+    """The state y (10,) and mode at a touch-down: the toe on the ground at toe_x moving at toe_dx."""
+    q12, qd12 = hy.drive.ref(t0)[:2]
+    y = np.array([toe_x, 0.0, q12[0], q12[1], q12[0] + phi, toe_dx, 0.0, qd12[0], qd12[1], qd12[0] + dphi])
+    if toe_dx == 0.0:
+        return y, hy.settle(t0, y)
+    return y, hy.slide(t0, y, contact.SLIDE_FWD if toe_dx > 0 else contact.SLIDE_BACK)
 
 
 def stride(p: Params, ref: Reference, t0: float, phi: float, dphi: float, toe_x: float = 0.0,
-           samples: int = 200) -> StrideRecord:
-    """One stride from a touch-down at time t0 [s] (toe at rest at (toe_x, 0)), ankle deflection
-    phi = phi3 - phi1 [rad] and rate phi' [rad/s] after the impact."""
-    mu = p.plan.mu_s
-    ankle = flight.Ankle(p)
-    q12 = ref(t0)[0]
-    y0 = np.array([q12[0] + phi, ref(t0)[1][0] + dphi])
-    if _pinned_grf(ankle, ref, t0, y0)[1] <= 0:
-        raise PlanError(f"no stance at t = {t0:.4g} s: the normal force is not positive at touch-down")
-
-    def lift(t, y):
-        return _pinned_grf(ankle, ref, t, y)[1]
-
-    lift.terminal, lift.direction = True, -1
-    horizon = t0 + ref.period
-    sol = solve_ivp(flight.pinned_rhs(p, ref), (t0, horizon), y0, rtol=_RTOL, atol=_ATOL, events=lift, dense_output=True)
-    if not sol.t_events[0].size:
-        raise PlanError(f"the toe stays loaded for a whole period from t = {t0:.4g} s (Fn > 0 throughout): no lift-off")
-    t_lo = float(sol.t_events[0][0])
-    ts = np.linspace(t0, t_lo, samples)
-    ys = sol.sol(ts)
-    grf = np.array([_pinned_grf(ankle, ref, t, y) for t, y in zip(ts, ys.T)]).T
-    fn_pos = grf[1] > 1e-9
-    ratio = float(np.max(np.abs(grf[0][fn_pos]) / grf[1][fn_pos])) if fn_pos.any() else 0.0
-
-    # Flight from rest at the toe, velocities continuous (Fn = 0: no impulse).
-    y_lo = sol.sol(t_lo)
-    yf0 = np.array([toe_x, 0.0, y_lo[0], 0.0, 0.0, y_lo[1]])
-    rhs = flight.flight_rhs(p, ref)
-
-    def land(t, y):
-        return y[1]
-
-    land.terminal, land.direction = True, -1
-
-    b3, b1, b2, mt = ankle.b[2], ankle.b[0], ankle.b[1], ankle.mt
-
-    def com_vz(t, y):  # the COM's vertical velocity: Z' + sum_i (b_i / M_tot) (-sin phi_i) phi_i'
-        q12, qd12, _, _ = ref(t)
-        return y[4] - (b1 * np.sin(q12[0]) * qd12[0] + b2 * np.sin(q12[1]) * qd12[1] + b3 * np.sin(y[2]) * y[5]) / mt
-
-    fsol = solve_ivp(rhs, (t_lo, t_lo + 2 * ref.period), yf0, rtol=_RTOL, atol=_ATOL, events=(land, com_vz),
-                     dense_output=True)
-    if not fsol.t_events[0].size:
-        raise PlanError(f"no touch-down within two periods after lift-off at t = {t_lo:.4g} s")
-    t_td = float(fsol.t_events[0][0])
+           toe_dx: float = 0.0, samples: int = 200) -> StrideRecord:
+    """One stride from a touch-down at time t0 [s]: toe at (toe_x, 0) moving at toe_dx [m/s], ankle
+    deflection phi = phi3 - phi1 [rad] and rate phi' [rad/s], all after the impact."""
+    hy = contact._Hybrid(p, _ReferenceDrive(ref))
+    y, mode = _start(hy, t0, phi, dphi, toe_x, toe_dx)
+    run = contact.integrate(hy, t0, t0 + 2 * ref.period, y, mode, stop_clearance=MIN_CLEARANCE)
+    if run.touchdown is None:
+        raise PlanError(f"no stride from t = {t0:.4g} s: the toe does not leave the ground (rising "
+                        f">= {1e3 * MIN_CLEARANCE} mm) and land again within two periods")
+    t_lo, t_td = run.segments[-1][0], run.t
+    # a toe that leaves at once (Fn <= 0 right after the impact) has a stance of zero length
+    ts = np.linspace(t0, t_lo, samples if t_lo > t0 else 1)
+    st = _sample(hy, run.segments[:-1] or run.segments[-1:], ts)
+    fn_pos = st["Fn"] > 1e-9
+    ratio = float(np.max(np.abs(st["Ff"][fn_pos]) / st["Fn"][fn_pos])) if fn_pos.any() else 0.0
     tf = np.linspace(t_lo, t_td, samples)
-    yf = fsol.sol(tf)
-    if yf[1].max() < MIN_CLEARANCE:
-        raise PlanError(f"the swing hits the ground: after lift-off at t = {t_lo:.4g} s the toe rises only "
-                        f"{1e3 * yf[1].max():.3g} mm (< {1e3 * MIN_CLEARANCE} mm) before touching down at {t_td:.4g} s")
-    com = [flight.com_state(p, yy[:2], yy[3:5], *_state(ref, t, yy[2], yy[5])[:2]) for t, yy in zip(tf, yf.T)]
-    com_z = np.array([c[0][1] for c in com])
-    apex_t = [t for t in fsol.t_events[1] if t_lo < t < t_td]
-    apex_z = max([float(com_z.max())] + [float(flight.com_state(p, fsol.sol(t)[:2], fsol.sol(t)[3:5],
-                                                                *_state(ref, t, fsol.sol(t)[2], fsol.sol(t)[5])[:2])[0][1])
-                                         for t in apex_t])
-    y_td = fsol.sol(t_td)
-    q, qd, _, _ = _state(ref, t_td, y_td[2], y_td[5])
-    imp = impact(p, q, qd, y_td[3:5], mu)
-    traj = {"t_stance": ts, "phi3_stance": ys[0], "Ff": grf[0], "Fn": grf[1], "t_flight": tf, "toe_xz": yf[:2],
-            "phi3_flight": yf[2], "com_z_flight": com_z}
+    fl = _sample(hy, run.segments[-1:], tf)
+    # the COM in flight is ballistic: the apex from the lift-off state, exactly
+    com, vcom = flight.com_state(p, fl["toe"][:2, 0], fl["toe"][2:, 0], fl["q"][:, 0], fl["qd"][:, 0])
+    apex_z = float(com[1] + max(vcom[1], 0.0) ** 2 / (2 * p.leg.g))
+    com_z = np.array([flight.com_state(p, fl["toe"][:2, i], fl["toe"][2:, i], fl["q"][:, i], fl["qd"][:, i])[0][1]
+                      for i in range(samples)])
+    y_td = run.y
+    q1, qd1 = ref(t_td)[0][0], ref(t_td)[1][0]
+    impulse, td_mode = run.touchdown
+    modes = [m for _, _, m, _ in run.segments[:-1]]
+    traj = {"t_stance": ts, "phi3_stance": st["q"][2], "Ff": st["Ff"], "Fn": st["Fn"], "toe_x_stance": st["toe"][0],
+            "mode_stance": st["mode"], "t_flight": tf, "toe_xz": fl["toe"][:2], "phi3_flight": fl["q"][2],
+            "com_z_flight": com_z}
     return StrideRecord(
-        t0=t0, liftoff_s=t_lo, touchdown_s=t_td, apex_z_m=apex_z, apex_dx_mps=float(com[0][1][0]),
-        max_Fn_N=float(grf[1].max()), slip_m=0.0, max_friction_ratio=ratio,
-        impact={"mode": imp.mode, "P_Ns": imp.P.tolist(), "motor_impulse_Nms": imp.motor_impulse.tolist(),
-                "kinetic_loss_J": imp.kinetic_before - imp.kinetic_after, "toe_velocity_before_mps": y_td[3:5].tolist()},
-        phi_td=float(q[2] - q[0]), dphi_td=float(imp.qd[2] - imp.qd[0]), toe_x_td=float(y_td[0]), traj=traj)
+        t0=t0, liftoff_s=float(t_lo), touchdown_s=float(t_td), apex_z_m=apex_z, apex_dx_mps=float(vcom[0]),
+        max_Fn_N=float(st["Fn"].max()), slip_m=float(st["toe"][0, -1] - toe_x), max_friction_ratio=ratio,
+        impact={"mode": contact.MODES[td_mode], "P_Ns": np.asarray(impulse).tolist(),
+                "toe_velocity_before_mps": fl["toe"][2:, -1].tolist()},
+        phi_td=float(y_td[4] - q1), dphi_td=float(y_td[9] - qd1), toe_x_td=float(y_td[0]), toe_dx_td=float(y_td[5]),
+        modes=sorted({contact.MODES[m] for m in modes}), transitions=run.transitions, traj=traj)
+
+
+def _sample(hy: contact._Hybrid, segments, t: np.ndarray) -> dict[str, np.ndarray]:
+    """q, q' (3, N), toe (x, z, x', z') (4, N), Ff, Fn, mode (N,) at times t within ``segments``."""
+    starts = np.array([s[0] for s in segments])
+    n = len(t)
+    out = {"q": np.zeros((3, n)), "qd": np.zeros((3, n)), "toe": np.zeros((4, n)), "Ff": np.zeros(n), "Fn": np.zeros(n),
+           "mode": np.zeros(n, int)}
+    for i, ti in enumerate(t):
+        j = int(np.clip(np.searchsorted(starts, ti, side="right") - 1, 0, len(segments) - 1))
+        while j > 0 and segments[j][1] <= segments[j][0]:  # skip zero-length segments
+            j -= 1
+        mode, dense = segments[j][2], segments[j][3]
+        y = dense(ti)
+        _, force, _, (q, qd), _ = hy.evaluate(float(ti), y, mode)
+        out["q"][:, i], out["qd"][:, i], out["toe"][:, i] = q, qd, (y[0], y[1], y[5], y[6])
+        out["Ff"][i], out["Fn"][i], out["mode"][i] = force[0], force[1], mode
+    return out
 
 
 def run_strides(p: Params, ref: Reference, n: int, phi: float, dphi: float, t0: float = 0.0) -> list[StrideRecord]:
     """n strides, each starting where the previous touched down (the same open-loop reference)."""
     if isinstance(n, bool) or not isinstance(n, int) or n < 1:
         raise ConfigError(f"strides = {n!r}: out of range; allowed: an integer >= 1")
-    out, toe_x = [], 0.0
+    out, toe_x, toe_dx = [], 0.0, 0.0
     for _ in range(n):
-        rec = stride(p, ref, t0, phi, dphi, toe_x)
+        rec = stride(p, ref, t0, phi, dphi, toe_x, toe_dx)
         out.append(rec)
-        t0, phi, dphi, toe_x = rec.touchdown_s, rec.phi_td, rec.dphi_td, rec.toe_x_td
+        t0, phi, dphi, toe_x, toe_dx = rec.touchdown_s, rec.phi_td, rec.dphi_td, rec.toe_x_td, rec.toe_dx_td
     return out
 
 
 def stride_map(p: Params, ref: Reference, x) -> np.ndarray:
-    """The touch-down-to-touch-down map: x = (phase [s], phi [rad], phi' [rad/s]) -> the next x.
-
-    phase = touch-down time minus the reference's period start (0 at the planned touch-down).
+    """The touch-down-to-touch-down map, after the impacts: x = (phase [s], phi [rad], phi' [rad/s],
+    toe' [m/s]) -> the next x. phase = touch-down time minus the reference's period start (0 at the
+    planned touch-down); toe' = 0 when the impact sticks.
     """
-    rec = stride(p, ref, float(x[0]), float(x[1]), float(x[2]))
-    return np.array([rec.touchdown_s - ref.period, rec.phi_td, rec.dphi_td])
+    rec = stride(p, ref, float(x[0]), float(x[1]), float(x[2]), 0.0, float(x[3]))
+    return np.array([rec.touchdown_s - ref.period, rec.phi_td, rec.dphi_td, rec.toe_dx_td])
 
 
 def com_apex_estimate(p: Params, stance: Stance) -> float:
