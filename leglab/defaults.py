@@ -88,6 +88,11 @@ DEFAULTS: dict[str, dict[str, tuple[Any, str]]] = {
         "solver_tolerance": (1e-8, "MuJoCo constraint solver tolerance (MuJoCo default)"),
         "toe_geom": ("sphere", "toe geom of the 'geom' contact model: sphere (radius toe_radius) or box (half-size toe_radius)"),
     },
+    # The stride's swing (leglab.stride.Reference): minimum jerk back to the stance start, plus a knee bump.
+    "stride": {
+        "retract_deg": (0.0, "knee retraction at mid-swing [deg]: 64 D tau^3 (1 - tau)^3 added to phi2 over the swing "
+                             "(zero rate and acceleration at both ends, so the reference stays C2); 0 = pure minimum jerk"),
+    },
     # The second engine (validate/drake_model.py); chosen by measurement: `python -m validate.drake_study`.
     "drake": {
         "time_step": (1e-4, "Drake discrete time step [s] (validate.drake_study)"),
@@ -236,6 +241,10 @@ RULES: dict[str, dict[str, Rule]] = {
         "solver_tolerance": number(0.0, 1e-2, "MuJoCo's solver tolerance (0 = run all iterations); above 1e-2 the "
                                               "constraint forces are not converged"),
         "toe_geom": choice(TOE_GEOMS, "the toe geoms validate builds"),
+    },
+    "stride": {
+        "retract_deg": number(-60.0, 60.0, "a knee bump of at most 60 deg either way: beyond, the swing leaves the "
+                                           "leg's working range"),
     },
     "drake": {
         "time_step": number(1e-6, 1e-2, "Drake's discrete step, 1 us to 10 ms; te / 20 bounds it too"),

@@ -59,6 +59,7 @@ class Params:
     plan: Section
     sim: Section
     drake: Section
+    stride: Section
     derived: frozenset[str] = frozenset()  # "section.key" values computed from others (J_i)
 
     def to_dict(self) -> dict[str, dict[str, Any]]:

@@ -33,6 +33,17 @@ _RTOL, _ATOL = 1e-9, 1e-11
 MIN_CLEARANCE = 1e-4  # m: a flight whose toe never rises this far has not left the ground
 
 
+def knee_bump(t, T: float, height: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The swing's knee retraction: height 64 tau^3 (1 - tau)^3, tau = t / T, and its rate and
+    acceleration (zero rate and acceleration at both ends; peak ``height`` [rad] at mid-swing)."""
+    tau = np.clip(np.asarray(t, float) / T, 0.0, 1.0)
+    u = tau * (1 - tau)
+    y = 64 * height * u**3
+    v = 64 * height * 3 * u**2 * (1 - 2 * tau) / T
+    a = 64 * height * (6 * u * (1 - 2 * tau) ** 2 - 6 * u**2) / T**2
+    return y, v, a
+
+
 class Reference:
     """The periodic motor and spring reference: t -> (phi1, phi2), rates, accelerations [rad...], k [N/m]."""
 
@@ -51,6 +62,7 @@ class Reference:
         start = [np.array([st.q[i][-1], st.qd[i][-1], st.qdd[i][-1]]) for i in (0, 1)]
         end = [np.array([st.q[i][0], st.qd[i][0], st.qdd[i][0]]) for i in (0, 1)]
         sw = [flight.minimum_jerk(ts, swing_s, start[i], end[i]) for i in (0, 1)]
+        sw[1] = tuple(a + b for a, b in zip(sw[1], knee_bump(ts, swing_s, np.deg2rad(p.stride.retract_deg))))
         ksw = flight.minimum_jerk(ts, swing_s, (k[-1], kd[-1], kdd[-1]), (k[0], kd[0], kdd[0]))
         tt = np.concatenate([t, te + ts])
         y = np.array([np.concatenate([st.q[0], sw[0][0]]), np.concatenate([st.q[1], sw[1][0]]),
