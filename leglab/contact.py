@@ -368,14 +368,16 @@ class Run:
 
 
 def integrate(hy: _Hybrid, t0: float, t_end: float, y: np.ndarray, mode: int,
-              stop_clearance: float | None = None) -> Run:
+              stop_clearance: float | None = None, tol: tuple[float, float] | None = None) -> Run:
     """The hybrid motion from (t0, y) in ``mode`` until t_end [s]: each mode a solve_ivp run with
     terminal events, each transition resolved as the module docstring says.
 
     stop_clearance: stop after the impact that ends a flight in which the toe rose at least this
     high [m] (a stride's touch-down); shorter hops are part of the stance.
+    tol: solve_ivp's (rtol, atol); default the plan's.
     """
     p = hy.p
+    rtol, atol = tol if tol is not None else (p.plan.rtol, p.plan.atol)
     segments: list[tuple[float, float, int, Any]] = []
     transitions: list[tuple[float, str, str]] = []
     stalls = 0
@@ -386,8 +388,8 @@ def integrate(hy: _Hybrid, t0: float, t_end: float, y: np.ndarray, mode: int,
         for fn, _ in evs:
             fn.terminal, fn.direction = True, -1
             funcs.append(fn)
-        sol = solve_ivp(hy.rhs(mode), (t0, t_end), y, method=METHOD["ideal" if hy.ideal else "servo"], rtol=p.plan.rtol,
-                        atol=p.plan.atol, events=funcs, dense_output=True)
+        sol = solve_ivp(hy.rhs(mode), (t0, t_end), y, method=METHOD["ideal" if hy.ideal else "servo"], rtol=rtol,
+                        atol=atol, events=funcs, dense_output=True)
         if not sol.success:
             raise PlanError(f"contact reference ({MODES[mode]}) failed at t = {sol.t[-1]:.6g} s: {sol.message}")
         t1 = float(sol.t[-1])

@@ -134,6 +134,15 @@ def solve(p: Params, theta0=None, iterations: int = ITERATIONS, polish_nfev: int
         if swing is None:
             errs = np.array(info["phase_error_s"])
             fin = errs[np.isfinite(errs)]
+            if fin.size:  # the swing time that comes closest
+                theta[2] = info["swing_grid_s"][int(np.nanargmin(np.abs(errs)))]
+            jump = [(a, b, ea, eb) for a, b, ea, eb in zip(info["swing_grid_s"][:-1], info["swing_grid_s"][1:], errs[:-1], errs[1:])
+                    if np.isfinite(ea) and np.isfinite(eb) and ea * eb <= 0]
+            if jump:
+                a, b, ea, eb = jump[0]
+                binding.append(f"phase: between swing times {a:.4g} and {b:.4g} s the touch-down jumps from {1e3 * ea:.4g} ms "
+                               f"after the period end to {1e3 * -eb:.4g} ms before it (the toe strikes the ground mid-swing "
+                               "instead of flying on): no swing lands at the period end")
             binding.append("phase: no swing time in [%g, %g] s lands at the period end (touch-down minus period %s ms"
                            % (*RANGES["swing_s"], "all failed" if not fin.size else
                               f"from {1e3 * fin.min():.4g} to {1e3 * fin.max():.4g}") + ")")
@@ -157,7 +166,8 @@ def solve(p: Params, theta0=None, iterations: int = ITERATIONS, polish_nfev: int
     hi = np.array([RANGES[n][1] for n in NAMES])
     theta = np.clip(theta, lo, hi)
     r0 = residual(p, theta)
-    if np.linalg.norm(r0) > RESIDUAL_TOL and np.linalg.norm(r0) < _PENALTY:
+    # the polish needs a phase root to start from (without one the map jumps across the period end)
+    if swing is not None and RESIDUAL_TOL < np.linalg.norm(r0) < _PENALTY:
         sol = least_squares(lambda th: residual(p, th), theta, bounds=(lo, hi), x_scale=[1.0, 1.0, 0.01],
                             diff_step=1e-6, xtol=1e-14, ftol=1e-14, gtol=1e-14, max_nfev=polish_nfev)
         nfev += int(sol.nfev)
@@ -214,3 +224,51 @@ def gait_summary(g: Gait) -> dict[str, Any]:
     return {"fixed_point": g.fixed_point(), "residual": g.residual, "periodic": g.periodic, "design": g.plan,
             "error": dict(zip(STATE, g.error)), "eigenvalues": [[e.real, e.imag] for e in g.eigenvalues],
             "stable": g.stable, "binding": g.binding, "nfev": g.nfev, "ranges": RANGES, "message": g.message}
+
+
+def evaluate(p: Params, theta) -> Gait:
+    """The map's residual and the stride at a given theta (no solving)."""
+    plan = {k: p.plan[k] for k in ("phi10_deg", "dphi10", "Td", "te", "s", "phi_m_deg")}
+    r = residual(p, theta)
+    res = float(np.linalg.norm(r))
+    g = Gait(theta=dict(zip(NAMES, map(float, theta))), residual=res, periodic=res < RESIDUAL_TOL, plan=plan,
+             error=(r * _SCALE).tolist(), nfev=1)
+    try:
+        g.record, _ = one_stride(p, theta)
+    except LeglabError as exc:
+        g.binding.append(f"the stride fails: {exc}")
+        return g
+    g.binding = constraints(p, g.record)
+    return g
+
+
+def find_gait(p: Params, search: bool = False, candidates: int = 3, designs: int = 4096) -> Gait:
+    """The fixed point for the stance design of ``p``; with ``search``, also for the best
+    ``candidates`` designs of :func:`leglab.gait_screen.screen` (``designs`` Sobol points) when
+    p's own has none. Returns the best (lowest residual); its ``binding`` says what the screen found."""
+    best = solve(p)
+    best.binding.insert(0, "design: the parameter set's own stance")
+    if best.periodic or not search:
+        return best
+    from leglab.gait_screen import screen
+
+    sc = screen(p, designs)
+    counts = sc.counts()
+    order = sc.ranked()[:candidates]
+    note = (f"screen of {counts['designs']} Sobol stance designs (batched planner, mu_s {sc.mu_s}): {counts['unload']} unload "
+            f"within 0.35 s, {counts['reach']} of them reach the touch-down posture in flight, {counts['stick']} of those "
+            f"with a touch-down impulse inside the friction cone, {counts['friction_within_mu_s']} with the push-off's "
+            f"|Ff|/Fn <= mu_s, {counts['all']} with all")
+    if order.size:
+        fr = sc.friction[sc.ranked()]
+        note += f"; push-off friction demand of the reaching designs: min {fr.min():.3g}, median {np.median(fr):.3g}"
+    for i in order:
+        g = solve(p.replace(plan=sc.plan_values(int(i))))
+        g.binding.insert(0, f"design: screen candidate {int(i)} ({', '.join(f'{k} {v:.4g}' for k, v in sc.plan_values(int(i)).items())})")
+        if g.residual < best.residual:
+            best = g
+        if g.periodic:
+            break
+    best.binding.insert(0, note)
+    best.message = f"screen counts: {counts}"
+    return best

@@ -6,7 +6,7 @@ judged from the pinned plan alone, for many designs in one vectorized call
 (:func:`leglab.margins.plan_many`):
 
 - unloading: the plan's Fn reaches 0 at some t* <= :data:`HORIZON_S` (the stance's natural end;
-  te only sets the plan's horizon, the motion on [0, t] does not depend on it);
+  te only sets the plan's horizon, the motion on [0, t] does not depend on it), with k > 0 up to it;
 - reach: the ballistic COM from t* rises at least to the touch-down posture's COM height,
   z(t*) + max(vz, 0)^2 / (2 g) >= z(0) (else the leg lands before it is back in that posture);
 - impact: the COM's velocity jump at a touch-down after that flight, dV = V(0) - V_flight, is
@@ -103,6 +103,8 @@ def screen(p: Params, n: int = 4096, seed: int = 0) -> Screen:
             if not neg.size:
                 continue
             j = int(neg[0])
+            if not np.all(st.k[i, :j + 1] > 0):  # no spring realizes the stance before it unloads
+                continue
             unload[i] = t[j - 1] + fn[j - 1] / (fn[j - 1] - fn[j]) * (t[j] - t[j - 1])
             before = t <= unload[i] - FRICTION_GUARD_S
             friction[i] = np.max(np.abs(st.Ff[i, before]) / fn[before]) if before.any() else np.inf

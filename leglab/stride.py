@@ -29,8 +29,11 @@ from leglab.params import Params
 from leglab.planner import Stance, plan_stance
 
 REFERENCE_SAMPLES = 2001  # samples of the planned stance the reference splines interpolate
-_RTOL, _ATOL = 1e-9, 1e-11
+# solve_ivp's (rtol, atol) for a stride: the default stride's lift-off, touch-down, apex and speed are
+# the same to 5 digits as at the plan's 1e-10 (ideal servos 2.7x, the engines' servo law 10x faster)
+TOLERANCE = (1e-8, 1e-10)
 MIN_CLEARANCE = 1e-4  # m: a flight whose toe never rises this far has not left the ground
+FF_TAPER_S = 0.02  # s: a finite servo's stance feed-forward fades out over this much of the swing
 
 
 def knee_bump(t, T: float, height: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -111,6 +114,7 @@ class StrideRecord:
     toe_dx_td: float = 0.0  # the toe's velocity after the impact [m/s] (0: it sticks)
     modes: list[str] = field(default_factory=list)  # the contact modes the stance went through
     transitions: list[tuple[float, str, str]] = field(default_factory=list)
+    motors_td: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)  # phi1, phi2, rates after the impact
     traj: dict[str, np.ndarray] = field(default_factory=dict)
 
     def summary(self) -> dict[str, float]:
@@ -120,22 +124,37 @@ class StrideRecord:
 
 
 class _ReferenceDrive:
-    """The reference as :mod:`leglab.contact`'s drive: ideal servos, no ankle torque but the spring's."""
+    """The reference as :mod:`leglab.contact`'s drive; no ankle torque but the spring's and damper's.
 
-    servo = None
+    servo None: ideal servos. Or (kp, kv): the engines' servo law, kp (phi_ref - phi) + kv
+    (phi_ref' - phi') + tau_ff, tau_ff the planned stance's consistent torques (tau1, tau2) faded
+    to 0 over the first :data:`FF_TAPER_S` of the swing (the engines take theirs from their own
+    inverse dynamics of the same planned stance).
+    """
+
     residual = False
 
-    def __init__(self, ref: Reference):
-        self.ref = ref
+    def __init__(self, ref: Reference, servo: tuple[float, float] | None = None):
+        self.ref, self.servo = ref, servo
+        st = ref.stance
+        self._t, self._tau = np.asarray(st.t, float), np.array([st.tau1, st.tau2], float)
 
     def __call__(self, t: float):
         q12, qd12, qdd12, k = self.ref(t)
-        return q12, qd12, qdd12, k, 0.0, None
+        ff = None
+        if self.servo is not None:
+            s = float(t) % self.ref.period
+            fade = min(max(1.0 - (s - self.ref.te) / FF_TAPER_S, 0.0), 1.0)
+            ff = fade * np.array([np.interp(min(s, self.ref.te), self._t, tau) for tau in self._tau])
+        return q12, qd12, qdd12, k, 0.0, ff
 
 
-def _start(hy: contact._Hybrid, t0: float, phi: float, dphi: float, toe_x: float, toe_dx: float):
-    """The state y (10,) and mode at a touch-down: the toe on the ground at toe_x moving at toe_dx."""
+def _start(hy: contact._Hybrid, t0: float, phi: float, dphi: float, toe_x: float, toe_dx: float, motors=None):
+    """The state y (10,) and mode at a touch-down: the toe on the ground at toe_x moving at toe_dx;
+    the motors on the reference, or at ``motors`` = (phi1, phi2, phi1', phi2') (finite servos)."""
     q12, qd12 = hy.drive.ref(t0)[:2]
+    if motors is not None:
+        q12, qd12 = np.asarray(motors[:2], float), np.asarray(motors[2:], float)
     y = np.array([toe_x, 0.0, q12[0], q12[1], q12[0] + phi, toe_dx, 0.0, qd12[0], qd12[1], qd12[0] + dphi])
     if toe_dx == 0.0:
         return y, hy.settle(t0, y)
@@ -143,12 +162,15 @@ def _start(hy: contact._Hybrid, t0: float, phi: float, dphi: float, toe_x: float
 
 
 def stride(p: Params, ref: Reference, t0: float, phi: float, dphi: float, toe_x: float = 0.0,
-           toe_dx: float = 0.0, samples: int = 200) -> StrideRecord:
+           toe_dx: float = 0.0, samples: int = 200, servo: tuple[float, float] | None = None,
+           motors=None) -> StrideRecord:
     """One stride from a touch-down at time t0 [s]: toe at (toe_x, 0) moving at toe_dx [m/s], ankle
-    deflection phi = phi3 - phi1 [rad] and rate phi' [rad/s], all after the impact."""
-    hy = contact._Hybrid(p, _ReferenceDrive(ref))
-    y, mode = _start(hy, t0, phi, dphi, toe_x, toe_dx)
-    run = contact.integrate(hy, t0, t0 + 2 * ref.period, y, mode, stop_clearance=MIN_CLEARANCE)
+    deflection phi = phi3 - phi1 [rad] and rate phi' [rad/s], all after the impact. ``servo``:
+    None for ideal servos, or (kp, kv) for the engines' servo law (:class:`_ReferenceDrive`; the
+    motors start on the reference at t0 unless ``motors`` gives their (phi1, phi2, phi1', phi2'))."""
+    hy = contact._Hybrid(p, _ReferenceDrive(ref, servo))
+    y, mode = _start(hy, t0, phi, dphi, toe_x, toe_dx, motors)
+    run = contact.integrate(hy, t0, t0 + 2 * ref.period, y, mode, stop_clearance=MIN_CLEARANCE, tol=TOLERANCE)
     if run.touchdown is None:
         raise PlanError(f"no stride from t = {t0:.4g} s: the toe does not leave the ground (rising "
                         f">= {1e3 * MIN_CLEARANCE} mm) and land again within two periods")
@@ -166,7 +188,7 @@ def stride(p: Params, ref: Reference, t0: float, phi: float, dphi: float, toe_x:
     com_z = np.array([flight.com_state(p, fl["toe"][:2, i], fl["toe"][2:, i], fl["q"][:, i], fl["qd"][:, i])[0][1]
                       for i in range(samples)])
     y_td = run.y
-    q1, qd1 = ref(t_td)[0][0], ref(t_td)[1][0]
+    q1, qd1 = (y_td[2], y_td[7]) if servo is not None else (ref(t_td)[0][0], ref(t_td)[1][0])
     impulse, td_mode = run.touchdown
     modes = [m for _, _, m, _ in run.segments[:-1]]
     traj = {"t_stance": ts, "phi3_stance": st["q"][2], "Ff": st["Ff"], "Fn": st["Fn"], "toe_x_stance": st["toe"][0],
@@ -178,6 +200,7 @@ def stride(p: Params, ref: Reference, t0: float, phi: float, dphi: float, toe_x:
         impact={"mode": contact.MODES[td_mode], "P_Ns": np.asarray(impulse).tolist(),
                 "toe_velocity_before_mps": fl["toe"][2:, -1].tolist()},
         phi_td=float(y_td[4] - q1), dphi_td=float(y_td[9] - qd1), toe_x_td=float(y_td[0]), toe_dx_td=float(y_td[5]),
+        motors_td=(float(y_td[2]), float(y_td[3]), float(y_td[7]), float(y_td[8])),
         modes=sorted({contact.MODES[m] for m in modes}), transitions=run.transitions, traj=traj)
 
 

@@ -1,8 +1,10 @@
-"""The stride (leglab.stride): the periodic reference, lift-off at Fn = 0, touch-down at z = 0.
+"""The stride (leglab.stride): the periodic reference and the leg's hybrid motion under it.
 
-Expected values: the planned stance (the reference must equal it on [0, te]); the events' defining
-conditions (Fn = 0 at lift-off by the centroid theorem, the toe's height 0 at touch-down); the
-reference's continuity at the period boundary (C2 by the minimum-jerk swing's six boundary values).
+Expected values: the planned stance (the reference must equal it on [0, te]); the reference's
+continuity at the period boundary (C2 by the minimum-jerk swing's six boundary values); the knee
+bump's definition 64 D tau^3 (1 - tau)^3; physics: Coulomb's law in stance (|Ff| <= mu_s Fn, the
+toe at rest while it sticks), the COM ballistic in flight (z + g t^2 / 2 linear in t, so the
+apex from the lift-off state is exact), the toe on the ground at touch-down and above it between.
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ from leglab.params import default_params
 from leglab.planner import plan_stance
 from leglab.stride import Reference, run_strides, stride
 
-SWING_S = 0.25
+SWING_S = 0.15  # the default stance's swing that flies (the toe lands after the period end)
 
 
 @functools.cache
@@ -42,15 +44,48 @@ def test_reference_is_the_plan_in_stance_and_c2_at_the_period():
     np.testing.assert_allclose(after["qdd12"], before["qdd12"], atol=0.05)  # rad/s^2, of ~100
 
 
-def test_liftoff_at_zero_normal_force_and_touchdown_on_the_ground():
+def test_knee_bump_is_c2_and_peaks_at_mid_swing():
+    p = default_params()
+    d = np.deg2rad(25.0)
+    plain, bumped = Reference(p, 0.2), Reference(p.replace(stride={"retract_deg": 25.0}), 0.2)
+    te = p.plan.te
+    tau = np.linspace(0.0, 1.0, 41)
+    t = te + 0.2 * tau
+    a, b = plain.arrays(t), bumped.arrays(t)
+    np.testing.assert_allclose(b["q12"][0], a["q12"][0], atol=1e-12)  # the thigh is not touched
+    np.testing.assert_allclose(b["q12"][1] - a["q12"][1], 64 * d * tau**3 * (1 - tau) ** 3, atol=1e-9)
+    assert b["q12"][1][20] - a["q12"][1][20] == pytest.approx(d, abs=1e-9)
+    for key, tol in (("qd12", 1e-6), ("qdd12", 1e-3)):  # rate and acceleration continuous at both ends
+        np.testing.assert_allclose(b[key][:, [0, -1]], a[key][:, [0, -1]], atol=tol)
+
+
+def test_stance_obeys_coulomb_and_the_stuck_toe_rests():
     p, ref, rec = _one()
     tr = rec.traj
-    assert tr["Fn"][0] > 0.3 * p.total_mass * p.leg.g  # the stance is loaded
-    assert abs(tr["Fn"][-1]) < 1e-6  # N: lift-off where Fn reaches 0
+    mu = p.plan.mu_s
+    loaded = tr["Fn"] > 0
+    assert loaded.mean() > 0.9
+    assert np.all(np.abs(tr["Ff"][loaded]) <= mu * tr["Fn"][loaded] + 1e-9)  # the toe slides rather than exceed it
+    stuck = tr["mode_stance"] == 0
+    runs = np.split(tr["toe_x_stance"][stuck], np.flatnonzero(np.diff(np.flatnonzero(stuck)) > 1) + 1)
+    for x in runs:
+        assert np.ptp(x) < 1e-12  # m: a sticking toe does not move
+    assert rec.slip_m > 1e-3  # the default stance does slide (leglab.contact: 5.65 mm in its first 41 ms)
+
+
+def test_flight_is_ballistic_and_lands_on_the_ground():
+    p, ref, rec = _one()
+    tr = rec.traj
+    t, z = tr["t_flight"] - rec.liftoff_s, tr["com_z_flight"]
+    lin = z + 0.5 * p.leg.g * t**2  # a ballistic COM: linear in t
+    fit = np.polyfit(t, lin, 1)
+    assert np.abs(np.polyval(fit, t) - lin).max() < 1e-8  # m
+    assert z.max() <= rec.apex_z_m + 1e-12 and z.max() > rec.apex_z_m - 2e-6  # the exact apex vs 200 samples
     assert abs(tr["toe_xz"][1][-1]) < 1e-9  # m: touch-down on the ground
     assert tr["toe_xz"][1][1:-1].min() > 0  # in the air in between
-    assert rec.liftoff_s < rec.touchdown_s
-    assert rec.impact["P_Ns"][1] > 0
+    assert tr["toe_xz"][1].max() >= 1e-4  # a flight, not a hop within the stance
+    assert rec.liftoff_s < rec.touchdown_s and rec.impact["P_Ns"][1] > 0
+    assert any(abs(t_ - rec.liftoff_s) < 1e-12 and to == "flight" for t_, _, to in rec.transitions)
 
 
 def test_bad_stride_inputs_are_config_errors():
@@ -63,45 +98,43 @@ def test_bad_stride_inputs_are_config_errors():
 
 @functools.cache
 def _engines():
-    from validate.stride_engines import drake_strides, mujoco_strides
+    from validate.stride_engines import drake_strides, mujoco_strides, per_stride
 
-    p = default_params().replace(plan={"mu_s": 3.0})  # enough friction for the push-off
-    ref = Reference(p, SWING_S)
-    rec = stride(p, ref, 0.0, 0.0, 0.0)
-    t_end = rec.touchdown_s + 0.005
-    return p, rec, mujoco_strides(p, ref, 0.0, 0.0, t_end), drake_strides(p, ref, 0.0, 0.0, t_end)
+    p, ref, rec = _one()
+    servo = stride(p, ref, 0.0, 0.0, 0.0, servo=(p.sim.kp, p.sim.kv))
+    t_end = servo.touchdown_s + 0.005
+    series = {"mujoco": mujoco_strides(p, ref, 0.0, 0.0, t_end), "drake": drake_strides(p, ref, 0.0, 0.0, t_end)}
+    return p, rec, servo, {k: per_stride(p, v, 1)[0] for k, v in series.items()}
 
 
-def test_engines_follow_the_analytic_stance_and_push_off():
-    """leglab's pinned passive-ankle stance vs MuJoCo's and Drake's open-loop run of the same
-    reference: Fn within the contact tolerance (3 % of body weight after 10 ms) over the planned
-    stance; in the push-off (the swing starts while the toe is loaded, until the friction demand
-    reaches mu_s) the engines' servos run without feed-forward (it fades out over 20 ms), so there
-    the bounds are looser: measured vs leglab 4.3 N MuJoCo, 5.1 N Drake 2-3 ms after te (< 2.6 N
-    after 20 ms), MuJoCo vs Drake 2.6 N (body weight 27.9 N)."""
-    from validate.tolerances import CONTACT_SETTLE_TIME, TOLERANCES
+def test_engines_follow_leglab_with_their_servo_law_on_the_first_stride():
+    """The reference open-loop in MuJoCo and Drake (PD servos kp, kv with their own feed-forward,
+    their own frictional contact) vs leglab's contact physics with the same servo law: the
+    contact targets for slip (5 % or 0.2 mm) and lift-off (2 ms); touch-down within 2 ms; apex
+    height within 2 % (the stride target); the forward speed, near 0 here, within 0.02 m/s."""
+    p, _, servo, eng = _engines()
+    for name, e in eng.items():
+        assert abs(e["slip_m"] - servo.slip_m) < max(0.05 * servo.slip_m, 2e-4), name
+        assert abs(e["liftoff_s"] - servo.liftoff_s) < 2e-3, name
+        assert abs(e["touchdown_s"] - servo.touchdown_s) < 2e-3, name
+        assert abs(e["apex_z_m"] - servo.apex_z_m) < 0.02 * servo.apex_z_m, name
+        assert abs(e["apex_dx_mps"] - servo.apex_dx_mps) < 0.02, name
 
-    p, rec, mj, dk = _engines()
-    tr = rec.traj
-    bw = p.total_mass * p.leg.g
-    tol = TOLERANCES[("forward", "contact")]["Fn"][1] * bw
-    t = np.linspace(CONTACT_SETTLE_TIME, p.plan.te, 300)
-    for s in (mj, dk):
-        assert np.abs(np.interp(t, s["t"], s["Fn"]) - np.interp(t, tr["t_stance"], tr["Fn"])).max() < tol
-    ratio = np.abs(tr["Ff"]) / np.maximum(tr["Fn"], 1e-9)
-    t_slip = tr["t_stance"][np.argmax(ratio > p.plan.mu_s)]  # the analytic toe would slide from here
-    t = np.linspace(p.plan.te, t_slip - 0.002, 300)
-    assert np.abs(np.interp(t, mj["t"], mj["Fn"]) - np.interp(t, dk["t"], dk["Fn"])).max() < 0.15 * bw
-    for s in (mj, dk):
-        assert np.abs(np.interp(t, s["t"], s["Fn"]) - np.interp(t, tr["t_stance"], tr["Fn"])).max() < 0.25 * bw
+
+def test_the_servo_law_is_what_parts_the_engines_from_the_ideal_stride():
+    """Switching leglab's servos from ideal to the engines' law moves the lift-off by > 20 ms
+    (measured 32.5 ms: the ideal motors hold the toe down into the swing); with it the engines are
+    within 2 ms (above)."""
+    _, ideal, servo, eng = _engines()
+    assert ideal.liftoff_s - servo.liftoff_s > 0.02
+    for e in eng.values():
+        assert abs(e["liftoff_s"] - ideal.liftoff_s) > 0.02
 
 
 def test_mujoco_and_drake_agree_on_the_first_flight():
-    from validate.stride_engines import per_stride
-
-    p, rec, mj, dk = _engines()
-    a, b = per_stride(p, mj, 1)[0], per_stride(p, dk, 1)[0]
+    _, _, _, eng = _engines()
+    a, b = eng["mujoco"], eng["drake"]
     assert abs(a["liftoff_s"] - b["liftoff_s"]) < 1e-3  # s
     assert abs(a["touchdown_s"] - b["touchdown_s"]) < 2e-3
     assert abs(a["apex_z_m"] - b["apex_z_m"]) < 1e-3  # m
-    assert abs(a["apex_dx_mps"] - b["apex_dx_mps"]) < 0.02 * abs(b["apex_dx_mps"])
+    assert abs(a["apex_dx_mps"] - b["apex_dx_mps"]) < 0.01  # m/s

@@ -16,8 +16,9 @@ KEYS = {"apex_z_m", "apex_dx_mps", "liftoff_s", "touchdown_s", "max_Fn_N", "slip
     (["--strides", "0"], "--strides = 0: out of range"),
     (["--set", "spring.damping=-1"], "spring.damping = -1"),
     (["--swing", "-0.1"], "--swing = -0.1"),
-    # phi0 = 17.2 deg with a 0.235 s swing: after lift-off the swing drives the toe straight back down.
-    (["--set", "plan.phi0_deg=17.2", "--swing", "0.235", "--strides", "1"], "swing hits the ground"),
+    # a 0.05 s swing drives the toe back down before it rises 0.1 mm, stride after stride
+    (["--swing", "0.05", "--strides", "1"], "swing hits the ground"),
+    (["--set", "stride.retract_deg=90"], "stride.retract_deg = 90"),
 ])
 def test_bad_input_exits_2_and_writes_nothing(tmp_path, capsys, argv, message):
     out = tmp_path / "out"
@@ -28,12 +29,12 @@ def test_bad_input_exits_2_and_writes_nothing(tmp_path, capsys, argv, message):
 
 def test_one_stride_writes_the_named_outputs(tmp_path):
     out = tmp_path / "s"
-    assert main(["stride", "--swing", "0.25", "--strides", "1", "--out", str(out)]) == 0
+    assert main(["stride", "--swing", "0.15", "--strides", "1", "--out", str(out)]) == 0
     data = json.loads((out / "stride.json").read_text())
     for key in ("fixed_point", "residual", "eigenvalues", "strides"):
         assert key in data
     assert {"apex_z_m", "apex_dx_mps"} <= set(data["fixed_point"])
-    assert set(data["strides"]) == {"analytic", "mujoco", "drake"}
+    assert set(data["strides"]) == {"analytic", "analytic_servo", "mujoco", "drake"}
     assert len(data["strides"]["analytic"]) == 1 and set(data["strides"]["analytic"][0]) == KEYS
     for name in ("mujoco", "drake"):
         assert all(set(r) == KEYS for r in data["strides"][name])

@@ -27,6 +27,9 @@ def build_parser(add_config_args: Callable[[argparse.ArgumentParser], None]) -> 
     parser.add_argument("--strides", type=int, default=10, help="strides to run open-loop (default 10)")
     parser.add_argument("--swing", type=float, default=None, metavar="S",
                         help="swing time [s]: skip the search and run the design plan.phi0_deg, plan.dphi0 with it")
+    parser.add_argument("--search", action="store_true",
+                        help="when the parameter set's stance has no periodic gait, screen 4096 stance designs "
+                             "(batched planner) and solve the best 3 (minutes)")
     return parser
 
 
@@ -38,26 +41,29 @@ def check_args(args: argparse.Namespace) -> None:
         raise ConfigError(f"--swing = {args.swing}: out of range; allowed: a swing time > 0 s")
 
 
-def analytic_strides(p: Params, ref: Reference, n: int, phi: float, dphi: float) -> tuple[list[StrideRecord], str]:
-    """Up to n strides of the open-loop reference; the note says why it stopped early."""
+def analytic_strides(p: Params, ref: Reference, n: int, phi: float, dphi: float,
+                     servo: tuple[float, float] | None = None) -> tuple[list[StrideRecord], str]:
+    """Up to n strides of the open-loop reference (ideal servos, or the engines' servo law); the
+    note says why it stopped early."""
     out: list[StrideRecord] = []
-    t0, toe_x = 0.0, 0.0
+    t0, toe_x, toe_dx, motors = 0.0, 0.0, 0.0, None
     for i in range(n):
         try:
-            rec = stride(p, ref, t0, phi, dphi, toe_x)
+            rec = stride(p, ref, t0, phi, dphi, toe_x, toe_dx, servo=servo, motors=motors)
         except PlanError as exc:
-            if i == 0 and "swing hits the ground" in str(exc):
-                raise ConfigError(f"the design's swing hits the ground in its first stride: {exc}") from None
-            return out, f"analytic stopped in stride {i + 1}: {exc}"
+            if i == 0 and servo is None and "does not leave the ground" in str(exc):
+                raise ConfigError(f"the design's swing hits the ground: {exc}") from None
+            return out, f"stopped in stride {i + 1}: {exc}"
         out.append(rec)
-        t0, phi, dphi, toe_x = rec.touchdown_s, rec.phi_td, rec.dphi_td, rec.toe_x_td
+        t0, phi, dphi, toe_x, toe_dx = rec.touchdown_s, rec.phi_td, rec.dphi_td, rec.toe_x_td, rec.toe_dx_td
+        motors = rec.motors_td if servo is not None else None
     return out, ""
 
 
-def compare(routes: dict[str, list[dict[str, float]]]) -> dict[str, Any]:
-    """Per stride, each engine's apex height and forward speed relative to leglab's [%]."""
+def compare(routes: dict[str, list[dict[str, float]]], base: str = "analytic") -> dict[str, Any]:
+    """Per stride, each engine's apex height and forward speed relative to the ``base`` route's [%]."""
     out: dict[str, Any] = {}
-    ana = routes["analytic"]
+    ana = routes[base]
     for eng in ("mujoco", "drake"):
         rows = []
         for a, e in zip(ana, routes[eng]):
@@ -66,7 +72,8 @@ def compare(routes: dict[str, list[dict[str, float]]]) -> dict[str, Any]:
     return out
 
 
-def run(p: Params, n: int, out: Path, swing: float | None = None, overwrite: bool = False) -> dict[str, Any]:
+def run(p: Params, n: int, out: Path, swing: float | None = None, overwrite: bool = False,
+        search: bool = False) -> dict[str, Any]:
     """The whole command; outputs appear in ``out`` only when complete."""
     from leglab import gait
     from validate.stride_engines import engine_run
@@ -74,39 +81,42 @@ def run(p: Params, n: int, out: Path, swing: float | None = None, overwrite: boo
     start = time.perf_counter()
     # Everything is computed before the output folder is touched (bad input writes nothing).
     if swing is None:
-        g = gait.find_gait(p)
+        g = gait.find_gait(p, search=search)
     else:
-        theta = np.array([p.plan.phi0_deg, p.plan.dphi0, swing])
-        g = gait.Gait(theta=dict(zip(gait.NAMES, map(float, theta))),
-                      residual=(r := float(np.linalg.norm(gait.residual(p, theta)))), periodic=r < gait.RESIDUAL_TOL)
+        g = gait.evaluate(p, np.array([p.plan.phi0_deg, p.plan.dphi0, swing]))
     theta = np.array([g.theta[k] for k in gait.NAMES])
-    pd, sw = gait.design_params(p, theta)
+    pd, sw = gait.design_params(p.replace(plan=g.plan), theta)
     ref = Reference(pd, sw)
     phi, dphi = float(np.deg2rad(theta[0])), float(theta[1])
     recs, note = analytic_strides(pd, ref, n, phi, dphi)
-    if swing is not None and recs:
-        g.record = recs[0]
-        g.binding = gait.constraints(pd, recs[0])
+    servo_recs, servo_note = analytic_strides(pd, ref, n, phi, dphi, servo=(pd.sim.kp, pd.sim.kv))
     t_end = n * ref.period + 0.1 * ref.period
     engines = {name: engine_run(name, pd, ref, phi, dphi, t_end, n) for name in ("mujoco", "drake")}
-    routes = {"analytic": [r.summary() for r in recs], **{k: v["strides"] for k, v in engines.items()}}
+    routes = {"analytic": [r.summary() for r in recs], "analytic_servo": [r.summary() for r in servo_recs],
+              **{k: v["strides"] for k, v in engines.items()}}
     summary = gait.gait_summary(g)
     result = {
-        "schema": 1, "parameters": p.to_dict(), "design": g.theta, "period_s": ref.period,
+        "schema": 1, "parameters": pd.to_dict(), "design": {**summary["design"], **g.theta}, "period_s": ref.period,
         "fixed_point": summary["fixed_point"], "residual": summary["residual"], "periodic": summary["periodic"],
-        "eigenvalues": summary["eigenvalues"], "stable": summary["stable"], "binding": summary["binding"],
+        "error": summary["error"], "eigenvalues": summary["eigenvalues"], "stable": summary["stable"],
+        "binding": summary["binding"],
         "search": {"nfev": summary["nfev"], "ranges": summary["ranges"], "message": summary["message"]},
         "strides": routes, "impacts": [r.impact for r in recs],
         "friction_ratio_max": [r.max_friction_ratio for r in recs],
-        "comparison_pct": compare(routes),
-        "notes": {"analytic": note, **{k: v["note"] for k, v in engines.items()}},
+        "comparison_pct": compare(routes), "comparison_pct_servo": compare(routes, "analytic_servo"),
+        "notes": {"analytic": note, "analytic_servo": servo_note, **{k: v["note"] for k, v in engines.items()}},
         "engine_elapsed_s": {k: v["series"]["elapsed_s"] for k, v in engines.items()},
-        "units": "SI: m, m/s, s, N, rad; apex = the whole leg's COM in flight; comparison_pct = 100 (engine - leglab) / |leglab|",
+        "routes": {"analytic": "leglab.contact's physics, ideal servos (the plan's motors)",
+                   "analytic_servo": "the same physics with the engines' servo law (kp, kv, the planned stance's "
+                                     "torques as feed-forward faded over the swing's first 20 ms)",
+                   "mujoco": "MuJoCo open-loop, slides ground", "drake": "Drake open-loop, point contact"},
+        "units": "SI: m, m/s, s, N, rad; apex = the whole leg's COM in flight; comparison_pct = 100 (engine - leglab) / "
+                 "|leglab| against analytic, comparison_pct_servo against analytic_servo",
     }
     result["elapsed_s"] = time.perf_counter() - start
     with staged_output(out, "validate stride", overwrite) as stage:
         write_json(stage / "stride.json", result)
-        (stage / "config.toml").write_text(to_toml(p))
+        (stage / "config.toml").write_text(to_toml(pd))
         from validate.stride_figures import write_figures, write_recording
 
         write_figures(stage, pd, ref, recs, engines, routes)
@@ -122,7 +132,7 @@ def main(args: argparse.Namespace) -> int:
 
     out = Path(args.out) if args.out is not None else _default_out("stride")
     check_out_dir(out, "validate stride", args.overwrite)  # before the computations, not after
-    res = run(params, args.strides, out, args.swing, args.overwrite)
+    res = run(params, args.strides, out, args.swing, args.overwrite, args.search)
     fp = res["fixed_point"]
     print(f"gait: {'periodic' if res['periodic'] else 'NO fixed point'} (residual {res['residual']:.3g}); "
           f"design phi0 {res['design']['phi0_deg']:.4g} deg, dphi0 {res['design']['dphi0_radps']:.4g} rad/s, "

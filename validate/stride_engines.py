@@ -22,14 +22,12 @@ import numpy as np
 
 from leglab.errors import SimulationError
 from leglab.params import Params
-from leglab.stride import Reference
+from leglab.stride import FF_TAPER_S, MIN_CLEARANCE, Reference
 from validate import mjmodel as mm
 from validate import toe_ground
 from validate.replay import _grf, check_warnings
 
 CONTACT_BW = 1e-3  # a step carries the toe when Fn > this fraction of body weight
-CHATTER_S = 2e-3  # s: contact gaps shorter than this belong to one stance (soft-contact chatter)
-FF_TAPER_S = 0.02  # s: the stance feed-forward fades out over this much of the swing
 # MuJoCo's explicit servo (kp 2e4) on the light free-flying leg is unstable at the stance's 2.5e-4 s
 # (measured: the default reference diverges in its first flight at 0.333 s, qvel[ankle] ~ 1e3); at
 # 1e-4 s the first stride's lift-off, touch-down, apex height and speed agree with Drake's (1e-4 s)
@@ -154,14 +152,15 @@ def drake_strides(p: Params, ref: Reference, phi: float, dphi: float, t_end: flo
     return _series(t, grf, toe, com, i, note, start)
 
 
-def _runs(flag: np.ndarray, t: np.ndarray) -> list[tuple[int, int]]:
-    """Index ranges [a, b] of consecutive True, gaps shorter than CHATTER_S merged."""
+def _runs(flag: np.ndarray, toe_z: np.ndarray) -> list[tuple[int, int]]:
+    """Index ranges [a, b] of consecutive True (the toe loaded), merged across gaps in which the toe
+    rose less than MIN_CLEARANCE: as leglab.stride, such hops belong to the stance."""
     idx = np.flatnonzero(flag)
     if not idx.size:
         return []
     runs, a, b = [], idx[0], idx[0]
     for i in idx[1:]:
-        if t[i] - t[b] > CHATTER_S:
+        if i > b + 1 and toe_z[b:i].max() >= MIN_CLEARANCE:
             runs.append((a, b))
             a = i
         b = i
@@ -172,7 +171,7 @@ def _runs(flag: np.ndarray, t: np.ndarray) -> list[tuple[int, int]]:
 def per_stride(p: Params, series: dict[str, np.ndarray], n_strides: int) -> list[dict[str, float]]:
     """The stride.json entries from an engine's series: stance = a contact run, flight = the gap."""
     t, fn = series["t"], series["Fn"]
-    stances = _runs(fn > CONTACT_BW * p.total_mass * p.leg.g, t)
+    stances = _runs(fn > CONTACT_BW * p.total_mass * p.leg.g, series["toe"][:, 1])
     com = series["com"]
     vx = np.gradient(com[:, 0], t)
     out = []

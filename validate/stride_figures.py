@@ -17,8 +17,8 @@ from leglab import kinematics
 from leglab.params import Params
 from leglab.stride import Reference, StrideRecord
 
-COLORS = {"analytic": "#1f77b4", "mujoco": "#d62728", "drake": "#2ca02c"}
-RGB = {"analytic": (31, 119, 180), "mujoco": (214, 39, 40), "drake": (44, 160, 44)}
+COLORS = {"analytic": "#1f77b4", "analytic_servo": "#9467bd", "mujoco": "#d62728", "drake": "#2ca02c"}
+RGB = {"analytic": (31, 119, 180), "analytic_servo": (148, 103, 189), "mujoco": (214, 39, 40), "drake": (44, 160, 44)}
 CHAIN = ("toe", "ankle", "knee", "hip")
 
 
@@ -26,15 +26,14 @@ def analytic_series(p: Params, ref: Reference, recs: list[StrideRecord]) -> dict
     """leglab's strides as one time series: t, Ff, Fn, and the leg points (N, 4, 2) in the world."""
     coeffs = kinematics.coefficients(p)
     ts, ff, fn, legs = [], [], [], []
-    toe_x = 0.0
     for r in recs:
         tr = r.traj
         for phase in ("stance", "flight"):
             t = tr[f"t_{phase}"]
             a = ref.arrays(t)
             q = np.array([a["q12"][0], a["q12"][1], tr[f"phi3_{phase}"]])
-            if phase == "stance":
-                toe = np.stack([np.full_like(t, toe_x), np.zeros_like(t)])
+            if phase == "stance":  # the toe on the ground, where it sticks or slides
+                toe = np.stack([tr["toe_x_stance"], np.zeros_like(t)])
                 ff.append(tr["Ff"])
                 fn.append(tr["Fn"])
             else:
@@ -43,7 +42,6 @@ def analytic_series(p: Params, ref: Reference, recs: list[StrideRecord]) -> dict
                 fn.append(np.zeros_like(t))
             legs.append(np.stack([(toe + kinematics.point(coeffs[n], q)[0]).T for n in CHAIN], axis=1))
             ts.append(t)
-        toe_x = r.toe_x_td
     if not ts:
         return {"t": np.zeros(0), "Ff": np.zeros(0), "Fn": np.zeros(0), "leg": np.zeros((0, 4, 2))}
     return {"t": np.concatenate(ts), "Ff": np.concatenate(ff), "Fn": np.concatenate(fn), "leg": np.concatenate(legs)}
