@@ -14,9 +14,10 @@ the friction ratio is infinite; margins are floored at MARGIN_FLOOR so that a se
 rank such stances (the floor is a reporting convention, never a pass).
 
 :func:`plan_many` plans G stances that differ in any of (phi10, dphi10, Td, te, s, phi_m, phi0,
-dphi0, Eq. 11's coefficients) in one stacked ``solve_ivp`` (RK45): the phi1 ODE of Eq. 8 is
-integrated in the normalised time tau = t / te in [0, 1], so stances of different te share one
-step sequence, then :func:`leglab.planner.assemble` (per-stance plan values) does the rest.
+dphi0, Eq. 11's coefficients) in one vectorized RK45 (:mod:`leglab.ode`, each stance its own steps,
+so a stance's plan does not depend on the batch it is in): the phi1 ODE of Eq. 8 is integrated in
+the normalised time tau = t / te in [0, 1], then :func:`leglab.planner.assemble` (per-stance plan
+values) does the rest.
 """
 
 from __future__ import annotations
@@ -24,9 +25,8 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
-from leglab import constraints, deflection, planner
+from leglab import constraints, deflection, ode, planner
 from leglab.errors import PlanError
 from leglab.params import Params
 from leglab.planner import Stance
@@ -103,34 +103,28 @@ def _vector_values(values: dict[str, Any]) -> dict[str, Any]:
 
 
 def _integrate(p: Params, phi10, dphi10, v: dict[str, Any], tau: np.ndarray, rtol: float, atol: float):
-    """phi1, phi1' (G, N) at t = tau te: Eq. 8's phi1 ODE for G stances, in normalised time."""
-    n = phi10.size
+    """phi1, phi1' (G, N) at t = tau te: Eq. 8's phi1 ODE for G stances, in normalised time, each
+    stance with its own RK45 steps (:mod:`leglab.ode`: its result does not depend on the batch)."""
     vib = planner._vibration(p, {k: np.asarray(x, float) for k, x in v.items()})
+    vib = {k: np.broadcast_to(np.asarray(x, float), phi10.shape) if np.ndim(x) <= 1 else x for k, x in vib.items()}
     te, coeffs = np.asarray(v["te"], float), np.asarray(v["coeffs_deg"], float)
+    per = {k: np.broadcast_to(np.asarray(v[k], float), phi10.shape) for k in ("Td", "s", "phi0", "dphi0")}
     damped = bool(p.spring.damping)
-    calls = [0]
 
-    def rhs(s: float, y: np.ndarray) -> np.ndarray:
-        calls[0] += 1
-        if calls[0] > planner.MAX_RHS_CALLS:
-            raise PlanError(f"phi1 ODE (RK45, {n} stacked stances) needed more than {planner.MAX_RHS_CALLS} "
-                            f"evaluations by tau = {s:.6g}")
-        t = s * te
+    def rhs(s: np.ndarray, y: np.ndarray, i: np.ndarray) -> np.ndarray:
+        t = s * te[i]
         # With an ankle damper the forcing also covers Dv phi' (as planner.integrate_phi1).
-        dphi = (deflection.deflection(t, vib["phi_m"], v["Td"], v["s"], order=1, phi0=v["phi0"], dphi0=v["dphi0"])
-                if damped else 0.0)
-        acc = planner._phi1_acceleration(p, t, y[:n], y[n:], vib["F0"] * np.sin(vib["omega"] * t), coeffs, dphi)
-        return np.concatenate([te * y[n:], te * acc])
+        dphi = (deflection.deflection(t, vib["phi_m"][i], per["Td"][i], per["s"][i], order=1, phi0=per["phi0"][i],
+                                      dphi0=per["dphi0"][i]) if damped else 0.0)
+        acc = planner._phi1_acceleration(p, t, y[0], y[1], vib["F0"][i] * np.sin(vib["omega"][i] * t), coeffs[:, i], dphi)
+        return np.stack([te[i] * y[1], te[i] * acc])
 
     with np.errstate(all="ignore"):
-        sol = solve_ivp(rhs, (0.0, 1.0), np.concatenate([phi10, dphi10]), method="RK45", rtol=rtol, atol=atol,
-                        dense_output=True)
-    if not sol.success:
-        raise PlanError(f"phi1 ODE (RK45) failed: {sol.message}")
-    y = sol.sol(tau)
-    if not np.all(np.isfinite(y)):
-        raise PlanError("phi1 ODE produced non-finite values")
-    return y[:n], y[n:]
+        res = ode.solve(rhs, 1.0, np.stack([phi10, dphi10]), tau, rtol, atol, planner.MAX_RHS_CALLS, indexed=True)
+    bad = res.failed != ""
+    if bad.any():
+        raise PlanError(f"phi1 ODE (RK45) failed for {int(bad.sum())} of {phi10.size} stances: {res.failed[bad][0]}")
+    return res.y[0], res.y[1]
 
 
 def plan_many(p: Params, values: dict[str, Any], n_t: int, rtol: float = 1e-9, atol: float = 1e-11) -> Stance:

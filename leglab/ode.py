@@ -69,22 +69,27 @@ def _stage_sum(coeffs, ks: list[np.ndarray]) -> np.ndarray:
     return acc
 
 
-def solve(fun: Callable[[np.ndarray, np.ndarray], np.ndarray], t_end: float, y0: np.ndarray, t_eval: np.ndarray,
-          rtol: float, atol: float, max_calls: int) -> Result:
+def solve(fun: Callable[..., np.ndarray], t_end: float, y0: np.ndarray, t_eval: np.ndarray,
+          rtol: float, atol: float, max_calls: int, indexed: bool = False) -> Result:
     """Integrate y' = fun(t, y) from 0 to ``t_end`` for every point (column of ``y0``).
 
-    ``fun(t, y)``: t (G',), y (n, G') for the active points -> (n, G'), elementwise over points.
-    A point exceeding ``max_calls`` evaluations or reaching a non-finite state stops with a
-    failure message and NaN from there on.
+    ``fun(t, y)``: t (G',), y (n, G') for the active points -> (n, G'), elementwise over points;
+    with ``indexed``, ``fun(t, y, idx)`` also gets the active points' indices (G',) (for
+    per-point parameters). A point exceeding ``max_calls`` evaluations or reaching a non-finite
+    state stops with a failure message and NaN from there on.
     """
     y0 = np.asarray(y0, float)
     n, g = y0.shape
+    if not indexed:
+        plain = fun
+        fun = lambda t, y, idx: plain(t, y)  # noqa: E731
     t_eval = np.asarray(t_eval, float)
     out = np.full((n, g, t_eval.size), np.nan)
     out[:, :, t_eval <= 0.0] = y0[:, :, None]
     t = np.zeros(g)
     y = y0.copy()
-    f = fun(t, y)
+    everyone = np.arange(g)
+    f = fun(t, y, everyone)
     nfev = np.ones(g, int)
     failed = np.full(g, "", dtype=object)
     # scipy's select_initial_step, per point
@@ -92,7 +97,7 @@ def solve(fun: Callable[[np.ndarray, np.ndarray], np.ndarray], t_end: float, y0:
     d0, d1 = _rms(y / scale), _rms(f / scale)
     h0 = np.where((d0 < 1e-5) | (d1 < 1e-5), 1e-6, 0.01 * d0 / np.where(d1 > 0, d1, 1.0))
     h0 = np.minimum(h0, t_end)
-    f1 = fun(h0, y + h0 * f)
+    f1 = fun(h0, y + h0 * f, everyone)
     nfev += 1
     d2 = _rms((f1 - f) / scale) / h0
     big = np.maximum(d1, d2)
@@ -109,9 +114,9 @@ def solve(fun: Callable[[np.ndarray, np.ndarray], np.ndarray], t_end: float, y0:
         h = t_new - ta
         ks = [fa]
         for s in range(1, 6):
-            ks.append(fun(ta + C[s] * h, ya + h * _stage_sum(A[s], ks)))
+            ks.append(fun(ta + C[s] * h, ya + h * _stage_sum(A[s], ks), active))
         y_new = ya + h * _stage_sum(B, ks)
-        f_new = fun(t_new, y_new)
+        f_new = fun(t_new, y_new, active)
         ks.append(f_new)
         nfev[active] += 6
         scale = atol + np.maximum(np.abs(ya), np.abs(y_new)) * rtol

@@ -51,3 +51,27 @@ def test_every_verdict_is_independent_of_the_chunk_and_threads() -> None:
             assert _close(value, split), name
         else:
             assert np.array_equal(value, split), name
+
+
+def test_the_many_stance_planner_is_independent_of_the_batch() -> None:
+    """The design search's planner (leglab.margins.plan_many): each stance is bit-identical planned
+    in a batch of 64 different stances or with two others, in another order."""
+    from scipy.stats import qmc
+
+    from leglab import design, margins
+    from leglab.space import DEFAULT_SPACE, base_value
+
+    p = default_params()
+    keys = [k for k, _, _ in DEFAULT_SPACE]
+    x = qmc.scale(qmc.Sobol(len(keys), seed=1).random(64), [a for _, a, _ in DEFAULT_SPACE], [b for _, _, b in DEFAULT_SPACE])
+
+    def plan(rows):
+        cols = {k: x[rows, i] for i, k in enumerate(keys)}
+        values = design.stance_values(p, lambda key: cols[key] if key in cols else np.full(len(rows), base_value(p, key)))[0]
+        return margins.plan_many(p, values, 51)
+
+    whole, few = plan(np.arange(64)), plan(np.array([40, 3, 17]))
+    for name in ("q", "Fn", "Ff", "k"):
+        a, b = getattr(whole, name), getattr(few, name)
+        sel = (slice(None), [40, 3, 17]) if name == "q" else [40, 3, 17]
+        assert np.array_equal(a[sel], b, equal_nan=True), name
