@@ -79,7 +79,7 @@ DEFAULTS: dict[str, dict[str, tuple[Any, str]]] = {
                                     "Coulomb friction mu Fn (Fn of the previous step) as the x slide's frictionloss; 'geom' = "
                                     "MuJoCo's toe-sphere/floor contact, whose convex cone lifts a sliding toe (validate.contact_study)"),
         "friction_update_steps": (1, "steps between updates of the slides model's Coulomb bound mu Fn (1: every step; "
-                                     "k > 1: held k steps, predicted to their middle, k x fewer rollout calls; validate.contact_study)"),
+                                     "k > 1: held k steps, predicted to their middle; validate.contact_study)"),
         "contact_dampratio": (1.0, "damping ratio of the toe-floor normal constraint [-] (critical; validate.contact_study)"),
         "cone": ("elliptic", "friction cone of the 'geom' contact model (validate.contact_study)"),
         "impratio": (1.0, "MuJoCo's friction-to-normal impedance ratio (MuJoCo default; validate.contact_study)"),

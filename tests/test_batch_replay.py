@@ -86,6 +86,25 @@ def test_batch_replay_equals_forward_replay(formulation: str, ground: str) -> No
                 assert bool(verdict[name]["pass"][j]) == r["pass"], name
 
 
+def test_slides_batch_steps_the_states_forward_replay_steps() -> None:
+    """The slides ground's batch (every point's Coulomb bound rewritten between two batch steps)
+    integrates, point by point, the very states of forward_replay's mj_step loop (the same model
+    arithmetic on one MjData per step: MuJoCo documents its batch bit-identical to such a loop),
+    and the same numbers whatever the batch's composition or thread count."""
+    p, out, _ = _batch("consistent", "contact")  # 3 points, 2 threads
+    for j in range(len(POINTS)):
+        ref = _single("consistent", "contact", j)
+        for name in ("phi1", "phi2", "phi3", "x", "z", "toe_dx", "toe_dz"):
+            np.testing.assert_allclose(out[name][j], ref[name], rtol=0, atol=1e-12, err_msg=name)
+    t = replay.sim_times(p)
+    stance = plan_batch(p, np.deg2rad([POINTS[2][0]]), np.array([POINTS[2][1]]), t)
+    with batch_replay.BatchReplay(p, "contact", threads=0) as br:
+        alone = br.run(stance)
+    for name, a in alone.items():
+        if name != "t":
+            np.testing.assert_array_equal(a[0], out[name][2], err_msg=name)
+
+
 def test_default_plan_slips_when_the_forward_replay_says_so() -> None:
     """The default plan (phi10 37 deg, dphi10 0) asks |Ff|/Fn > mu_s at touch-down, so on frictional
     ground its toe must slide. Independent route: the per-step forward replay's toe drift; the
@@ -118,11 +137,12 @@ def test_divergence_raises_with_time_and_quantity() -> None:
     assert list(info.value.diverged) == [0, 1] and len(info.value.messages) == 2
 
 
-def test_only_the_diverging_point_is_flagged() -> None:
+@pytest.mark.parametrize("ground", ["pinned", "contact"])
+def test_only_the_diverging_point_is_flagged(ground: str) -> None:
     """Point 1 of three gets k = 1e12 N/m (beyond MuJoCo's mjMAXVAL of 1e10 for a control) from
     t_i0 = 0.05 s on: the step at t_i0 must warn, so the state at t_i0 + dt is the first bad one.
-    The other points, on the same thread's MjData (rollout resets each rollout), must be returned
-    exactly as a replay without point 1 gives them."""
+    The other points, on the same thread's MjData (rollout and the batch reload each point's
+    state), must be returned exactly as a replay without point 1 gives them."""
     p = DEFAULT
     t = replay.sim_times(p)
     stance = plan_batch(p, np.deg2rad([37.0, 40.0, 42.0]), np.array([0.0, 0.0, -0.2]), t)
@@ -131,13 +151,16 @@ def test_only_the_diverging_point_is_flagged() -> None:
     k[1, i0:] = 1e12
     bad = SimpleNamespace(t=t, q=stance.q, qd=stance.qd, qdd=stance.qdd, k=k)
     with pytest.raises(SimulationError) as info:
-        batch_replay.replay_batch(p, bad, "pinned")
+        batch_replay.replay_batch(p, bad, ground)
     err = info.value
     assert f"point 1: t = {t[i0] + p.sim.timestep:.6f} s: " in str(err), str(err)
-    assert list(err.diverged) == [1] and len(err.messages) == 1 and "BADCTRL" in err.messages[0]
+    assert list(err.diverged) == [1] and len(err.messages) == 1
+    # MuJoCo zeroes every control of a step with a bad one: pinned, the state after that step is
+    # still finite and the stalled rows name the warning; on the free toe it is already huge.
+    assert "BADCTRL" in err.messages[0] or (ground == "contact" and "diverged" in err.messages[0]), err.messages
     keep = [0, 2]
     alone = batch_replay.replay_batch(p, SimpleNamespace(t=t, q=stance.q[:, keep], qd=stance.qd[:, keep],
-                                                         qdd=stance.qdd[:, keep], k=stance.k[keep]), "pinned")
+                                                         qdd=stance.qdd[:, keep], k=stance.k[keep]), ground)
     for name, value in alone.items():
         if name != "t":
             np.testing.assert_array_equal(err.partial[name][keep], value, err_msg=name)

@@ -25,7 +25,8 @@ Sensors, added with MjSpec to a copy of :func:`validate.mjmodel.build_spec`'s sp
   velocity sensor closes the first sample (:func:`_velocity_at_steps`).
 - (contact ground, slides model: the default) a ``jointlimitfrc`` sensor on toe_z: Fn, lift-off
   when it is 0. The friction bound mu Fn changes every step (:mod:`validate.toe_ground`), so this
-  ground runs one rollout step per call, one model copy per point (:func:`validate.toe_ground.rollout_lagged`).
+  ground steps through ``mujoco.batch`` (the same states and sensordata as a rollout, the bound
+  rewritten between steps: :func:`validate.toe_ground.rollout_lagged`).
 - (contact ground, stock ``geom`` model) a ``contact`` sensor toe/floor (found, force): lift-off
   when the toe has no contact or no compressive normal force.
 
@@ -268,8 +269,8 @@ class BatchReplay:
         # One extra step (control held) gives the hip position at t_N for the last velocity sample.
         ctrl = np.concatenate([ctrl, ctrl[:, -1:]], axis=1)
         if self.slides:
-            state, sens = toe_ground.rollout_lagged(self._pool, m, self.datas, self.p, state0, ctrl,
-                                                    self._adr["toe_fn"].start, STATE_SPEC)
+            state, sens = toe_ground.rollout_lagged(m, self.p, state0, ctrl, self._adr["toe_fn"].start, STATE_SPEC,
+                                                    self.threads)
         else:
             state, sens = self._pool.rollout(m, self.datas, state0, ctrl, control_spec=mujoco.mjtState.mjSTATE_CTRL)
         self.timing["initial_states_s"] += t1 - t0

@@ -11,8 +11,8 @@ Keys (printed and written as JSON, default ``artifacts/bench.json``):
   thread, over the raw reference: ``mujoco.rollout`` of the same plans on the same model
   without the added sensors, one thread, states and controls prepared beforehand (a Python-free
   ``mj_step`` loop). Both timed best of 3. Goal >= 0.7. On frictional ground (the slides model)
-  the replay runs one rollout call per step (Coulomb's bound written in between), the raw
-  reference one call of the same model with the bound held constant.
+  the replay runs one ``mujoco.batch`` step per time step (Coulomb's bound written in between),
+  the raw reference one rollout call of the same model with the bound held constant.
 - ``sweep_points_per_s``: grid points per second of a whole ``python -m validate sweep`` of
   10,000 points (both formulations, plan + MuJoCo pinned + contact per point), default workers.
 - ``peak_memory_mb``: peak resident memory of that 10,000-point sweep, summed over its process

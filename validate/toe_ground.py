@@ -18,7 +18,9 @@ pushed off the floor every step (the convex "gliding" of Anitescu's relaxation),
 chatters; no cone, impratio, noslip, solref or geometry setting removes it (validate.contact_study).
 The limit and the frictionloss are separate constraints, so the normal sees no tangential
 velocity. The model stays fixed within a step; only the one number ``dof_frictionloss[toe_x]``
-changes between steps (for ``mujoco.rollout``: one model per point, one step per call).
+changes between steps. Many points at once (:func:`rollout_lagged`): a ``mujoco.batch.Batch``
+with that number expanded per point, one vectorized write of the bounds and one batch step per
+time step; each point is stepped alone, so its states are forward_replay's to the last bit.
 """
 
 from __future__ import annotations
@@ -119,42 +121,92 @@ class LaggedFriction:
                                                                   0.5 * (self.every + 1)))
 
 
-def rollout_lagged(pool, model: mujoco.MjModel, datas, p: Params, state0: np.ndarray, ctrl: np.ndarray,
-                   fn_adr: int, spec: int) -> tuple[np.ndarray, np.ndarray]:
-    """``mujoco.rollout`` of the slides ground: one step per call, each point its own model copy
-    whose ``dof_frictionloss[toe_x]`` is the bound from the step before (:func:`next_bound`, as
-    forward_replay). ``fn_adr``: sensordata address of the toe_z limit force; ``spec``: the
-    states' mjtState. Returns (state, sensordata) shaped as one rollout's (G, N, ...)."""
+def _columns(model: mujoco.MjModel, spec: int) -> np.ndarray:
+    """Indices of the components of ``spec`` within an mjSTATE_INTEGRATION state vector
+    (mj_getState lays the components out in the order of their mjtState bits)."""
+    full = int(mujoco.mjtState.mjSTATE_INTEGRATION)
+    cols, at, bit = [], 0, 1
+    while bit <= full:
+        if full & bit:
+            size = mujoco.mj_stateSize(model, bit)
+            if spec & bit:
+                cols.extend(range(at, at + size))
+            at += size
+        bit <<= 1
+    return np.asarray(cols, dtype=np.intp)
+
+
+def rollout_lagged(model: mujoco.MjModel, p: Params, state0: np.ndarray, ctrl: np.ndarray, fn_adr: int, spec: int,
+                   nthread: int = 1) -> tuple[np.ndarray, np.ndarray]:
+    """The slides ground stepped as ``mujoco.rollout`` would, with Coulomb's bound rewritten every step.
+
+    One ``mujoco.batch.Batch`` holds every point's integration state (qacc_warmstart included) and
+    its own ``dof_frictionloss`` (an expanded model field): a step is one vectorized write of the
+    bounds (:func:`next_bound` from the step before, as forward_replay), one batch step of all
+    points in MuJoCo's C loop, and one read of the states and sensors. The points do not interact
+    (each is stepped alone on an MjData, MuJoCo documents the results bit-identical at any thread
+    count), so the numbers do not depend on the batch's composition.
+
+    ``state0`` (G, nstate) in ``spec``; ``ctrl`` (G, N, nu); ``fn_adr``: sensordata address of the
+    toe_z limit force. Returns (state (G, N, nstate), sensordata (G, N, nsensordata)) as one
+    rollout's: row i is the state after step i and the sensors of step i's mj_forward. A point
+    whose MuJoCo warning counters rise stops there and repeats its last state, as in rollout.
+    """
+    from mujoco import batch as mj_batch
+
     g, n = ctrl.shape[0], ctrl.shape[1]
-    models = [model.__copy__() for _ in range(g)]
     fric = LaggedFriction(model, p)
-    dof_x, qvel0 = fric.dof_x, 1 + model.nq
-    nstate = mujoco.mj_stateSize(model, spec)
-    state, sens = np.empty((g, n, nstate)), np.empty((g, n, model.nsensordata))
-    fn, bound = np.zeros(g), np.zeros(g)
-    d = datas[0]
-    for j in range(g):  # the first bound: Fn of the starting states, as forward_replay
+    dof_x, every = fric.dof_x, fric.every
+    b = mj_batch.Batch(model, g, nthread=max(1, int(nthread)))
+    rows = b.state  # (G, nstate of mjSTATE_INTEGRATION), live
+    d = mujoco.MjData(model)
+    for j in range(g):  # spec + the first controls, the rest (warmstart, applied forces) zero
+        mujoco.mj_resetData(model, d)
         mujoco.mj_setState(model, d, state0[j], spec)
         d.ctrl[:] = ctrl[j, 0]
-        fric.start(models[j], d)
-        fn[j], bound[j] = fric.normal_force(d), models[j].dof_frictionloss[dof_x]
-    cur, prev = np.ascontiguousarray(state0), fn
-    warm = None  # qacc of the step before (Euler: (qvel_i+1 - qvel_i) / dt), as mj_step's warmstart
-    vel = slice(1 + model.nq, 1 + model.nq + model.nv)
-    k = fric.every
-    for i in range(0, n, k):
-        kk = min(k, n - i)
-        for j in range(g):
-            models[j].dof_frictionloss[dof_x] = bound[j]
-        st, se = np.empty((g, kk, nstate)), np.empty((g, kk, model.nsensordata))
-        pool.rollout(models, datas, cur, np.ascontiguousarray(ctrl[:, i:i + kk]), nstep=kk, initial_warmstart=warm,
-                     control_spec=mujoco.mjtState.mjSTATE_CTRL, skip_checks=True, state=st, sensordata=se)
-        before = cur[:, vel] if kk == 1 else st[:, -2, vel]
-        warm = np.ascontiguousarray((st[:, -1, vel] - before) / model.opt.timestep)
-        state[:, i:i + kk], sens[:, i:i + kk] = st, se
-        fn = se[:, -1, fn_adr].copy()
-        if kk > 1:
-            prev = se[:, -2, fn_adr].copy()
-        bound = next_bound(fn, prev, st[:, -1, qvel0 + dof_x], fric.mu_s, fric.mu_k, 0.5 * (k + 1))
-        cur, prev = np.ascontiguousarray(st[:, -1]), fn
+        mujoco.mj_getState(model, d, rows[j], mujoco.mjtState.mjSTATE_INTEGRATION)
+    cols = _columns(model, spec)
+    if cols.size and np.array_equal(cols, np.arange(cols[0], cols[0] + cols.size)):
+        cols = slice(int(cols[0]), int(cols[0]) + cols.size)  # a view, not a gather (FULLPHYSICS here)
+    qvel_x = mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_TIME | mujoco.mjtState.mjSTATE_QPOS) + dof_x
+    bound = b.expand("dof_frictionloss")[:, dof_x]
+    sd, u, warn = b.bind("sensordata"), b.bind("ctrl"), b.warning[:, :, 1]
+    fn = sd[:, fn_adr]  # a live view of every point's Fn after each call
+    _call(b.forward)
+    for _ in range(START_ITERATIONS):  # the first bound, as LaggedFriction.start (Fn depends on it)
+        bound[:] = next_bound(fn, fn, rows[:, qvel_x], fric.mu_s, fric.mu_k)
+        _call(b.forward)
+    prev = fn.copy()
+    nstate = mujoco.mj_stateSize(model, spec)
+    state, sens = np.empty((g, n, nstate)), np.empty((g, n, model.nsensordata))
+    alive, ids = np.ones(g, bool), None  # every point, until one warns
+    warned = warn.sum(axis=1)  # each point's warning count before the steps
+    total = int(warned.sum())
+    ahead = 0.5 * (every + 1)
+    for i in range(n):
+        u[:] = ctrl[:, i]
+        _call(b.step, ids)
+        state[:, i], sens[:, i] = rows[:, cols], sd
+        if warn.sum() > total:  # rollout's rule: a point whose warnings rise stops, repeating its last row
+            stop = alive & (warn.sum(axis=1) > warned)
+            state[stop, i + 1:], sens[stop, i + 1:] = state[stop, i][:, None], sens[stop, i][:, None]
+            alive &= ~stop
+            ids, total = np.flatnonzero(alive), int(warn.sum())
+            if not alive.any():
+                break
+        if (i + 1) % every == 0:  # held for sim.friction_update_steps steps
+            bound[:] = next_bound(fn, prev, rows[:, qvel_x], fric.mu_s, fric.mu_k, ahead)
+        prev[:] = fn
     return state, sens
+
+
+def _call(fn, ids=None) -> None:
+    """A batch call; MuJoCo's errors in a simulation become SimulationError naming them."""
+    from mujoco import batch as mj_batch
+
+    from leglab.errors import SimulationError
+
+    try:
+        fn(ids)
+    except mj_batch.SimulationError as exc:
+        raise SimulationError(f"slides ground: MuJoCo error in point(s) {list(exc.ids)}: {exc}") from exc
