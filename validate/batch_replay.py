@@ -57,12 +57,14 @@ from typing import Any
 
 import mujoco
 import numpy as np
+from mujoco import batch as mj_batch
 from mujoco import rollout as mj_rollout
 
 from leglab import constraints
 from leglab.errors import ConfigError, SimulationError
 from leglab.params import Params
 from validate import mjmodel as mm
+from validate import preload as preload_mod
 from validate import toe_ground
 from validate.replay import sim_times
 from validate.tolerances import TOE_SLIP_LIMIT
@@ -186,17 +188,20 @@ class BatchReplay:
         return ctrl
 
     def initial_states(self, q0: np.ndarray, qd0: np.ndarray, ctrl0: np.ndarray, preload: bool = True) -> np.ndarray:
-        """(G, nstate) FULLPHYSICS states: toe at rest on the ground point, constraints preloaded."""
-        m, d = self.model, self.datas[0]
-        out = np.zeros((q0.shape[1], self.nstate))
-        for g in range(q0.shape[1]):
-            mujoco.mj_resetData(m, d)
-            mm.set_state(m, d, q0[:, g], qd0[:, g])
-            d.ctrl[:] = ctrl0[g]
-            if preload:
-                mm.preload_constraints(m, d)
-            mujoco.mj_getState(m, d, out[g], STATE_SPEC)
-        return out
+        """(G, nstate) FULLPHYSICS states: toe at rest on the ground point, constraints preloaded.
+
+        :func:`validate.mjmodel.set_state` (qpos = Jq q, qvel = Jq q') and
+        :func:`validate.preload.preload` for all points at once, in one ``mujoco.batch.Batch``.
+        """
+        m, g = self.model, q0.shape[1]
+        b = mj_batch.Batch(m, g, nthread=max(1, self.threads))
+        jq = mm.coordinate_jacobian(m)
+        b.bind("qpos")[:] = (jq @ np.asarray(q0, float)).T
+        b.bind("qvel")[:] = (jq @ np.asarray(qd0, float)).T
+        b.bind("ctrl")[:] = ctrl0
+        if preload:
+            preload_mod.preload(m, b)
+        return np.ascontiguousarray(b.state[:, toe_ground.state_columns(m, STATE_SPEC)])
 
     def feedforward(self, q, qd, qdd, k) -> np.ndarray:
         """(2, G, N) motor torques [N m] from MuJoCo's mj_inverse of each plan.

@@ -322,67 +322,23 @@ def _stiffness(solref: np.ndarray, solimp: np.ndarray, timestep: float) -> float
 def preload_constraints(model: mujoco.MjModel, data: mujoco.MjData, n_iter: int = 6) -> np.ndarray:
     """Start the soft constraints at their quasi-static deflection; returns the residuals.
 
-    MuJoCo's soft constraints impose J qacc = aref = -b J qvel - k imp r, and leak (1 - d) of the
-    unconstrained acceleration (large for the light crank and the rack's rotation). Started at
-    r = 0 they ring for a few time constants, and the servos with them, until k imp r = J qacc.
-    This moves the toe slides (pin, contact height), the knee and coupler (loop) and the toe
-    hinge (level) by that r (micrometres and microradians; ctrl must be set), velocities kept.
-    Residuals: pin x, z [m]; level [rad]; loop x, z [m]; contact: the toe's height change [m].
+    :func:`validate.preload.preload` (MuJoCo's soft constraints ring from r = 0 until
+    k imp r = J qacc) on this one state, through a batch of one so that it is the very
+    computation the batch replay runs per point. Moves the toe slides, the knee and coupler and
+    the toe hinge by micrometres and microradians (ctrl must be set), velocities kept; leaves
+    ``data`` forwarded. Residuals: pin x, z [m]; level [rad]; loop x, z [m]; contact: the toe's
+    height change [m].
     """
-    idx = Index.of(model)
-    eq = idx.equality
-    toe_geom, toe_z = model.geom("toe").id, model.joint("toe_z").id
-    slides = "pin_x" not in eq and bool(model.jnt_limited[toe_z])  # the toe_z limit is the floor
-    contact = slides or ("pin_x" not in eq and model.geom_contype[toe_geom] != 0)
-    free = ["toe_x", "toe_z", "toe"] + (["knee", "coupler"] if "loop" in eq else [])
-    free_dof = [idx.dof[n] for n in free]
-    jac = np.zeros((2, 3, model.nv))
-    residual: list[np.ndarray] = []
-    for _ in range(n_iter):
-        mujoco.mj_forward(model, data)
-        rows, dr, residual = [], [], []
-        for name in ("pin_x", "pin_z", "level", "loop"):
-            if name not in eq:
-                continue
-            e = eq[name]
-            k = _stiffness(model.eq_solref[e], model.eq_solimp[e], model.opt.timestep)
-            if name == "loop":
-                for j, site in enumerate((model.eq_obj1id[e], model.eq_obj2id[e])):
-                    mujoco.mj_jacSite(model, data, jac[j], None, site)
-                jr = (jac[0] - jac[1])[[0, 2]]
-                residual.append((data.site_xpos[model.eq_obj1id[e]] - data.site_xpos[model.eq_obj2id[e]])[[0, 2]])
-            else:  # linear in qpos: J constant, J' = 0
-                jr = np.zeros((1, model.nv))
-                if name == "level":
-                    t = model.tendon("rack_angle").id
-                    jr[0] = fixed_tendon_row(model, t)
-                    residual.append(np.atleast_1d(data.ten_length[t]))
-                else:
-                    jr[0, idx.dof["toe_" + name[-1]]] = 1.0
-                    residual.append(np.atleast_1d(data.qpos[idx.qpos["toe_" + name[-1]]]))
-            rows.append(jr[:, free_dof])
-            dr.append(jr @ data.qacc / k)
-        if contact:
-            if slides:
-                k = _stiffness(model.jnt_solref[toe_z], model.jnt_solimp[toe_z], model.opt.timestep)
-                touching = bool(np.any((data.efc_type == mujoco.mjtConstraint.mjCNSTR_LIMIT_JOINT)
-                                       & (data.efc_id == toe_z)))
-            else:
-                k = _stiffness(model.geom_solref[toe_geom], model.geom_solimp[toe_geom], model.opt.timestep)
-                touching = data.ncon > 0
-            jr = np.zeros((1, model.nv))
-            jr[0, idx.dof["toe_z"]] = 1.0
-            rows.append(jr[:, free_dof])
-            # not yet touching: press in; else the quasi-static penetration
-            dr.append(jr @ data.qacc / k if touching else np.array([-1e-7]))
-            residual.append(np.atleast_1d(data.qpos[idx.qpos["toe_z"]]))
-        if not rows:
-            break
-        dq = np.linalg.lstsq(np.vstack(rows), np.concatenate(dr), rcond=None)[0]
-        for name, d in zip(free, dq):
-            data.qpos[idx.qpos[name]] += d
+    from mujoco import batch as mj_batch
+
+    from validate import preload
+
+    b = mj_batch.Batch(model, 1, nthread=1)
+    mujoco.mj_getState(model, data, b.state[0], mujoco.mjtState.mjSTATE_INTEGRATION)
+    residual = preload.preload(model, b, n_iter)[0]
+    mujoco.mj_setState(model, data, b.state[0], mujoco.mjtState.mjSTATE_INTEGRATION)
     mujoco.mj_forward(model, data)
-    return np.concatenate(residual) if residual else np.zeros(0)
+    return residual
 
 
 def fixed_tendon_row(model: mujoco.MjModel, tendon: int) -> np.ndarray:

@@ -121,7 +121,7 @@ class LaggedFriction:
                                                                   0.5 * (self.every + 1)))
 
 
-def _columns(model: mujoco.MjModel, spec: int) -> np.ndarray:
+def state_columns(model: mujoco.MjModel, spec: int) -> np.ndarray:
     """Indices of the components of ``spec`` within an mjSTATE_INTEGRATION state vector
     (mj_getState lays the components out in the order of their mjtState bits)."""
     full = int(mujoco.mjtState.mjSTATE_INTEGRATION)
@@ -165,7 +165,7 @@ def rollout_lagged(model: mujoco.MjModel, p: Params, state0: np.ndarray, ctrl: n
         mujoco.mj_setState(model, d, state0[j], spec)
         d.ctrl[:] = ctrl[j, 0]
         mujoco.mj_getState(model, d, rows[j], mujoco.mjtState.mjSTATE_INTEGRATION)
-    cols = _columns(model, spec)
+    cols = state_columns(model, spec)
     if cols.size and np.array_equal(cols, np.arange(cols[0], cols[0] + cols.size)):
         cols = slice(int(cols[0]), int(cols[0]) + cols.size)  # a view, not a gather (FULLPHYSICS here)
     qvel_x = mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_TIME | mujoco.mjtState.mjSTATE_QPOS) + dof_x
