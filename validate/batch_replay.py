@@ -291,9 +291,9 @@ class BatchReplay:
         a = self._adr
         # Momentum balance: GRF = sum_b m_b (a_b + g); framelinacc already includes -g (it is
         # MuJoCo's cacc, whose world entry is -gravity), so it is sum_b m_b framelinacc_b.
-        force = np.zeros((sens.shape[0], n, 3))
+        force, term = np.zeros((sens.shape[0], n, 3)), np.empty((sens.shape[0], n, 3))
         for body, mass in zip(self.bodies, self.body_mass):
-            force += mass * sens[:, :n, a[f"acc_{body}"]]
+            force += np.multiply(mass, sens[:, :n, a[f"acc_{body}"]], out=term)
         hip = sens[:, :n, a["hip_pos"]]
         dx = _velocity_at_steps(sens[:, :, a["hip_pos"]][..., 0], sens[:, :, a["hip_vel"]][..., 0], p.sim.timestep,
                                 self.half_step() > 0)
@@ -329,8 +329,8 @@ class BatchReplay:
         # rollout skips every step after one that raised a warning: time stalls from the next row
         stalled = np.abs(state[:, :, 0] - expect) > 0.5 * dt
         qpos, qvel = state[:, :, 1:1 + m.nq], state[:, :, 1 + m.nq:1 + m.nq + m.nv]
-        bad_q = ~np.isfinite(qpos) | (np.abs(qpos) > _VEL_LIMIT)
-        bad_v = ~np.isfinite(qvel) | (np.abs(qvel) > _VEL_LIMIT)
+        bad_q = ~(np.abs(qpos) <= _VEL_LIMIT)  # NaN compares False: non-finite or huge, in one pass
+        bad_v = ~(np.abs(qvel) <= _VEL_LIMIT)
         # Row i (the state at t_{i+1}) is used by the outputs for i < N (the extra step's end
         # state, row N, is not); it is bad if non-finite or huge, or if the step that produced
         # it warned (row i+1 stalls). A warning in the extra step itself affects no output.
