@@ -3,9 +3,10 @@
 The same physics as :func:`validate.replay.forward_replay` (position servos on phi1, phi2, the
 spring's control k(t), the ankle passive, the toe pinned or in frictional contact), but every
 step runs in MuJoCo's C loop: ``mujoco.rollout`` with one ``MjData`` per thread. Python only
-prepares the initial states (:func:`validate.mjmodel.set_state` + ``preload_constraints`` per
-point, then ``mj_getState(mjSTATE_FULLPHYSICS)``) and the per-step controls, and reads back
-what rollout returns: the state and the sensordata, nothing else.
+prepares the initial states (qpos = Jq q as :func:`validate.mjmodel.set_state`, then
+:func:`validate.preload.preload` of all points in one ``mujoco.batch.Batch``, read as
+``mjSTATE_FULLPHYSICS``) and the per-step controls, and reads back what rollout returns: the
+state and the sensordata, nothing else.
 
 Sensors, added with MjSpec to a copy of :func:`validate.mjmodel.build_spec`'s spec:
 

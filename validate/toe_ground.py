@@ -73,7 +73,7 @@ def next_bound(fn, fn_prev, vx, mu_s: float, mu_k: float, ahead: float = 1.0) ->
     (vx: the toe's velocity after the step), else mu_s. ``ahead``: steps to predict over (the
     middle of the next held interval, (k + 1) / 2 for sim.friction_update_steps = k).
     """
-    mu = np.where(np.abs(vx) > SLIDING_SPEED, mu_k, mu_s)
+    mu = mu_s if mu_s == mu_k else np.where(np.abs(vx) > SLIDING_SPEED, mu_k, mu_s)
     fn = np.asarray(fn, float)
     return mu * np.maximum(fn + ahead * (fn - np.asarray(fn_prev)) if PREDICT else fn, 0.0)
 
