@@ -3,9 +3,10 @@
 The same physics as :func:`validate.replay.forward_replay` (position servos on phi1, phi2, the
 spring's control k(t), the ankle passive, the toe pinned or in frictional contact), but every
 step runs in MuJoCo's C loop: ``mujoco.rollout`` with one ``MjData`` per thread. Python only
-prepares the initial states (:func:`validate.mjmodel.set_state` + ``preload_constraints`` per
-point, then ``mj_getState(mjSTATE_FULLPHYSICS)``) and the per-step controls, and reads back
-what rollout returns: the state and the sensordata, nothing else.
+prepares the initial states (qpos = Jq q as :func:`validate.mjmodel.set_state`, then
+:func:`validate.preload.preload` of all points in one ``mujoco.batch.Batch``, read as
+``mjSTATE_FULLPHYSICS``) and the per-step controls, and reads back what rollout returns: the
+state and the sensordata, nothing else.
 
 Sensors, added with MjSpec to a copy of :func:`validate.mjmodel.build_spec`'s spec:
 
@@ -25,7 +26,8 @@ Sensors, added with MjSpec to a copy of :func:`validate.mjmodel.build_spec`'s sp
   velocity sensor closes the first sample (:func:`_velocity_at_steps`).
 - (contact ground, slides model: the default) a ``jointlimitfrc`` sensor on toe_z: Fn, lift-off
   when it is 0. The friction bound mu Fn changes every step (:mod:`validate.toe_ground`), so this
-  ground runs one rollout step per call, one model copy per point (:func:`validate.toe_ground.rollout_lagged`).
+  ground steps through ``mujoco.batch`` (the same states and sensordata as a rollout, the bound
+  rewritten between steps: :func:`validate.toe_ground.rollout_lagged`).
 - (contact ground, stock ``geom`` model) a ``contact`` sensor toe/floor (found, force): lift-off
   when the toe has no contact or no compressive normal force.
 
@@ -56,12 +58,14 @@ from typing import Any
 
 import mujoco
 import numpy as np
+from mujoco import batch as mj_batch
 from mujoco import rollout as mj_rollout
 
 from leglab import constraints
 from leglab.errors import ConfigError, SimulationError
 from leglab.params import Params
 from validate import mjmodel as mm
+from validate import preload as preload_mod
 from validate import toe_ground
 from validate.replay import sim_times
 from validate.tolerances import TOE_SLIP_LIMIT
@@ -185,17 +189,20 @@ class BatchReplay:
         return ctrl
 
     def initial_states(self, q0: np.ndarray, qd0: np.ndarray, ctrl0: np.ndarray, preload: bool = True) -> np.ndarray:
-        """(G, nstate) FULLPHYSICS states: toe at rest on the ground point, constraints preloaded."""
-        m, d = self.model, self.datas[0]
-        out = np.zeros((q0.shape[1], self.nstate))
-        for g in range(q0.shape[1]):
-            mujoco.mj_resetData(m, d)
-            mm.set_state(m, d, q0[:, g], qd0[:, g])
-            d.ctrl[:] = ctrl0[g]
-            if preload:
-                mm.preload_constraints(m, d)
-            mujoco.mj_getState(m, d, out[g], STATE_SPEC)
-        return out
+        """(G, nstate) FULLPHYSICS states: toe at rest on the ground point, constraints preloaded.
+
+        :func:`validate.mjmodel.set_state` (qpos = Jq q, qvel = Jq q') and
+        :func:`validate.preload.preload` for all points at once, in one ``mujoco.batch.Batch``.
+        """
+        m, g = self.model, q0.shape[1]
+        b = mj_batch.Batch(m, g, nthread=max(1, self.threads))
+        jq = mm.coordinate_jacobian(m)
+        b.bind("qpos")[:] = (jq @ np.asarray(q0, float)).T
+        b.bind("qvel")[:] = (jq @ np.asarray(qd0, float)).T
+        b.bind("ctrl")[:] = ctrl0
+        if preload:
+            preload_mod.preload(m, b)
+        return np.ascontiguousarray(b.state[:, toe_ground.state_columns(m, STATE_SPEC)])
 
     def feedforward(self, q, qd, qdd, k) -> np.ndarray:
         """(2, G, N) motor torques [N m] from MuJoCo's mj_inverse of each plan.
@@ -268,8 +275,8 @@ class BatchReplay:
         # One extra step (control held) gives the hip position at t_N for the last velocity sample.
         ctrl = np.concatenate([ctrl, ctrl[:, -1:]], axis=1)
         if self.slides:
-            state, sens = toe_ground.rollout_lagged(self._pool, m, self.datas, self.p, state0, ctrl,
-                                                    self._adr["toe_fn"].start, STATE_SPEC)
+            state, sens = toe_ground.rollout_lagged(m, self.p, state0, ctrl, self._adr["toe_fn"].start, STATE_SPEC,
+                                                    self.threads)
         else:
             state, sens = self._pool.rollout(m, self.datas, state0, ctrl, control_spec=mujoco.mjtState.mjSTATE_CTRL)
         self.timing["initial_states_s"] += t1 - t0
@@ -285,9 +292,9 @@ class BatchReplay:
         a = self._adr
         # Momentum balance: GRF = sum_b m_b (a_b + g); framelinacc already includes -g (it is
         # MuJoCo's cacc, whose world entry is -gravity), so it is sum_b m_b framelinacc_b.
-        force = np.zeros((sens.shape[0], n, 3))
+        force, term = np.zeros((sens.shape[0], n, 3)), np.empty((sens.shape[0], n, 3))
         for body, mass in zip(self.bodies, self.body_mass):
-            force += mass * sens[:, :n, a[f"acc_{body}"]]
+            force += np.multiply(mass, sens[:, :n, a[f"acc_{body}"]], out=term)
         hip = sens[:, :n, a["hip_pos"]]
         dx = _velocity_at_steps(sens[:, :, a["hip_pos"]][..., 0], sens[:, :, a["hip_vel"]][..., 0], p.sim.timestep,
                                 self.half_step() > 0)
@@ -323,8 +330,8 @@ class BatchReplay:
         # rollout skips every step after one that raised a warning: time stalls from the next row
         stalled = np.abs(state[:, :, 0] - expect) > 0.5 * dt
         qpos, qvel = state[:, :, 1:1 + m.nq], state[:, :, 1 + m.nq:1 + m.nq + m.nv]
-        bad_q = ~np.isfinite(qpos) | (np.abs(qpos) > _VEL_LIMIT)
-        bad_v = ~np.isfinite(qvel) | (np.abs(qvel) > _VEL_LIMIT)
+        bad_q = ~(np.abs(qpos) <= _VEL_LIMIT)  # NaN compares False: non-finite or huge, in one pass
+        bad_v = ~(np.abs(qvel) <= _VEL_LIMIT)
         # Row i (the state at t_{i+1}) is used by the outputs for i < N (the extra step's end
         # state, row N, is not); it is bad if non-finite or huge, or if the step that produced
         # it warned (row i+1 stalls). A warning in the extra step itself affects no output.
