@@ -58,6 +58,7 @@ def main(argv: list[str] | None = None) -> int:
     add_config_args(des)
     add_design_args(des)
     des.add_argument("--out", default="artifacts/design-plan", metavar="DIR", help="output folder (default: %(default)s)")
+    des.add_argument("--overwrite", action="store_true", help="replace the contents of a non-empty --out")
     des.add_argument("--quiet", action="store_true", help="no progress lines")
     des.set_defaults(func=_cmd_design)
     args = parser.parse_args(argv)

@@ -58,7 +58,7 @@ def plan_best(doc: dict[str, Any], result, config, base_sets: list[str]) -> None
 
 
 def run(args: argparse.Namespace) -> int:
-    from leglab.artifacts import prepare_out_dir, staged_output, write_json
+    from leglab.artifacts import check_out_dir, staged_output, write_json
     from leglab.design import search
     from leglab.design_report import (compute_maps, phi2_extrapolation, render_md, search_summary, write_maps,
                                       write_region_csv)
@@ -70,9 +70,10 @@ def run(args: argparse.Namespace) -> int:
     base = load_params(args.config, args.sets)
     space = parse_space(base, args.space)
     budget = budget_of(args)
-    out = prepare_out_dir(args.out)
+    overwrite = args.overwrite
+    out = check_out_dir(args.out, "leglab design", overwrite)  # nothing is created yet
     say = (lambda s: None) if args.quiet else (lambda s: print(s, flush=True))
-    with staged_output(out) as stage:
+    with staged_output(out, "leglab design", overwrite) as stage:
         result = search(space, args.objective, args.seed, budget, progress=say)
         maps = compute_maps(result, _in_process)
         doc = search_summary(result)

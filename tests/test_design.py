@@ -127,3 +127,21 @@ def test_nothing_feasible_writes_region_and_says_what_binds(tmp_path, capsys):
     assert doc["binding_counts_infeasible"].get("friction", 0) > 0
     assert (out / "region.csv").read_text().count("\n") > 100
     assert "No stance in this space meets Eq. 10" in (out / "design.md").read_text()
+
+
+def test_a_failed_search_leaves_no_folder_and_a_foreign_out_is_refused(tmp_path, capsys, monkeypatch):
+    from leglab import design
+
+    out = tmp_path / "d"
+
+    def boom(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(design, "search", boom)
+    assert leglab_main(["design", *TINY_ARGS, "--out", str(out), "--quiet"]) == 130  # interrupted
+    assert not out.exists()  # the output folder appears only with a complete run
+    other = tmp_path / "other"
+    other.mkdir()
+    (other / "notes.txt").write_text("mine")
+    assert leglab_main(["design", *TINY_ARGS, "--out", str(other), "--quiet"]) == 2
+    assert "not empty" in capsys.readouterr().err and (other / "notes.txt").read_text() == "mine"

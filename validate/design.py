@@ -17,7 +17,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from leglab.artifacts import prepare_out_dir, staged_output, write_json
+from leglab.artifacts import check_out_dir, staged_output, write_json
 from leglab.errors import ConfigError
 
 N_BEST = 20
@@ -120,11 +120,11 @@ def main(args: argparse.Namespace) -> int:
     from leglab.design_cli import budget_of
 
     budget = budget_of(args)
-    out = prepare_out_dir(args.out or _default_out())
+    out = check_out_dir(args.out or _default_out(), "validate design", args.overwrite)  # nothing is created yet
     say = (lambda s: None) if args.quiet else (lambda s: print(s, flush=True))
     timings: dict[str, Any] = {}
     runner = executor_runner(args.workers, args.scheduler, timings)
-    with staged_output(out) as stage:
+    with staged_output(out, "validate design", args.overwrite) as stage:
         result = search(space, args.objective, args.seed, budget, runner=runner, progress=say)
         timings.update(result.timings)
         t0 = time.perf_counter()
