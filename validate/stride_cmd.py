@@ -60,6 +60,33 @@ def analytic_strides(p: Params, ref: Reference, n: int, phi: float, dphi: float,
     return out, ""
 
 
+NUDGE_RADPS = 1e-6  # [rad/s] the sensitivity check's change of the first touch-down's ankle rate
+PARTED_PCT = 2.0  # [%] strides whose apex height or speed differ by more than this have parted
+SPEED_FLOOR = 1.0  # [m/s] speeds are compared relative to at least this (the plan's touch-down speed is 1.27 m/s)
+
+
+def sensitivity(base: list[StrideRecord], nudged: list[StrideRecord]) -> dict[str, Any]:
+    """How soon the strides of one route part from themselves when the first touch-down's ankle
+    rate changes by NUDGE_RADPS: per stride the apex height and speed differences [%], and the first
+    stride that has parted (:func:`parts_at`; null: none within the run). No engine is involved: a
+    stride map this sensitive parts any two routes however close their physics."""
+    a, b = [r.summary() for r in base], [r.summary() for r in nudged]
+    rows = [{k: 100 * (y[k] - x[k]) / abs(x[k]) if x[k] else float("nan") for k in ("apex_z_m", "apex_dx_mps")}
+            for x, y in zip(a, b)]
+    return {"route": "analytic_servo", "perturbation": f"phi' + {NUDGE_RADPS} rad/s at the first touch-down",
+            "difference_pct": rows, "parts_at_stride": parts_at(a, b), "parted_threshold_pct": PARTED_PCT}
+
+
+def parts_at(a: list[dict[str, float]], b: list[dict[str, float]]) -> int | None:
+    """The first stride (1-based) where b's apex height differs from a's by more than PARTED_PCT, or
+    its forward speed by more than PARTED_PCT of max(|a's|, SPEED_FLOOR); None when none does."""
+    for i, (x, y) in enumerate(zip(a, b)):
+        if (abs(y["apex_z_m"] - x["apex_z_m"]) > PARTED_PCT / 100 * abs(x["apex_z_m"])
+                or abs(y["apex_dx_mps"] - x["apex_dx_mps"]) > PARTED_PCT / 100 * max(abs(x["apex_dx_mps"]), SPEED_FLOOR)):
+            return i + 1
+    return None
+
+
 def compare(routes: dict[str, list[dict[str, float]]], base: str = "analytic") -> dict[str, Any]:
     """Per stride, each engine's apex height and forward speed relative to the ``base`` route's [%]."""
     out: dict[str, Any] = {}
@@ -90,6 +117,7 @@ def run(p: Params, n: int, out: Path, swing: float | None = None, overwrite: boo
     phi, dphi = float(np.deg2rad(theta[0])), float(theta[1])
     recs, note = analytic_strides(pd, ref, n, phi, dphi)
     servo_recs, servo_note = analytic_strides(pd, ref, n, phi, dphi, servo=(pd.sim.kp, pd.sim.kv))
+    nudged, _ = analytic_strides(pd, ref, n, phi, dphi + NUDGE_RADPS, servo=(pd.sim.kp, pd.sim.kv))
     t_end = n * ref.period + 0.1 * ref.period
     engines = {name: engine_run(name, pd, ref, phi, dphi, t_end, n) for name in ("mujoco", "drake")}
     routes = {"analytic": [r.summary() for r in recs], "analytic_servo": [r.summary() for r in servo_recs],
@@ -104,6 +132,9 @@ def run(p: Params, n: int, out: Path, swing: float | None = None, overwrite: boo
         "strides": routes, "impacts": [r.impact for r in recs],
         "friction_ratio_max": [r.max_friction_ratio for r in recs],
         "comparison_pct": compare(routes), "comparison_pct_servo": compare(routes, "analytic_servo"),
+        "sensitivity": sensitivity(servo_recs, nudged),
+        "parts_at_stride": {f"{eng}_vs_{base}": parts_at(routes[base], routes[eng]) for base in ("analytic", "analytic_servo")
+                            for eng in ("mujoco", "drake")} | {"drake_vs_mujoco": parts_at(routes["mujoco"], routes["drake"])},
         "notes": {"analytic": note, "analytic_servo": servo_note, **{k: v["note"] for k, v in engines.items()}},
         "engine_elapsed_s": {k: v["series"]["elapsed_s"] for k, v in engines.items()},
         "routes": {"analytic": "leglab.contact's physics, ideal servos (the plan's motors)",
@@ -140,6 +171,9 @@ def main(args: argparse.Namespace) -> int:
     for b in res["binding"]:
         print(f"  binding: {b}")
     for name, rows in res["strides"].items():
-        print(f"{name:<9} {len(rows)} strides" + (f"  ({res['notes'][name]})" if res["notes"][name] else ""))
+        print(f"{name:<14} {len(rows)} strides" + (f"  ({res['notes'][name]})" if res["notes"][name] else ""))
+    parts = ", ".join(f"{k} {v if v is not None else '-'}" for k, v in res["parts_at_stride"].items())
+    print(f"first stride where the routes part (> {PARTED_PCT} % in apex height or speed): {parts}; leglab from "
+          f"itself after a {NUDGE_RADPS} rad/s nudge: {res['sensitivity']['parts_at_stride']}")
     print(f"wrote {out}/ (stride.json, stride_states.png, stride_grf.png, stride.rrd, config.toml)")
     return 0
