@@ -59,8 +59,9 @@ class Gait:
     message: str = ""
 
     def fixed_point(self) -> dict[str, float]:
-        """The map's state at the fixed point, named in SI, with the stride's apex values."""
-        out = {"phase_s": 0.0, "phi_rad": float(np.deg2rad(self.theta["phi0_deg"])),
+        """The map's state at the fixed point, named in SI, with the stride's apex values (without a
+        fixed point, ``is_fixed_point`` is False and these are the best design's planned start)."""
+        out = {"is_fixed_point": self.periodic, "phase_s": 0.0, "phi_rad": float(np.deg2rad(self.theta["phi0_deg"])),
                "dphi_radps": self.theta["dphi0_radps"], "toe_dx_mps": 0.0, "swing_s": self.theta["swing_s"]}
         if self.record is not None:
             out.update(apex_z_m=self.record.apex_z_m, apex_dx_mps=self.record.apex_dx_mps,
