@@ -263,13 +263,17 @@ def find_gait(p: Params, search: bool = False, candidates: int = 3, designs: int
     if order.size:
         fr = sc.friction[sc.ranked()]
         note += f"; push-off friction demand of the reaching designs: min {fr.min():.3g}, median {np.median(fr):.3g}"
+    tried = []
     for i in order:
         g = solve(p.replace(plan=sc.plan_values(int(i))))
-        g.binding.insert(0, f"design: screen candidate {int(i)} ({', '.join(f'{k} {v:.4g}' for k, v in sc.plan_values(int(i)).items())})")
+        design = ", ".join(f"{k} {v:.4g}" for k, v in sc.plan_values(int(i)).items())
+        g.binding.insert(0, f"design: screen candidate {int(i)} ({design})")
+        why = next((b for b in g.binding[1:] if not b.startswith("no fixed point")), "")
+        tried.append(f"candidate {int(i)} ({design}): residual {g.residual:.3g}" + (f"; {why}" if why else ""))
         if g.residual < best.residual:
             best = g
         if g.periodic:
             break
-    best.binding.insert(0, note)
+    best.binding[:0] = [note, *tried]
     best.message = f"screen counts: {counts}"
     return best
