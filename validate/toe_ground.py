@@ -178,7 +178,9 @@ def rollout_lagged(model: mujoco.MjModel, p: Params, state0: np.ndarray, ctrl: n
         _call(b.forward)
     prev = fn.copy()
     nstate = mujoco.mj_stateSize(model, spec)
-    state, sens = np.empty((g, n, nstate)), np.empty((g, n, model.nsensordata))
+    # Recorded time-major (one contiguous block per step: half the cost of strided rows), returned
+    # as (G, N, ...) views.
+    state, sens = np.empty((n, g, nstate)), np.empty((n, g, model.nsensordata))
     alive, ids = np.ones(g, bool), None  # every point, until one warns
     warned = warn.sum(axis=1)  # each point's warning count before the steps
     total = int(warned.sum())
@@ -186,10 +188,10 @@ def rollout_lagged(model: mujoco.MjModel, p: Params, state0: np.ndarray, ctrl: n
     for i in range(n):
         u[:] = ctrl[:, i]
         _call(b.step, ids)
-        state[:, i], sens[:, i] = rows[:, cols], sd
+        state[i], sens[i] = rows[:, cols], sd
         if warn.sum() > total:  # rollout's rule: a point whose warnings rise stops, repeating its last row
             stop = alive & (warn.sum(axis=1) > warned)
-            state[stop, i + 1:], sens[stop, i + 1:] = state[stop, i][:, None], sens[stop, i][:, None]
+            state[i + 1:, stop], sens[i + 1:, stop] = state[i, stop], sens[i, stop]
             alive &= ~stop
             ids, total = np.flatnonzero(alive), int(warn.sum())
             if not alive.any():
@@ -197,7 +199,7 @@ def rollout_lagged(model: mujoco.MjModel, p: Params, state0: np.ndarray, ctrl: n
         if (i + 1) % every == 0:  # held for sim.friction_update_steps steps
             bound[:] = next_bound(fn, prev, rows[:, qvel_x], fric.mu_s, fric.mu_k, ahead)
         prev[:] = fn
-    return state, sens
+    return state.transpose(1, 0, 2), sens.transpose(1, 0, 2)
 
 
 def _call(fn, ids=None) -> None:
