@@ -90,7 +90,7 @@ def test_toe_stays_on_the_floor_while_sliding(default_run) -> None:
 
 
 def test_batch_replay_equals_forward_replay_on_slides_ground(default_run) -> None:
-    """The rollout path (one model per point, one step per call) gives forward_replay's steps."""
+    """The batch path (mujoco.batch, the bound rewritten between steps) gives forward_replay's steps."""
     p, stance, _ = default_run
     f = replay.forward_replay(p, stance, "contact", feedforward=False)
     out = batch_replay.replay_batch(p, stance, "contact")
