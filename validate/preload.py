@@ -17,6 +17,7 @@ import mujoco
 import numpy as np
 from mujoco import batch as mj_batch
 
+from leglab.errors import SimulationError
 from validate import mjmodel as mm
 
 
@@ -40,7 +41,8 @@ def preload(model: mujoco.MjModel, b: mj_batch.Batch, n_iter: int = 6) -> np.nda
     slides = "pin_x" not in eq and bool(model.jnt_limited[toe_z])  # the toe_z limit is the floor
     contact = slides or ("pin_x" not in eq and model.geom_contype[toe_geom] != 0)
     if slides and (int(model.jnt_limited.sum()) != 1 or model.ntendon and model.tendon_limited.any()):
-        raise ValueError("preload: the slides ground's toe_z limit must be the model's only limit")
+        # the batch reports the count of limit rows (nl), not which joint they belong to
+        raise SimulationError("preload: the slides ground's toe_z limit must be the model's only joint or tendon limit")
     free = ["toe_x", "toe_z", "toe"] + (["knee", "coupler"] if "loop" in eq else [])
     free_dof = [idx.dof[n] for n in free]
     free_qpos = [idx.qpos[n] for n in free]
