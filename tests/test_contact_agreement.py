@@ -52,3 +52,20 @@ def test_engine_agrees_with_reference(default_reference, engine):
     assert off == 0, verdict["contact"]
     assert not failed, failed
     assert verdict["pass"]
+
+
+def test_a_lift_off_before_the_settle_time_leaves_the_events_to_judge():
+    """A toe that leaves before the settle time gives no samples to compare: each signal says so
+    (n_samples 0, NaN errors) instead of failing the run; a window with samples counts them."""
+    from validate.compare import reference_signal_metrics
+    from validate.tolerances import CONTACT_REFERENCE_SETTLE
+
+    p = default_params()
+    t = np.linspace(0.0, 0.02, 81)
+    sig = {"Ff": np.zeros_like(t), "Fn": np.full_like(t, 10.0)}
+    ref = {"Ff": np.zeros_like(t), "Fn": np.full_like(t, 10.0)}
+    empty = reference_signal_metrics(t, sig, ref, p, end=0.5 * CONTACT_REFERENCE_SETTLE)
+    assert set(empty) == {"Ff", "Fn"}
+    assert all(s["n_samples"] == 0 and np.isnan(s["max_abs_err"]) and "events" in s["note"] for s in empty.values())
+    full = reference_signal_metrics(t, {**sig, "Fn": sig["Fn"] + 20.0}, ref, p)
+    assert full["Fn"]["n_samples"] == int(np.sum(t >= CONTACT_REFERENCE_SETTLE)) and not full["Fn"]["pass"]

@@ -74,6 +74,13 @@ def reference_signal_metrics(t: np.ndarray, engine: dict[str, np.ndarray], refer
         if name not in engine or name not in reference:
             continue
         ref = np.asarray(reference[name])
+        if not mask.any():  # lift-off before the settle time: the events are the whole comparison
+            nan = float("nan")  # null in metrics.json, "nan" in the report
+            out[name] = {"max_abs_err": nan, "rms_err": nan, "scale": nan, "max_rel_err": nan, "rms_rel_err": nan,
+                         "tol_rms_rel": rms_rel, "tol_abs": nan, "tol_rel": 0.0, "n_samples": 0, "pass": True,
+                         "note": f"no samples between the settle time ({CONTACT_REFERENCE_SETTLE} s) and the lift-off "
+                                 f"at {end} s: judged by the contact events alone"}
+            continue
         err = (np.asarray(engine[name]) - ref)[mask]
         finite = bool(np.all(np.isfinite(err)))
         max_abs = float(np.max(np.abs(err))) if finite else float("inf")
@@ -84,5 +91,5 @@ def reference_signal_metrics(t: np.ndarray, engine: dict[str, np.ndarray], refer
         # tol_abs / tol_rel: the max bound in the pinned cases' form (tol_abs + tol_rel x scale)
         out[name] = {"max_abs_err": max_abs, "rms_err": rms, "scale": scale, "max_rel_err": max_abs / scale,
                      "rms_rel_err": rms / scale, "tol_rms_rel": rms_rel, "tol_abs": max_limit, "tol_rel": 0.0,
-                     "pass": bool(ok)}
+                     "n_samples": int(mask.sum()), "pass": bool(ok)}
     return out
