@@ -88,12 +88,13 @@ def mujoco_strides(p: Params, ref: Reference, phi: float, dphi: float, t_end: fl
     try:
         for i in range(n):
             data.ctrl[:] = ctrl[i]
-            mujoco.mj_forward(model, data)
+            # mj_step computes everything at t[i] (kinematics, COM, constraint forces) and then
+            # integrates qpos, qvel only: what it leaves in data besides them is t[i]'s
+            mujoco.mj_step(model, data)
             check_warnings(model, data, t[i])
             grf[i] = _grf(model, data, idx, toe_geom, slides)[0]
             toe[i] = (data.site_xpos[idx.site["toe"]] - data.site_xpos[ground])[[0, 2]]
             com[i] = (data.subtree_com[0] - data.site_xpos[ground])[[0, 2]]
-            mujoco.mj_step(model, data)
             if slides is not None:
                 slides.update(model, data)
         i = n
