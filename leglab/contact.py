@@ -46,6 +46,7 @@ METHOD = {"ideal": "DOP853", "servo": "BDF"}  # finite servos make the system st
 MAX_TRANSITIONS = 200  # a stance has a handful; more is chatter, reported as an error
 _STALL = 1e-12  # s: a mode that ends this soon after it began made no progress
 _ACC_ROUNDING = 1e-9  # m/s^2: a toe acceleration this small is zero (rounding of the 9x9 solve)
+_VEL_ROUNDING = 1e-12  # m/s: a toe velocity this small after an impact is zero (rounding of the 9x9 solve)
 
 
 @dataclass
@@ -208,11 +209,15 @@ def impact(p: Params, q: np.ndarray, v: np.ndarray, ideal: bool = True) -> tuple
         # the toe slides the way the sticking impulse had to hold it back from, if that is consistent
         mode = SLIDE_BACK if x[5] > 0 else SLIDE_FWD
         x = solve(mode)
-        if x[6] <= 0 or mode * (v[0] + x[0]) < -_ACC_ROUNDING:
+        if x[6] <= 0 or mode * (v[0] + x[0]) < -_VEL_ROUNDING:
             raise PlanError(f"touch-down impact has no consistent solution: the sticking impulse is outside the "
                             f"friction cone (mu_s = {mu_s}) and sliding gives P_z = {x[6]:.3g} N s, toe_x' = "
                             f"{v[0] + x[0]:.3g} m/s")
-    return v + x[:5], x[5:7], mode
+    after = v + x[:5]
+    after[1] = 0.0  # the constraint's own zeros, not rounding residue (a next mode test compares with 0)
+    if mode == STICK:
+        after[0] = 0.0
+    return after, x[5:7], mode
 
 
 class _Hybrid:

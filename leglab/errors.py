@@ -18,6 +18,10 @@ class PlanError(LeglabError):
     """The stance planner could not produce a trajectory (e.g. the phi1 ODE failed)."""
 
 
+class NoFlightError(PlanError):
+    """A stride whose toe never leaves the ground (rising leglab.stride.MIN_CLEARANCE) and lands again."""
+
+
 class SimulationError(LeglabError):
     """A MuJoCo run diverged or raised a warning; the message gives the time and quantity."""
 

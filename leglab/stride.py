@@ -23,8 +23,8 @@ from typing import Any
 import numpy as np
 from scipy.interpolate import CubicHermiteSpline
 
-from leglab import contact, flight, kinematics
-from leglab.errors import ConfigError, PlanError
+from leglab import contact, dynamics, flight, kinematics
+from leglab.errors import ConfigError, NoFlightError
 from leglab.params import Params
 from leglab.planner import Stance, plan_stance
 
@@ -34,6 +34,7 @@ REFERENCE_SAMPLES = 2001  # samples of the planned stance the reference splines 
 TOLERANCE = (1e-8, 1e-10)
 MIN_CLEARANCE = 1e-4  # m: a flight whose toe never rises this far has not left the ground
 FF_TAPER_S = 0.02  # s: a finite servo's stance feed-forward fades out over this much of the swing
+SERIES_DT = 2.5e-4  # s: a stride's uniform time series (the engines' stance step), for the per-period figures
 
 
 def knee_bump(t, T: float, height: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -102,7 +103,7 @@ class StrideRecord:
     t0: float
     liftoff_s: float
     touchdown_s: float
-    apex_z_m: float  # highest COM height in flight [m]
+    apex_z_m: float  # highest COM height in flight, before touch-down [m]
     apex_dx_mps: float  # COM forward velocity in flight [m/s]
     max_Fn_N: float
     slip_m: float  # the toe's displacement from touch-down to lift-off [m]
@@ -134,10 +135,11 @@ class _ReferenceDrive:
 
     residual = False
 
-    def __init__(self, ref: Reference, servo: tuple[float, float] | None = None):
+    def __init__(self, p: Params, ref: Reference, servo: tuple[float, float] | None = None):
         self.ref, self.servo = ref, servo
         st = ref.stance
-        self._t, self._tau = np.asarray(st.t, float), np.array([st.tau1, st.tau2], float)
+        # the consistent inverse dynamics of the planned stance (whatever formulation planned it)
+        self._t, self._tau = np.asarray(st.t, float), dynamics.generalized_forces(p, st.q, st.qd, st.qdd, st.k)[:2]
 
     def __call__(self, t: float):
         q12, qd12, qdd12, k = self.ref(t)
@@ -168,11 +170,11 @@ def stride(p: Params, ref: Reference, t0: float, phi: float, dphi: float, toe_x:
     deflection phi = phi3 - phi1 [rad] and rate phi' [rad/s], all after the impact. ``servo``:
     None for ideal servos, or (kp, kv) for the engines' servo law (:class:`_ReferenceDrive`; the
     motors start on the reference at t0 unless ``motors`` gives their (phi1, phi2, phi1', phi2'))."""
-    hy = contact._Hybrid(p, _ReferenceDrive(ref, servo))
+    hy = contact._Hybrid(p, _ReferenceDrive(p, ref, servo))
     y, mode = _start(hy, t0, phi, dphi, toe_x, toe_dx, motors)
     run = contact.integrate(hy, t0, t0 + 2 * ref.period, y, mode, stop_clearance=MIN_CLEARANCE, tol=TOLERANCE)
     if run.touchdown is None:
-        raise PlanError(f"no stride from t = {t0:.4g} s: the toe does not leave the ground (rising "
+        raise NoFlightError(f"no stride from t = {t0:.4g} s: the toe does not leave the ground (rising "
                         f">= {1e3 * MIN_CLEARANCE} mm) and land again within two periods")
     t_lo, t_td = run.segments[-1][0], run.t
     # a toe that leaves at once (Fn <= 0 right after the impact) has a stance of zero length
@@ -182,18 +184,21 @@ def stride(p: Params, ref: Reference, t0: float, phi: float, dphi: float, toe_x:
     ratio = float(np.max(np.abs(st["Ff"][fn_pos]) / st["Fn"][fn_pos])) if fn_pos.any() else 0.0
     tf = np.linspace(t_lo, t_td, samples)
     fl = _sample(hy, run.segments[-1:], tf)
-    # the COM in flight is ballistic: the apex from the lift-off state, exactly
+    # the COM in flight is ballistic: its highest point before touch-down, exactly, from the lift-off state
     com, vcom = flight.com_state(p, fl["toe"][:2, 0], fl["toe"][2:, 0], fl["q"][:, 0], fl["qd"][:, 0])
-    apex_z = float(com[1] + max(vcom[1], 0.0) ** 2 / (2 * p.leg.g))
-    com_z = np.array([flight.com_state(p, fl["toe"][:2, i], fl["toe"][2:, i], fl["q"][:, i], fl["qd"][:, i])[0][1]
-                      for i in range(samples)])
+    rise = min(max(vcom[1] / p.leg.g, 0.0), t_td - t_lo)
+    apex_z = float(com[1] + vcom[1] * rise - 0.5 * p.leg.g * rise**2)
+    com_z = _com(p, fl)[1]
+    grid = np.append(np.arange(t0, t_td, SERIES_DT), t_td)  # ending on the ground, before the impact
+    whole = _sample(hy, run.segments, grid)
+    series = {"t": grid, "Ff": whole["Ff"], "Fn": whole["Fn"], "toe": whole["toe"][:2].T, "com": _com(p, whole).T}
     y_td = run.y
     q1, qd1 = (y_td[2], y_td[7]) if servo is not None else (ref(t_td)[0][0], ref(t_td)[1][0])
     impulse, td_mode = run.touchdown
     modes = [m for _, _, m, _ in run.segments[:-1]]
     traj = {"t_stance": ts, "phi3_stance": st["q"][2], "Ff": st["Ff"], "Fn": st["Fn"], "toe_x_stance": st["toe"][0],
             "mode_stance": st["mode"], "t_flight": tf, "toe_xz": fl["toe"][:2], "phi3_flight": fl["q"][2],
-            "com_z_flight": com_z}
+            "com_z_flight": com_z, "series": series}
     return StrideRecord(
         t0=t0, liftoff_s=float(t_lo), touchdown_s=float(t_td), apex_z_m=apex_z, apex_dx_mps=float(vcom[0]),
         max_Fn_N=float(st["Fn"].max()), slip_m=float(st["toe"][0, -1] - toe_x), max_friction_ratio=ratio,
@@ -202,6 +207,11 @@ def stride(p: Params, ref: Reference, t0: float, phi: float, dphi: float, toe_x:
         phi_td=float(y_td[4] - q1), dphi_td=float(y_td[9] - qd1), toe_x_td=float(y_td[0]), toe_dx_td=float(y_td[5]),
         motors_td=(float(y_td[2]), float(y_td[3]), float(y_td[7]), float(y_td[8])),
         modes=sorted({contact.MODES[m] for m in modes}), transitions=run.transitions, traj=traj)
+
+
+def _com(p: Params, s: dict[str, np.ndarray]) -> np.ndarray:
+    """The whole leg's COM (x, z) in the world [m], (2, N), from sampled q and the toe."""
+    return s["toe"][:2] + kinematics.total_com(p, s["q"], s["qd"])[0]
 
 
 def _sample(hy: contact._Hybrid, segments, t: np.ndarray) -> dict[str, np.ndarray]:
@@ -241,9 +251,3 @@ def stride_map(p: Params, ref: Reference, x) -> np.ndarray:
     """
     rec = stride(p, ref, float(x[0]), float(x[1]), float(x[2]), 0.0, float(x[3]))
     return np.array([rec.touchdown_s - ref.period, rec.phi_td, rec.dphi_td, rec.toe_dx_td])
-
-
-def com_apex_estimate(p: Params, stance: Stance) -> float:
-    """A ballistic flight time [s] from the planned stance's end COM velocity (a swing-time start value)."""
-    _, v, _ = kinematics.total_com(p, stance.q[:, -1], stance.qd[:, -1])
-    return max(2.0 * float(v[1]) / p.leg.g, 0.05)

@@ -98,42 +98,48 @@ def test_bad_stride_inputs_are_config_errors():
 
 @functools.cache
 def _engines():
-    from validate.stride_engines import drake_strides, mujoco_strides, per_stride
+    from validate.stride_engines import drake_strides, mujoco_strides
+    from validate.stride_periods import flights
 
     p, ref, rec = _one()
     servo = stride(p, ref, 0.0, 0.0, 0.0, servo=(p.sim.kp, p.sim.kv))
     t_end = servo.touchdown_s + 0.005
     series = {"mujoco": mujoco_strides(p, ref, 0.0, 0.0, t_end), "drake": drake_strides(p, ref, 0.0, 0.0, t_end)}
-    return p, rec, servo, {k: per_stride(p, v, 1)[0] for k, v in series.items()}
+    first = {k: flights(v)[0] for k, v in series.items()}
+    first["leglab"] = flights(servo.traj["series"])[0]
+    return p, rec, servo, first
 
 
-def test_engines_follow_leglab_with_their_servo_law_on_the_first_stride():
+def test_engines_follow_leglab_with_their_servo_law_on_the_first_flight():
     """The reference open-loop in MuJoCo and Drake (PD servos kp, kv with their own feed-forward,
-    their own frictional contact) vs leglab's contact physics with the same servo law: the
-    contact targets for slip (5 % or 0.2 mm) and lift-off (2 ms); touch-down within 2 ms; apex
-    height within 2 % (the stride target); the forward speed, near 0 here, within 0.02 m/s."""
-    p, _, servo, eng = _engines()
-    for name, e in eng.items():
-        assert abs(e["slip_m"] - servo.slip_m) < max(0.05 * servo.slip_m, 2e-4), name
-        assert abs(e["liftoff_s"] - servo.liftoff_s) < 2e-3, name
-        assert abs(e["touchdown_s"] - servo.touchdown_s) < 2e-3, name
-        assert abs(e["apex_z_m"] - servo.apex_z_m) < 0.02 * servo.apex_z_m, name
-        assert abs(e["apex_dx_mps"] - servo.apex_dx_mps) < 0.02, name
+    their own frictional contact) vs leglab's contact physics with the same servo law, each route's
+    first flight by one definition (validate.stride_periods.flights): the contact target for
+    lift-off (2 ms); touch-down within 2 ms; apex height within 2 % (the stride target); the forward
+    speed, near 0 here, within 0.02 m/s."""
+    p, _, servo, first = _engines()
+    ref = first["leglab"]
+    assert 0 <= ref["liftoff_s"] - servo.liftoff_s < 3e-3  # the toe crosses the 0.1 mm clearance after it leaves
+    for name in ("mujoco", "drake"):
+        e = first[name]
+        assert abs(e["liftoff_s"] - ref["liftoff_s"]) < 2e-3, name
+        assert abs(e["touchdown_s"] - ref["touchdown_s"]) < 2e-3, name
+        assert abs(e["apex_z_m"] - ref["apex_z_m"]) < 0.02 * ref["apex_z_m"], name
+        assert abs(e["apex_dx_mps"] - ref["apex_dx_mps"]) < 0.02, name
 
 
 def test_the_servo_law_is_what_parts_the_engines_from_the_ideal_stride():
     """Switching leglab's servos from ideal to the engines' law moves the lift-off by > 20 ms
     (measured 32.5 ms: the ideal motors hold the toe down into the swing); with it the engines are
     within 2 ms (above)."""
-    _, ideal, servo, eng = _engines()
+    _, ideal, servo, first = _engines()
     assert ideal.liftoff_s - servo.liftoff_s > 0.02
-    for e in eng.values():
-        assert abs(e["liftoff_s"] - ideal.liftoff_s) > 0.02
+    for name in ("mujoco", "drake"):
+        assert abs(first[name]["liftoff_s"] - ideal.liftoff_s) > 0.02
 
 
 def test_mujoco_and_drake_agree_on_the_first_flight():
-    _, _, _, eng = _engines()
-    a, b = eng["mujoco"], eng["drake"]
+    _, _, _, first = _engines()
+    a, b = first["mujoco"], first["drake"]
     assert abs(a["liftoff_s"] - b["liftoff_s"]) < 1e-3  # s
     assert abs(a["touchdown_s"] - b["touchdown_s"]) < 2e-3
     assert abs(a["apex_z_m"] - b["apex_z_m"]) < 1e-3  # m

@@ -35,8 +35,9 @@ def test_one_stride_writes_the_named_outputs(tmp_path):
         assert key in data
     assert {"apex_z_m", "apex_dx_mps"} <= set(data["fixed_point"])
     assert set(data["strides"]) == {"analytic", "analytic_servo", "mujoco", "drake"}
-    assert len(data["strides"]["analytic"]) == 1 and set(data["strides"]["analytic"][0]) == KEYS
+    assert len(data["strides"]["analytic"]) == 1 and KEYS <= set(data["strides"]["analytic"][0])
+    assert data["strides"]["analytic"][0]["apex_z_m"] > 0.3  # the first period's flight (m)
     for name in ("mujoco", "drake"):
-        assert all(set(r) == KEYS for r in data["strides"][name])
+        assert all(KEYS <= set(r) for r in data["strides"][name])
     for f in ("stride_states.png", "stride_grf.png", "stride.rrd", "config.toml"):
         assert (out / f).stat().st_size > 0

@@ -17,9 +17,10 @@ from typing import Any, Callable
 import numpy as np
 
 from leglab.artifacts import staged_output, write_json
-from leglab.errors import ConfigError, PlanError
+from leglab.errors import ConfigError, NoFlightError, PlanError
 from leglab.params import Params, load_params, to_toml
 from leglab.stride import Reference, StrideRecord, stride
+from validate.stride_periods import concat, per_period
 
 def build_parser(add_config_args: Callable[[argparse.ArgumentParser], None]) -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m validate stride", description=__doc__)
@@ -43,47 +44,62 @@ def check_args(args: argparse.Namespace) -> None:
 
 def analytic_strides(p: Params, ref: Reference, n: int, phi: float, dphi: float,
                      servo: tuple[float, float] | None = None) -> tuple[list[StrideRecord], str]:
-    """Up to n strides of the open-loop reference (ideal servos, or the engines' servo law); the
-    note says why it stopped early."""
+    """Touch-down-to-touch-down strides of the open-loop reference until n periods are covered
+    (ideal servos, or the engines' servo law); the note says why it stopped early."""
     out: list[StrideRecord] = []
     t0, toe_x, toe_dx, motors = 0.0, 0.0, 0.0, None
-    for i in range(n):
+    while t0 < n * ref.period and len(out) < MAX_TOUCHDOWNS_PER_PERIOD * n:
         try:
             rec = stride(p, ref, t0, phi, dphi, toe_x, toe_dx, servo=servo, motors=motors)
-        except PlanError as exc:
-            if i == 0 and servo is None and "does not leave the ground" in str(exc):
+        except NoFlightError as exc:
+            if not out and servo is None:
                 raise ConfigError(f"the design's swing hits the ground: {exc}") from None
-            return out, f"stopped in stride {i + 1}: {exc}"
+            return out, f"stopped at t = {t0:.4g} s: {exc}"
+        except PlanError as exc:
+            return out, f"stopped at t = {t0:.4g} s: {exc}"
         out.append(rec)
         t0, phi, dphi, toe_x, toe_dx = rec.touchdown_s, rec.phi_td, rec.dphi_td, rec.toe_x_td, rec.toe_dx_td
         motors = rec.motors_td if servo is not None else None
     return out, ""
 
 
+def route_strides(recs: list[StrideRecord], ref: Reference, n: int) -> list[dict[str, float]]:
+    """leglab's per-period stride entries, from its strides' series (as the engines')."""
+    return per_period(concat([r.traj["series"] for r in recs]), ref.period, n)
+
+
+MAX_TOUCHDOWNS_PER_PERIOD = 20  # a route bouncing more often than this has stopped making strides
 NUDGE_RADPS = 1e-6  # [rad/s] the sensitivity check's change of the first touch-down's ankle rate
 PARTED_PCT = 2.0  # [%] strides whose apex height or speed differ by more than this have parted
 SPEED_FLOOR = 1.0  # [m/s] speeds are compared relative to at least this (the plan's touch-down speed is 1.27 m/s)
 
 
-def sensitivity(base: list[StrideRecord], nudged: list[StrideRecord]) -> dict[str, Any]:
-    """How soon the strides of one route part from themselves when the first touch-down's ankle
-    rate changes by NUDGE_RADPS: per stride the apex height and speed differences [%], and the first
-    stride that has parted (:func:`parts_at`; null: none within the run). No engine is involved: a
-    stride map this sensitive parts any two routes however close their physics."""
-    a, b = [r.summary() for r in base], [r.summary() for r in nudged]
+def sensitivity(base: list[dict[str, float]], nudged: list[dict[str, float]]) -> dict[str, Any]:
+    """How soon one route's strides part from themselves when the first touch-down's ankle rate
+    changes by NUDGE_RADPS: per stride the apex height and speed differences [%], and the first
+    stride that has parted (:func:`parts_at`; null: none within the run). No engine is involved."""
     rows = [{k: 100 * (y[k] - x[k]) / abs(x[k]) if x[k] else float("nan") for k in ("apex_z_m", "apex_dx_mps")}
-            for x, y in zip(a, b)]
+            for x, y in zip(base, nudged)]
     return {"route": "analytic_servo", "perturbation": f"phi' + {NUDGE_RADPS} rad/s at the first touch-down",
-            "difference_pct": rows, "parts_at_stride": parts_at(a, b), "parted_threshold_pct": PARTED_PCT}
+            "difference_pct": rows, "parts_at": parts_at(base, nudged), "parted_threshold_pct": PARTED_PCT}
 
 
-def parts_at(a: list[dict[str, float]], b: list[dict[str, float]]) -> int | None:
-    """The first stride (1-based) where b's apex height differs from a's by more than PARTED_PCT, or
-    its forward speed by more than PARTED_PCT of max(|a's|, SPEED_FLOOR); None when none does."""
-    for i, (x, y) in enumerate(zip(a, b)):
-        if (abs(y["apex_z_m"] - x["apex_z_m"]) > PARTED_PCT / 100 * abs(x["apex_z_m"])
-                or abs(y["apex_dx_mps"] - x["apex_dx_mps"]) > PARTED_PCT / 100 * max(abs(x["apex_dx_mps"]), SPEED_FLOOR)):
-            return i + 1
+def parts_at(a: list[dict[str, float]], b: list[dict[str, float]]) -> dict[str, Any] | None:
+    """The first stride (1-based) where b parts from a: its apex height differs by more than
+    PARTED_PCT, its forward speed by more than PARTED_PCT of max(|a's|, SPEED_FLOOR), one has a
+    flight and the other none, or one route has stopped. None: they agree over all of a's strides."""
+    for i in range(len(a)):
+        if i >= len(b):
+            return {"stride": i + 1, "why": "stopped"}
+        x, y = a[i], b[i]
+        if np.isnan(x["apex_z_m"]) != np.isnan(y["apex_z_m"]):
+            return {"stride": i + 1, "why": "flight in one route only"}
+        if np.isnan(x["apex_z_m"]):
+            continue
+        if abs(y["apex_z_m"] - x["apex_z_m"]) > PARTED_PCT / 100 * abs(x["apex_z_m"]):
+            return {"stride": i + 1, "why": "apex height"}
+        if abs(y["apex_dx_mps"] - x["apex_dx_mps"]) > PARTED_PCT / 100 * max(abs(x["apex_dx_mps"]), SPEED_FLOOR):
+            return {"stride": i + 1, "why": "forward speed"}
     return None
 
 
@@ -120,7 +136,7 @@ def run(p: Params, n: int, out: Path, swing: float | None = None, overwrite: boo
     nudged, _ = analytic_strides(pd, ref, n, phi, dphi + NUDGE_RADPS, servo=(pd.sim.kp, pd.sim.kv))
     t_end = n * ref.period + 0.1 * ref.period
     engines = {name: engine_run(name, pd, ref, phi, dphi, t_end, n) for name in ("mujoco", "drake")}
-    routes = {"analytic": [r.summary() for r in recs], "analytic_servo": [r.summary() for r in servo_recs],
+    routes = {"analytic": route_strides(recs, ref, n), "analytic_servo": route_strides(servo_recs, ref, n),
               **{k: v["strides"] for k, v in engines.items()}}
     summary = gait.gait_summary(g)
     result = {
@@ -132,7 +148,7 @@ def run(p: Params, n: int, out: Path, swing: float | None = None, overwrite: boo
         "strides": routes, "impacts": [r.impact for r in recs],
         "friction_ratio_max": [r.max_friction_ratio for r in recs],
         "comparison_pct": compare(routes), "comparison_pct_servo": compare(routes, "analytic_servo"),
-        "sensitivity": sensitivity(servo_recs, nudged),
+        "sensitivity": sensitivity(routes["analytic_servo"], route_strides(nudged, ref, n)),
         "parts_at_stride": {f"{eng}_vs_{base}": parts_at(routes[base], routes[eng]) for base in ("analytic", "analytic_servo")
                             for eng in ("mujoco", "drake")} | {"drake_vs_mujoco": parts_at(routes["mujoco"], routes["drake"])},
         "notes": {"analytic": note, "analytic_servo": servo_note, **{k: v["note"] for k, v in engines.items()}},
@@ -172,8 +188,8 @@ def main(args: argparse.Namespace) -> int:
         print(f"  binding: {b}")
     for name, rows in res["strides"].items():
         print(f"{name:<14} {len(rows)} strides" + (f"  ({res['notes'][name]})" if res["notes"][name] else ""))
-    parts = ", ".join(f"{k} {v if v is not None else '-'}" for k, v in res["parts_at_stride"].items())
+    parts = ", ".join(f"{k} {v['stride']} ({v['why']})" if v else f"{k} -" for k, v in res["parts_at_stride"].items())
     print(f"first stride where the routes part (> {PARTED_PCT} % in apex height or speed): {parts}; leglab from "
-          f"itself after a {NUDGE_RADPS} rad/s nudge: {res['sensitivity']['parts_at_stride']}")
+          f"itself after a {NUDGE_RADPS} rad/s nudge: {res['sensitivity']['parts_at']}")
     print(f"wrote {out}/ (stride.json, stride_states.png, stride_grf.png, stride.rrd, config.toml)")
     return 0

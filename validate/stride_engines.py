@@ -22,12 +22,12 @@ import numpy as np
 
 from leglab.errors import SimulationError
 from leglab.params import Params
-from leglab.stride import FF_TAPER_S, MIN_CLEARANCE, Reference
+from leglab.stride import FF_TAPER_S, Reference
 from validate import mjmodel as mm
 from validate import toe_ground
 from validate.replay import _grf, check_warnings
+from validate.stride_periods import per_period
 
-CONTACT_BW = 1e-3  # a step carries the toe when Fn > this fraction of body weight
 # MuJoCo's explicit servo (kp 2e4) on the light free-flying leg is unstable at the stance's 2.5e-4 s
 # (measured: the default reference diverges in its first flight at 0.333 s, qvel[ankle] ~ 1e3); at
 # 1e-4 s the first stride's lift-off, touch-down, apex height and speed agree with Drake's (1e-4 s)
@@ -153,48 +153,12 @@ def drake_strides(p: Params, ref: Reference, phi: float, dphi: float, t_end: flo
     return _series(t, grf, toe, com, i, note, start)
 
 
-def _runs(flag: np.ndarray, toe_z: np.ndarray) -> list[tuple[int, int]]:
-    """Index ranges [a, b] of consecutive True (the toe loaded), merged across gaps in which the toe
-    rose less than MIN_CLEARANCE: as leglab.stride, such hops belong to the stance."""
-    idx = np.flatnonzero(flag)
-    if not idx.size:
-        return []
-    runs, a, b = [], idx[0], idx[0]
-    for i in idx[1:]:
-        if i > b + 1 and toe_z[b:i].max() >= MIN_CLEARANCE:
-            runs.append((a, b))
-            a = i
-        b = i
-    runs.append((a, b))
-    return runs
-
-
-def per_stride(p: Params, series: dict[str, np.ndarray], n_strides: int) -> list[dict[str, float]]:
-    """The stride.json entries from an engine's series: stance = a contact run, flight = the gap."""
-    t, fn = series["t"], series["Fn"]
-    stances = _runs(fn > CONTACT_BW * p.total_mass * p.leg.g, series["toe"][:, 1])
-    com = series["com"]
-    vx = np.gradient(com[:, 0], t)
-    out = []
-    for i in range(min(n_strides, len(stances))):
-        a, b = stances[i]
-        nxt = stances[i + 1][0] if i + 1 < len(stances) else None
-        rec = {"liftoff_s": float(t[b]), "touchdown_s": float(t[nxt]) if nxt is not None else float("nan"),
-               "max_Fn_N": float(fn[a:b + 1].max()), "slip_m": float(np.ptp(series["toe"][a:b + 1, 0])),
-               "apex_z_m": float("nan"), "apex_dx_mps": float("nan")}
-        if nxt is not None and nxt > b + 1:
-            j = b + int(np.argmax(com[b:nxt, 1]))
-            rec["apex_z_m"], rec["apex_dx_mps"] = float(com[j, 1]), float(np.mean(vx[b + 1:nxt]))
-        out.append(rec)
-    return out
-
-
 def engine_run(name: str, p: Params, ref: Reference, phi: float, dphi: float, t_end: float, n: int) -> dict[str, Any]:
     """One engine's strides: per-stride dicts, the series, and a note when it stopped early."""
     runner = mujoco_strides if name == "mujoco" else drake_strides
     series = runner(p, ref, phi, dphi, t_end)
-    strides = per_stride(p, series, n) if len(series["t"]) > 1 else []
+    strides = per_period(series, ref.period, n)
     note = series["note"]
     if len(strides) < n:
-        note = (note + "; " if note else "") + f"{len(strides)} stances found (asked for {n})"
+        note = (note + "; " if note else "") + f"{len(strides)} periods covered (asked for {n})"
     return {"strides": strides, "series": series, "note": note}
