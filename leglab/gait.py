@@ -135,8 +135,8 @@ def solve(p: Params, theta0=None, iterations: int = ITERATIONS, polish_nfev: int
         if swing is None:
             errs = np.array(info["phase_error_s"])
             fin = errs[np.isfinite(errs)]
-            if fin.size:  # the swing time that comes closest
-                theta[2] = info["swing_grid_s"][int(np.nanargmin(np.abs(errs)))]
+            if fin.size:  # this touch-down state, with the swing time that comes closest
+                theta = np.array([phi0, dphi0, info["swing_grid_s"][int(np.nanargmin(np.abs(errs)))]])
             jump = [(a, b, ea, eb) for a, b, ea, eb in zip(info["swing_grid_s"][:-1], info["swing_grid_s"][1:], errs[:-1], errs[1:])
                     if np.isfinite(ea) and np.isfinite(eb) and ea * eb <= 0]
             if jump:

@@ -63,8 +63,9 @@ class Screen:
                 "all": int((stick & (self.friction <= self.mu_s)).sum())}
 
     def ranked(self) -> np.ndarray:
-        """Indices of the designs that reach, best first: by the smaller of the stick margin and
-        the friction margin (mu_s - demand, in the same m/s-free units as a ratio)."""
+        """Indices of the designs that reach, best first: by the smaller of the stick margin [m/s]
+        and the friction margin mu_s - demand [-] (numerically: a m/s of velocity jump counts as a
+        unit of friction coefficient; both near 0 at the boundary, where the ranking matters)."""
         ok = np.flatnonzero(np.isfinite(self.unload_s) & (self.reach_m >= 0))
         score = np.minimum(self.stick_margin_mps[ok], self.mu_s - self.friction[ok])
         return ok[np.argsort(-score, kind="stable")]

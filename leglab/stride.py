@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 from scipy.interpolate import CubicHermiteSpline
 
-from leglab import contact, dynamics, flight, kinematics
+from leglab import dynamics, flight, hybrid, kinematics
 from leglab.errors import ConfigError, NoFlightError
 from leglab.params import Params
 from leglab.planner import Stance, plan_stance
@@ -151,7 +151,7 @@ class _ReferenceDrive:
         return q12, qd12, qdd12, k, 0.0, ff
 
 
-def _start(hy: contact._Hybrid, t0: float, phi: float, dphi: float, toe_x: float, toe_dx: float, motors=None):
+def _start(hy: hybrid.Hybrid, t0: float, phi: float, dphi: float, toe_x: float, toe_dx: float, motors=None):
     """The state y (10,) and mode at a touch-down: the toe on the ground at toe_x moving at toe_dx;
     the motors on the reference, or at ``motors`` = (phi1, phi2, phi1', phi2') (finite servos)."""
     q12, qd12 = hy.drive.ref(t0)[:2]
@@ -160,7 +160,7 @@ def _start(hy: contact._Hybrid, t0: float, phi: float, dphi: float, toe_x: float
     y = np.array([toe_x, 0.0, q12[0], q12[1], q12[0] + phi, toe_dx, 0.0, qd12[0], qd12[1], qd12[0] + dphi])
     if toe_dx == 0.0:
         return y, hy.settle(t0, y)
-    return y, hy.slide(t0, y, contact.SLIDE_FWD if toe_dx > 0 else contact.SLIDE_BACK)
+    return y, hy.slide(t0, y, hybrid.SLIDE_FWD if toe_dx > 0 else hybrid.SLIDE_BACK)
 
 
 def stride(p: Params, ref: Reference, t0: float, phi: float, dphi: float, toe_x: float = 0.0,
@@ -170,9 +170,9 @@ def stride(p: Params, ref: Reference, t0: float, phi: float, dphi: float, toe_x:
     deflection phi = phi3 - phi1 [rad] and rate phi' [rad/s], all after the impact. ``servo``:
     None for ideal servos, or (kp, kv) for the engines' servo law (:class:`_ReferenceDrive`; the
     motors start on the reference at t0 unless ``motors`` gives their (phi1, phi2, phi1', phi2'))."""
-    hy = contact._Hybrid(p, _ReferenceDrive(p, ref, servo))
+    hy = hybrid.Hybrid(p, _ReferenceDrive(p, ref, servo))
     y, mode = _start(hy, t0, phi, dphi, toe_x, toe_dx, motors)
-    run = contact.integrate(hy, t0, t0 + 2 * ref.period, y, mode, stop_clearance=MIN_CLEARANCE, tol=TOLERANCE)
+    run = hybrid.integrate(hy, t0, t0 + 2 * ref.period, y, mode, stop_clearance=MIN_CLEARANCE, tol=TOLERANCE)
     if run.touchdown is None:
         raise NoFlightError(f"no stride from t = {t0:.4g} s: the toe does not leave the ground (rising "
                         f">= {1e3 * MIN_CLEARANCE} mm) and land again within two periods")
@@ -202,11 +202,11 @@ def stride(p: Params, ref: Reference, t0: float, phi: float, dphi: float, toe_x:
     return StrideRecord(
         t0=t0, liftoff_s=float(t_lo), touchdown_s=float(t_td), apex_z_m=apex_z, apex_dx_mps=float(vcom[0]),
         max_Fn_N=float(st["Fn"].max()), slip_m=float(st["toe"][0, -1] - toe_x), max_friction_ratio=ratio,
-        impact={"mode": contact.MODES[td_mode], "P_Ns": np.asarray(impulse).tolist(),
+        impact={"mode": hybrid.MODES[td_mode], "P_Ns": np.asarray(impulse).tolist(),
                 "toe_velocity_before_mps": fl["toe"][2:, -1].tolist()},
         phi_td=float(y_td[4] - q1), dphi_td=float(y_td[9] - qd1), toe_x_td=float(y_td[0]), toe_dx_td=float(y_td[5]),
         motors_td=(float(y_td[2]), float(y_td[3]), float(y_td[7]), float(y_td[8])),
-        modes=sorted({contact.MODES[m] for m in modes}), transitions=run.transitions, traj=traj)
+        modes=sorted({hybrid.MODES[m] for m in modes}), transitions=run.transitions, traj=traj)
 
 
 def _com(p: Params, s: dict[str, np.ndarray]) -> np.ndarray:
@@ -214,7 +214,7 @@ def _com(p: Params, s: dict[str, np.ndarray]) -> np.ndarray:
     return s["toe"][:2] + kinematics.total_com(p, s["q"], s["qd"])[0]
 
 
-def _sample(hy: contact._Hybrid, segments, t: np.ndarray) -> dict[str, np.ndarray]:
+def _sample(hy: hybrid.Hybrid, segments, t: np.ndarray) -> dict[str, np.ndarray]:
     """q, q' (3, N), toe (x, z, x', z') (4, N), Ff, Fn, mode (N,) at times t within ``segments``."""
     starts = np.array([s[0] for s in segments])
     n = len(t)
@@ -229,18 +229,6 @@ def _sample(hy: contact._Hybrid, segments, t: np.ndarray) -> dict[str, np.ndarra
         _, force, _, (q, qd), _ = hy.evaluate(float(ti), y, mode)
         out["q"][:, i], out["qd"][:, i], out["toe"][:, i] = q, qd, (y[0], y[1], y[5], y[6])
         out["Ff"][i], out["Fn"][i], out["mode"][i] = force[0], force[1], mode
-    return out
-
-
-def run_strides(p: Params, ref: Reference, n: int, phi: float, dphi: float, t0: float = 0.0) -> list[StrideRecord]:
-    """n strides, each starting where the previous touched down (the same open-loop reference)."""
-    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
-        raise ConfigError(f"strides = {n!r}: out of range; allowed: an integer >= 1")
-    out, toe_x, toe_dx = [], 0.0, 0.0
-    for _ in range(n):
-        rec = stride(p, ref, t0, phi, dphi, toe_x, toe_dx)
-        out.append(rec)
-        t0, phi, dphi, toe_x, toe_dx = rec.touchdown_s, rec.phi_td, rec.dphi_td, rec.toe_x_td, rec.toe_dx_td
     return out
 
 

@@ -262,7 +262,7 @@ def test_no_consistent_mode(monkeypatch):
     """Neither slide nor flight consistent (Painleve): a toe at rest jams (sticks beyond the cone,
     recorded), a moving one is an error (PlanError), never a guess."""
     p = default_params()
-    hy = contact._Hybrid(p, contact._Drive(p, False, None))
+    hy = contact.Hybrid(p, contact._Drive(p, False, None))
     y = contact._initial_state(hy.drive)
     into_ground = (np.array([0.0, -1.0, 0, 0, 0]), np.array([0.0, 1.0]), None, None, None)
     monkeypatch.setattr(hy, "evaluate", lambda t, y, mode: into_ground)

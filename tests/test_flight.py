@@ -60,7 +60,7 @@ def _locked_flight(p, k, y0, t_end=0.25):
     """contact's flight mode from y0 = (toe_x, toe_z, phi3, toe_x', toe_z', phi3'), plus the damper's
     dissipated energy integrated alongside."""
     q12 = np.array([0.6, 0.4])
-    hy = contact._Hybrid(p, _Locked(q12, k))
+    hy = contact.Hybrid(p, _Locked(q12, k))
     rhs = hy.rhs(contact.FLIGHT)
 
     def aug(t, y):

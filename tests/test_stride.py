@@ -17,7 +17,7 @@ import pytest
 from leglab.errors import ConfigError
 from leglab.params import default_params
 from leglab.planner import plan_stance
-from leglab.stride import Reference, run_strides, stride
+from leglab.stride import Reference, stride
 
 SWING_S = 0.15  # the default stance's swing that flies (the toe lands after the period end)
 
@@ -90,8 +90,6 @@ def test_flight_is_ballistic_and_lands_on_the_ground():
 
 def test_bad_stride_inputs_are_config_errors():
     p, ref, _ = _one()
-    with pytest.raises(ConfigError, match="strides = 0"):
-        run_strides(p, ref, 0, 0.0, 0.0)
     with pytest.raises(ConfigError, match="swing time = 0"):
         Reference(p, 0.0)
 
