@@ -40,6 +40,8 @@ _PENALTY = 1e3  # scaled residual of a design whose stride fails
 _FD = np.array([1e-6, 1e-5, 1e-5, 1e-5])  # central-difference steps in x
 SWING_GRID = 12  # swing times bracketing the phase root
 ITERATIONS = 6  # outer (phase, then deflection) iterations
+START_PHI0_DEG = (-10.0, 0.0, 10.0)  # touch-down deflections a search tries for the parameter set's stance
+START_DPHI0 = (-10.0, 0.0, 10.0)  # and rates [rad/s]
 
 
 @dataclass
@@ -251,6 +253,18 @@ def find_gait(p: Params, search: bool = False, candidates: int = 3, designs: int
     best.binding.insert(0, "design: the parameter set's own stance")
     if best.periodic or not search:
         return best
+    # the same stance from other touch-down states (the plan's phi0, dphi0)
+    starts = [(a, b) for a in START_PHI0_DEG for b in START_DPHI0 if (a, b) != (p.plan.phi0_deg, p.plan.dphi0)]
+    rooted = 0
+    for a, b in starts:
+        g = solve(p.replace(plan={"phi0_deg": a, "dphi0": b}))
+        rooted += not any(x.startswith("phase:") for x in g.binding)
+        if g.residual < best.residual:
+            best = g
+        if g.periodic:
+            return best
+    starts_note = (f"the parameter set's stance from {len(starts)} other touch-down states (phi0 in {START_PHI0_DEG} deg, "
+                   f"phi0' in {START_DPHI0} rad/s): {rooted} have a swing time landing at the period end, none a fixed point")
     from leglab.gait_screen import screen
 
     sc = screen(p, designs)
@@ -274,6 +288,6 @@ def find_gait(p: Params, search: bool = False, candidates: int = 3, designs: int
             best = g
         if g.periodic:
             break
-    best.binding[:0] = [note, *tried]
+    best.binding[:0] = [starts_note, note, *tried]
     best.message = f"screen counts: {counts}"
     return best

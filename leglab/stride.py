@@ -165,11 +165,12 @@ def _start(hy: hybrid.Hybrid, t0: float, phi: float, dphi: float, toe_x: float, 
 
 def stride(p: Params, ref: Reference, t0: float, phi: float, dphi: float, toe_x: float = 0.0,
            toe_dx: float = 0.0, samples: int = 200, servo: tuple[float, float] | None = None,
-           motors=None) -> StrideRecord:
+           motors=None, with_series: bool = False) -> StrideRecord:
     """One stride from a touch-down at time t0 [s]: toe at (toe_x, 0) moving at toe_dx [m/s], ankle
     deflection phi = phi3 - phi1 [rad] and rate phi' [rad/s], all after the impact. ``servo``:
     None for ideal servos, or (kp, kv) for the engines' servo law (:class:`_ReferenceDrive`; the
-    motors start on the reference at t0 unless ``motors`` gives their (phi1, phi2, phi1', phi2'))."""
+    motors start on the reference at t0 unless ``motors`` gives their (phi1, phi2, phi1', phi2')).
+    ``with_series``: also sample the whole stride every SERIES_DT (traj["series"]: t, Ff, Fn, toe, com)."""
     hy = hybrid.Hybrid(p, _ReferenceDrive(p, ref, servo))
     y, mode = _start(hy, t0, phi, dphi, toe_x, toe_dx, motors)
     run = hybrid.integrate(hy, t0, t0 + 2 * ref.period, y, mode, stop_clearance=MIN_CLEARANCE, tol=TOLERANCE)
@@ -189,9 +190,11 @@ def stride(p: Params, ref: Reference, t0: float, phi: float, dphi: float, toe_x:
     rise = min(max(vcom[1] / p.leg.g, 0.0), t_td - t_lo)
     apex_z = float(com[1] + vcom[1] * rise - 0.5 * p.leg.g * rise**2)
     com_z = _com(p, fl)[1]
-    grid = np.append(np.arange(t0, t_td, SERIES_DT), t_td)  # ending on the ground, before the impact
-    whole = _sample(hy, run.segments, grid)
-    series = {"t": grid, "Ff": whole["Ff"], "Fn": whole["Fn"], "toe": whole["toe"][:2].T, "com": _com(p, whole).T}
+    series = None
+    if with_series:
+        grid = np.append(np.arange(t0, t_td, SERIES_DT), t_td)  # ending on the ground, before the impact
+        whole = _sample(hy, run.segments, grid)
+        series = {"t": grid, "Ff": whole["Ff"], "Fn": whole["Fn"], "toe": whole["toe"][:2].T, "com": _com(p, whole).T}
     y_td = run.y
     q1, qd1 = (y_td[2], y_td[7]) if servo is not None else (ref(t_td)[0][0], ref(t_td)[1][0])
     impulse, td_mode = run.touchdown

@@ -100,7 +100,7 @@ def _engines():
     from validate.stride_periods import flights
 
     p, ref, rec = _one()
-    servo = stride(p, ref, 0.0, 0.0, 0.0, servo=(p.sim.kp, p.sim.kv))
+    servo = stride(p, ref, 0.0, 0.0, 0.0, servo=(p.sim.kp, p.sim.kv), with_series=True)
     t_end = servo.touchdown_s + 0.005
     series = {"mujoco": mujoco_strides(p, ref, 0.0, 0.0, t_end), "drake": drake_strides(p, ref, 0.0, 0.0, t_end)}
     first = {k: flights(v)[0] for k, v in series.items()}

@@ -20,6 +20,7 @@ from leglab.artifacts import staged_output, write_json
 from leglab.errors import ConfigError, NoFlightError, PlanError
 from leglab.params import Params, load_params, to_toml
 from leglab.stride import Reference, StrideRecord, stride
+from validate.stride_engines import MUJOCO_STRIDE_TIMESTEP
 from validate.stride_periods import concat, per_period
 
 def build_parser(add_config_args: Callable[[argparse.ArgumentParser], None]) -> argparse.ArgumentParser:
@@ -50,7 +51,7 @@ def analytic_strides(p: Params, ref: Reference, n: int, phi: float, dphi: float,
     t0, toe_x, toe_dx, motors = 0.0, 0.0, 0.0, None
     while t0 < n * ref.period and len(out) < MAX_TOUCHDOWNS_PER_PERIOD * n:
         try:
-            rec = stride(p, ref, t0, phi, dphi, toe_x, toe_dx, servo=servo, motors=motors)
+            rec = stride(p, ref, t0, phi, dphi, toe_x, toe_dx, servo=servo, motors=motors, with_series=True)
         except NoFlightError as exc:
             if not out and servo is None:
                 raise ConfigError(f"the design's swing hits the ground: {exc}") from None
@@ -152,7 +153,10 @@ def run(p: Params, n: int, out: Path, swing: float | None = None, overwrite: boo
         "parts_at_stride": {f"{eng}_vs_{base}": parts_at(routes[base], routes[eng]) for base in ("analytic", "analytic_servo")
                             for eng in ("mujoco", "drake")} | {"drake_vs_mujoco": parts_at(routes["mujoco"], routes["drake"])},
         "notes": {"analytic": note, "analytic_servo": servo_note, **{k: v["note"] for k, v in engines.items()}},
-        "engine_elapsed_s": {k: v["series"]["elapsed_s"] for k, v in engines.items()},
+        "engine_settings": {"mujoco": {"timestep_s": min(pd.sim.timestep, MUJOCO_STRIDE_TIMESTEP), "ground": pd.sim.contact_model,
+                                       "kp": pd.sim.kp, "kv": pd.sim.kv},
+                            "drake": {"time_step_s": pd.drake.time_step, "approximation": pd.drake.approximation,
+                                      "kp": pd.sim.kp, "kv": pd.sim.kv}},
         "routes": {"analytic": "leglab.contact's physics, ideal servos (the plan's motors)",
                    "analytic_servo": "the same physics with the engines' servo law (kp, kv, the planned stance's "
                                      "torques as feed-forward faded over the swing's first 20 ms)",
@@ -160,15 +164,17 @@ def run(p: Params, n: int, out: Path, swing: float | None = None, overwrite: boo
         "units": "SI: m, m/s, s, N, rad; apex = the whole leg's COM in flight; comparison_pct = 100 (engine - leglab) / "
                  "|leglab| against analytic, comparison_pct_servo against analytic_servo",
     }
-    result["elapsed_s"] = time.perf_counter() - start
+    timing = {"elapsed_s": time.perf_counter() - start,
+              "engine_elapsed_s": {k: v["series"]["elapsed_s"] for k, v in engines.items()}}
     with staged_output(out, "validate stride", overwrite) as stage:
-        write_json(stage / "stride.json", result)
+        write_json(stage / "stride.json", result)  # the same inputs give the same file
+        write_json(stage / "timing.json", timing)
         (stage / "config.toml").write_text(to_toml(pd))
         from validate.stride_figures import write_figures, write_recording
 
         write_figures(stage, pd, ref, recs, engines, routes)
         write_recording(stage / "stride.rrd", pd, ref, recs, engines)
-    return result
+    return {**result, **timing}
 
 
 def main(args: argparse.Namespace) -> int:
@@ -191,5 +197,5 @@ def main(args: argparse.Namespace) -> int:
     parts = ", ".join(f"{k} {v['stride']} ({v['why']})" if v else f"{k} -" for k, v in res["parts_at_stride"].items())
     print(f"first stride where the routes part (> {PARTED_PCT} % in apex height or speed): {parts}; leglab from "
           f"itself after a {NUDGE_RADPS} rad/s nudge: {res['sensitivity']['parts_at']}")
-    print(f"wrote {out}/ (stride.json, stride_states.png, stride_grf.png, stride.rrd, config.toml)")
+    print(f"wrote {out}/ (stride.json, timing.json, stride_states.png, stride_grf.png, stride.rrd, config.toml)")
     return 0
