@@ -7,7 +7,7 @@ Keys (printed and written as JSON, default ``artifacts/bench.json``):
   :func:`leglab.planner.plan_stance`, on the same points and the same time grid (the MuJoCo step
   times). The loop is timed on an evenly spaced subsample of the grid and scaled. Goal >= 50.
 - ``replay_vs_raw_step``: MuJoCo steps/s of the sweep's batch replay (controls, initial states
-  by set_state + preload, rollout with the sensors, outputs, divergence checks), one rollout
+  with the constraint preload, rollout with the sensors, outputs, divergence checks), one rollout
   thread, over the raw reference: ``mujoco.rollout`` of the same plans on the same model
   without the added sensors, one thread, states and controls prepared beforehand (a Python-free
   ``mj_step`` loop). Both timed best of 3. Goal >= 0.7. On frictional ground (the slides model)
