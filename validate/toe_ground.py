@@ -178,9 +178,10 @@ def rollout_lagged(model: mujoco.MjModel, p: Params, state0: np.ndarray, ctrl: n
         _call(b.forward)
     prev = fn.copy()
     nstate = mujoco.mj_stateSize(model, spec)
-    # Recorded time-major (one contiguous block per step: half the cost of strided rows), returned
-    # as (G, N, ...) views.
-    state, sens = np.empty((n, g, nstate)), np.empty((n, g, model.nsensordata))
+    # Recorded component-major, (..., N, G) in memory: each step writes one contiguous row of G
+    # values per component, and the outputs then work on contiguous planes (about half the cost
+    # of (G, N, ...) rows); returned as (G, N, ...) views.
+    state, sens = np.empty((nstate, n, g)).T, np.empty((model.nsensordata, n, g)).T
     alive, ids = np.ones(g, bool), None  # every point, until one warns
     warned = warn.sum(axis=1)  # each point's warning count before the steps
     total = int(warned.sum())
@@ -188,10 +189,10 @@ def rollout_lagged(model: mujoco.MjModel, p: Params, state0: np.ndarray, ctrl: n
     for i in range(n):
         u[:] = ctrl[:, i]
         _call(b.step, ids)
-        state[i], sens[i] = rows[:, cols], sd
+        state[:, i], sens[:, i] = rows[:, cols], sd
         if warn.sum() > total:  # rollout's rule: a point whose warnings rise stops, repeating its last row
             stop = alive & (warn.sum(axis=1) > warned)
-            state[i + 1:, stop], sens[i + 1:, stop] = state[i, stop], sens[i, stop]
+            state[stop, i + 1:], sens[stop, i + 1:] = state[stop, i][:, None], sens[stop, i][:, None]
             alive &= ~stop
             ids, total = np.flatnonzero(alive), int(warn.sum())
             if not alive.any():
@@ -199,7 +200,7 @@ def rollout_lagged(model: mujoco.MjModel, p: Params, state0: np.ndarray, ctrl: n
         if (i + 1) % every == 0:  # held for sim.friction_update_steps steps
             bound[:] = next_bound(fn, prev, rows[:, qvel_x], fric.mu_s, fric.mu_k, ahead)
         prev[:] = fn
-    return state.transpose(1, 0, 2), sens.transpose(1, 0, 2)
+    return state, sens
 
 
 def _call(fn, ids=None) -> None:
