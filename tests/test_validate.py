@@ -102,7 +102,7 @@ def test_metrics_schema(default_run):
         assert set(c["signals"]) == expected | ({"toe_x"} if contact else set())
         for s in c["signals"].values():
             keys = {"max_abs_err", "rms_err", "scale", "max_rel_err", "tol_abs", "tol_rel", "pass"}
-            assert set(s) == keys | ({"rms_rel_err", "tol_rms_rel"} if contact else set())
+            assert set(s) == keys | ({"rms_rel_err", "tol_rms_rel", "n_samples"} if contact else set())
             assert s["max_rel_err"] == pytest.approx(s["max_abs_err"] / s["scale"])
         if c["replay"] == "inverse":
             assert c["ankle_residual_max"] >= 0
