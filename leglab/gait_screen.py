@@ -6,7 +6,8 @@ judged from the pinned plan alone, for many designs in one vectorized call
 (:func:`leglab.margins.plan_many`):
 
 - unloading: the plan's Fn reaches 0 at some t* <= :data:`HORIZON_S` (the stance's natural end;
-  te only sets the plan's horizon, the motion on [0, t] does not depend on it), with k > 0 up to it;
+  te only sets the plan's horizon, the motion on [0, t] does not depend on it), with k > 0 and the
+  knee angle inside :data:`leglab.stride.KNEE_RANGE_DEG` (the four-bar short of its toggle) up to it;
 - reach: the ballistic COM from t* rises at least to the touch-down posture's COM height,
   z(t*) + max(vz, 0)^2 / (2 g) >= z(0) (else the leg lands before it is back in that posture);
 - impact: the COM's velocity jump at a touch-down after that flight, dV = V(0) - V_flight, is
@@ -28,6 +29,7 @@ from scipy.stats import qmc
 from leglab import design, kinematics, margins
 from leglab.params import Params
 from leglab.space import base_value
+from leglab.stride import KNEE_RANGE_DEG
 
 # The stance axes screened (the design search's default space without te, which becomes t*).
 AXES: tuple[tuple[str, float, float], ...] = (
@@ -93,6 +95,7 @@ def screen(p: Params, n: int = 4096, seed: int = 0) -> Screen:
     st = margins.plan_many(p, vals, SAMPLES)
     pos, vel, _ = kinematics.total_com(p, st.q, st.qd)
     g, mu = p.leg.g, float(p.plan.mu_s)
+    knee_lo, knee_hi = np.deg2rad(KNEE_RANGE_DEG)
     unload = np.full(n, np.nan)
     reach, flight, stick, friction = (np.full(n, np.nan) for _ in range(4))
     with np.errstate(all="ignore"):
@@ -105,6 +108,9 @@ def screen(p: Params, n: int = 4096, seed: int = 0) -> Screen:
                 continue
             j = int(neg[0])
             if not np.all(st.k[i, :j + 1] > 0):  # no spring realizes the stance before it unloads
+                continue
+            knee = np.pi - st.q[0, i, :j + 1] - st.q[1, i, :j + 1]  # theta1 (Sec. 2.2): the four-bar's toggle at pi
+            if not np.all((knee > knee_lo) & (knee < knee_hi)):
                 continue
             unload[i] = t[j - 1] + fn[j - 1] / (fn[j - 1] - fn[j]) * (t[j] - t[j - 1])
             before = t <= unload[i] - FRICTION_GUARD_S

@@ -34,6 +34,7 @@ REFERENCE_SAMPLES = 2001  # samples of the planned stance the reference splines 
 TOLERANCE = (1e-8, 1e-10)
 MIN_CLEARANCE = 1e-4  # m: a flight whose toe never rises this far has not left the ground
 FF_TAPER_S = 0.02  # s: a finite servo's stance feed-forward fades out over this much of the swing
+KNEE_RANGE_DEG = (0.0, 180.0)  # theta1 = pi - phi1 - phi2 strictly inside: folded flat / straight (four-bar toggle)
 SERIES_DT = 2.5e-4  # s: a stride's uniform time series (the engines' stance step), for the per-period figures
 
 
@@ -46,6 +47,19 @@ def knee_bump(t, T: float, height: float) -> tuple[np.ndarray, np.ndarray, np.nd
     v = 64 * height * 3 * u**2 * (1 - 2 * tau) / T
     a = 64 * height * (6 * u * (1 - 2 * tau) ** 2 - 6 * u**2) / T**2
     return y, v, a
+
+
+def _check_knee(t: np.ndarray, theta1: np.ndarray) -> None:
+    """ConfigError when the reference's knee angle theta1 = pi - phi1 - phi2 (Sec. 2.2) leaves
+    KNEE_RANGE_DEG: at 180 deg the knee is straight and the four-bar driving the shank is at its
+    toggle (no torque reaches the shank; MuJoCo and Drake diverge there); at 0 it folds flat."""
+    lo, hi = np.deg2rad(KNEE_RANGE_DEG)
+    bad = (theta1 <= lo) | (theta1 >= hi)
+    if bad.any():
+        i = int(np.argmax(bad))
+        raise ConfigError(f"the reference's knee angle theta1 = {np.rad2deg(theta1[i]):.4g} deg at t = {t[i]:.4g} s: out "
+                          f"of range; allowed: {KNEE_RANGE_DEG[0]:g} < theta1 < {KNEE_RANGE_DEG[1]:g} deg over the whole "
+                          "stride (a straight knee is the four-bar's toggle)")
 
 
 class Reference:
@@ -75,6 +89,7 @@ class Reference:
         dy = np.array([y[2], y[3], np.concatenate([st.qdd[0], sw[0][2]]), np.concatenate([st.qdd[1], sw[1][2]]),
                        np.concatenate([kd, ksw[1]])])
         self._spline = CubicHermiteSpline(tt, y, dy, axis=1)
+        _check_knee(tt, np.pi - y[0] - y[1])
         self._dspline = self._spline.derivative()
         # For the ODE's one-point calls: breakpoints as a list (bisect) and per-interval cubics.
         self._x = self._spline.x.tolist()

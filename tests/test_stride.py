@@ -142,3 +142,18 @@ def test_mujoco_and_drake_agree_on_the_first_flight():
     assert abs(a["touchdown_s"] - b["touchdown_s"]) < 2e-3
     assert abs(a["apex_z_m"] - b["apex_z_m"]) < 1e-3  # m
     assert abs(a["apex_dx_mps"] - b["apex_dx_mps"]) < 0.01  # m/s
+
+
+def test_a_reference_that_straightens_the_knee_is_refused():
+    """A stance whose knee angle theta1 = pi - phi1 - phi2 (Sec. 2.2) passes 180 deg (straight: the
+    four-bar's toggle, where MuJoCo and Drake diverge) is bad input; the planned stance itself shows
+    it (theta1 computed here from its phi1, phi2)."""
+    plan = {"phi10_deg": 24.8099, "dphi10": 0.8622, "Td": 0.2595, "te": 0.1626, "s": 0.5288, "phi_m_deg": 25.2279,
+            "phi2_coeffs_deg": [2059.37, -2443.88, 253.73, 26.61]}
+    p = default_params().replace(plan=plan)
+    st = plan_stance(p)
+    assert np.max(np.pi - st.q[0] - st.q[1]) > np.pi  # hyperextended within the stance
+    with pytest.raises(ConfigError, match="knee angle"):
+        Reference(p, 0.19)
+    default = default_params()
+    Reference(default, SWING_S)  # the paper's stance keeps theta1 within 99-139 deg
