@@ -172,7 +172,10 @@ def run(p: Params, n: int, out: Path, swing: float | None = None, overwrite: boo
         (stage / "config.toml").write_text(to_toml(pd))
         from validate.stride_figures import write_figures, write_recording
 
-        write_figures(stage, pd, ref, recs, engines, routes)
+        series = {"analytic": concat([r.traj["series"] for r in recs]),
+                  "analytic_servo": concat([r.traj["series"] for r in servo_recs]),
+                  **{k: v["series"] for k, v in engines.items()}}
+        write_figures(stage, pd, ref, series, routes)
         write_recording(stage / "stride.rrd", pd, ref, recs, engines)
     return {**result, **timing}
 

@@ -20,6 +20,7 @@ from leglab.stride import Reference, StrideRecord
 COLORS = {"analytic": "#1f77b4", "analytic_servo": "#9467bd", "mujoco": "#d62728", "drake": "#2ca02c"}
 RGB = {"analytic": (31, 119, 180), "analytic_servo": (148, 103, 189), "mujoco": (214, 39, 40), "drake": (44, 160, 44)}
 CHAIN = ("toe", "ankle", "knee", "hip")
+GRF_SHOWN_BW = 6.0  # the GRF figure's range [body weights]
 
 
 def analytic_series(p: Params, ref: Reference, recs: list[StrideRecord]) -> dict[str, np.ndarray]:
@@ -47,7 +48,7 @@ def analytic_series(p: Params, ref: Reference, recs: list[StrideRecord]) -> dict
     return {"t": np.concatenate(ts), "Ff": np.concatenate(ff), "Fn": np.concatenate(fn), "leg": np.concatenate(legs)}
 
 
-def write_figures(out: Path, p: Params, ref: Reference, recs: list[StrideRecord], engines: dict[str, Any],
+def write_figures(out: Path, p: Params, ref: Reference, series: dict[str, Any],
                   routes: dict[str, list[dict[str, float]]]) -> list[Path]:
     """The two PNGs; returns their paths."""
     import matplotlib
@@ -71,19 +72,24 @@ def write_figures(out: Path, p: Params, ref: Reference, recs: list[StrideRecord]
     fig.savefig(paths[-1], dpi=110)
     plt.close(fig)
 
-    ana = analytic_series(p, ref, recs)
     fig, axes = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
-    series = {"analytic": ana, **{k: v["series"] for k, v in engines.items()}}
+    bw = p.total_mass * p.leg.g
     for name, s in series.items():
         if s is None or not len(s["t"]):
             continue
-        axes[0].plot(s["t"], s["Fn"], color=COLORS[name], lw=0.9, label=name)
-        axes[1].plot(s["t"], s["Ff"], color=COLORS[name], lw=0.9, label=name)
-    axes[0].set_ylabel("Fn [N]")
-    axes[1].set_ylabel("Ff [N]")
+        axes[0].plot(s["t"], np.asarray(s["Fn"]) / bw, color=COLORS[name], lw=0.9, label=name)
+        axes[1].plot(s["t"], np.asarray(s["Ff"]) / bw, color=COLORS[name], lw=0.9, label=name)
+    # the engines' impacts are force spikes of a few steps (leglab's are impulses): the axes show the stances
+    axes[0].set_ylim(-0.2, GRF_SHOWN_BW)
+    axes[1].set_ylim(-GRF_SHOWN_BW, GRF_SHOWN_BW)
+    axes[0].set_ylabel("Fn [body weights]")
+    axes[1].set_ylabel("Ff [body weights]")
     axes[1].set_xlabel("t [s]")
-    axes[0].legend()
-    fig.suptitle("ground reaction force over the strides")
+    for k in range(1, int(max(s["t"][-1] for s in series.values() if s is not None and len(s["t"])) / ref.period) + 1):
+        for ax in axes:
+            ax.axvline(k * ref.period, color="0.8", lw=0.6, zorder=0)
+    axes[0].legend(fontsize=8)
+    fig.suptitle(f"ground reaction force over the strides (grey: period ends; impact spikes above {GRF_SHOWN_BW} BW cut)")
     fig.tight_layout()
     paths.append(out / "stride_grf.png")
     fig.savefig(paths[-1], dpi=110)
