@@ -39,6 +39,7 @@ RESIDUAL_TOL = 1e-6  # scaled residual norm that counts as a fixed point
 _PENALTY = 1e3  # scaled residual of a design whose stride fails
 _FD = np.array([1e-6, 1e-5, 1e-5, 1e-5])  # central-difference steps in x
 SWING_GRID = 12  # swing times bracketing the phase root
+GUESS_BRACKET_S = 0.002  # [s] the bracket tried first around a known swing time
 ITERATIONS = 6  # outer (phase, then deflection) iterations
 START_PHI0_DEG = (-10.0, 0.0, 10.0)  # touch-down deflections a search tries for the parameter set's stance
 START_DPHI0 = (-10.0, 0.0, 10.0)  # and rates [rad/s]
@@ -107,9 +108,17 @@ def phase_error(p: Params, phi0_deg: float, dphi0: float, swing_s: float) -> flo
     return rec.touchdown_s - ref.period
 
 
-def solve_swing(p: Params, phi0_deg: float, dphi0: float) -> tuple[float | None, dict[str, Any]]:
+def solve_swing(p: Params, phi0_deg: float, dphi0: float, guess: float | None = None) -> tuple[float | None, dict[str, Any]]:
     """The swing time [s] whose touch-down comes at the period end (brentq on a bracketing scan of
-    RANGES["swing_s"]); None when the phase error never changes sign continuously."""
+    RANGES["swing_s"], or first on guess +- GUESS_BRACKET_S); None when the phase error never
+    changes sign continuously."""
+    if guess is not None:
+        a, b = guess - GUESS_BRACKET_S, guess + GUESS_BRACKET_S
+        ea, eb = phase_error(p, phi0_deg, dphi0, a), phase_error(p, phi0_deg, dphi0, b)
+        if np.isfinite(ea) and np.isfinite(eb) and ea * eb <= 0:
+            root = brentq(lambda s: phase_error(p, phi0_deg, dphi0, s), a, b, xtol=1e-10)
+            if abs(phase_error(p, phi0_deg, dphi0, root)) < 1e-7:
+                return float(root), {"swing_grid_s": [a, b], "phase_error_s": [ea, eb]}
     grid = np.linspace(*RANGES["swing_s"], SWING_GRID)
     errs = np.array([phase_error(p, phi0_deg, dphi0, s) for s in grid])
     info = {"swing_grid_s": grid.tolist(), "phase_error_s": errs.tolist()}
@@ -132,7 +141,7 @@ def solve(p: Params, theta0=None, iterations: int = ITERATIONS, polish_nfev: int
     nfev = 0
     theta = np.array([phi0, dphi0, swing if swing is not None else np.mean(RANGES["swing_s"])])
     for _ in range(iterations):
-        swing, info = solve_swing(p, phi0, dphi0)
+        swing, info = solve_swing(p, phi0, dphi0, swing)
         nfev += SWING_GRID
         if swing is None:
             errs = np.array(info["phase_error_s"])
