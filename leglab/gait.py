@@ -207,16 +207,21 @@ def solve(p: Params, theta0=None, iterations: int = ITERATIONS, polish_nfev: int
 
 
 def jacobian(p: Params, theta) -> np.ndarray:
-    """dF/dx at x0 = (0, phi0, dphi0, 0) with theta held, central differences [4 x 4]."""
+    """dF/dx at x0 = (0, phi0, dphi0, 0) with theta held, central differences [4 x 4].
+
+    Only (phase, phi, phi') are perturbed: a touch-down with the toe already sliding has no
+    consistent contact mode near a sticking fixed point (Painleve), and after a sticking impact
+    toe' = 0 whatever x was, so the toe' row is 0 and its column does not change the eigenvalues
+    (it is left 0)."""
     pd, swing = design_params(p, theta)
     ref = Reference(pd, swing)
     x0 = np.array([0.0, np.deg2rad(theta[0]), theta[1], 0.0])
-    cols = []
-    for i, h in enumerate(_FD):
+    jac = np.zeros((4, 4))
+    for i, h in enumerate(_FD[:3]):
         e = np.zeros(4)
         e[i] = h
-        cols.append((stride_map(pd, ref, x0 + e) - stride_map(pd, ref, x0 - e)) / (2 * h))
-    return np.array(cols).T
+        jac[:, i] = (stride_map(pd, ref, x0 + e) - stride_map(pd, ref, x0 - e)) / (2 * h)
+    return jac
 
 
 def constraints(p: Params, rec: StrideRecord) -> list[str]:

@@ -83,5 +83,5 @@ def test_the_solver_finds_a_known_fixed_point_and_its_eigenvalues(monkeypatch):
     assert g.theta["swing_s"] == pytest.approx(0.15, abs=1e-9)
     assert g.theta["phi0_deg"] == pytest.approx(np.rad2deg(0.02), abs=1e-6)
     assert g.theta["dphi0_radps"] == pytest.approx(1 / 0.7, abs=1e-6)
-    np.testing.assert_allclose(sorted(abs(np.array(g.eigenvalues))), [0.0, 0.2, 0.3, 0.5], atol=1e-6)
+    np.testing.assert_allclose(sorted(abs(np.array(g.eigenvalues))), [0.0, 0.2, 0.3, 0.5], atol=1e-6)  # toe' row 0
     assert g.stable is True
