@@ -115,6 +115,20 @@ STANCES: dict[str, tuple[dict[str, Any], str]] = {
         "+0.293, toe slip 0.07 mm; te 0.35 s runs Eq. 11's cubic 150 ms past the paper's 0.2 s"),
 }
 
+# Named periodic gaits: overrides of the defaults by section, the swing time [s], and the source.
+GAITS: dict[str, tuple[dict[str, dict[str, Any]], float, str]] = {
+    "periodic": (
+        {"plan": {"formulation": "consistent", "phi10_deg": 16.66825, "dphi10": 1.10559, "Td": 0.319766, "te": 0.139846,
+                  "s": 0.621875, "phi_m_deg": 27.581751, "phi2_coeffs_deg": [2704.6564, -1383.9705, 282.2844, 26.8887],
+                  "mu_s": 0.6, "mu_k": 0.6, "phi0_deg": -0.021918780124569603, "dphi0": 1.0418063318276352},
+         "spring": {"damping": 0.029872}, "stride": {"retract_deg": 0.0}},
+        0.22309999142180958,
+        "a fixed point of the touch-down-to-touch-down map in leglab.contact's physics at mu 0.6 (scaled residual "
+        "1.9e-7): a Sobol screen of 2048 stance designs (phi10, dphi10, Td, te, s, phi_m, Eq. 11's coefficients x "
+        "0.5-1.5, spring.damping 0-0.1) run in the physics, the knee kept in 60-170 deg over the period, then the "
+        "nested solve and Newton on (phi0, dphi0, swing); the swing is the minimum-jerk family"),
+}
+
 FORMULATIONS = ("consistent", "printed")
 SPRING_LAWS = ("torsional", "linear")
 GROUNDS = ("pinned", "contact")

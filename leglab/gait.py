@@ -38,6 +38,7 @@ _SCALE = np.array([0.01, np.deg2rad(1.0), 1.0, 0.01])  # residual scales: s, rad
 RESIDUAL_TOL = 1e-6  # scaled residual norm that counts as a fixed point
 _PENALTY = 1e3  # scaled residual of a design whose stride fails
 _FD = np.array([1e-6, 1e-5, 1e-5, 1e-5])  # central-difference steps in x
+_THETA_FD = np.array([1e-4, 1e-4, 1e-6])  # and in theta (deg, rad/s, s) for the polish
 SWING_GRID = 12  # swing times bracketing the phase root
 GUESS_BRACKET_S = 0.002  # [s] the bracket tried first around a known swing time
 ITERATIONS = 6  # outer (phase, then deflection) iterations
@@ -131,7 +132,7 @@ def solve_swing(p: Params, phi0_deg: float, dphi0: float, guess: float | None = 
     return None, info
 
 
-def solve(p: Params, theta0=None, iterations: int = ITERATIONS, polish_nfev: int = 30) -> Gait:
+def solve(p: Params, theta0=None, iterations: int = ITERATIONS, polish_nfev: int = 8) -> Gait:
     """The nested fixed-point solve from theta0 (default: the plan's phi0, dphi0 and the swing of
     the phase root) for the stance design of ``p``."""
     plan = {k: p.plan[k] for k in ("phi10_deg", "dphi10", "Td", "te", "s", "phi_m_deg")}
@@ -161,11 +162,13 @@ def solve(p: Params, theta0=None, iterations: int = ITERATIONS, polish_nfev: int
             break
         theta = np.array([phi0, dphi0, swing])
         try:
-            rec, _ = one_stride(p, theta)
+            rec, ref = one_stride(p, theta)
         except LeglabError as exc:
             binding.append(f"the stride fails: {exc}")
             break
         nfev += 1
+        if np.linalg.norm(error(rec, ref, theta) / _SCALE) < RESIDUAL_TOL:  # already a fixed point
+            break
         new = np.array([np.rad2deg(rec.phi_td), rec.dphi_td])
         inside = all(lo <= v <= hi for v, (lo, hi) in zip(new, (RANGES["phi0_deg"], RANGES["dphi0_radps"])))
         if np.linalg.norm((new - theta[:2]) / [1.0, 1.0]) < 1e-9 or not inside:
@@ -180,8 +183,18 @@ def solve(p: Params, theta0=None, iterations: int = ITERATIONS, polish_nfev: int
     r0 = residual(p, theta)
     # the polish needs a phase root to start from (without one the map jumps across the period end)
     if swing is not None and RESIDUAL_TOL < np.linalg.norm(r0) < _PENALTY:
-        sol = least_squares(lambda th: residual(p, th), theta, bounds=(lo, hi), x_scale=[1.0, 1.0, 0.01],
-                            diff_step=1e-6, xtol=1e-14, ftol=1e-14, gtol=1e-14, max_nfev=polish_nfev)
+        # absolute difference steps (the map's integration noise is ~1e-7 of the residual: relative
+        # steps of least_squares' default size drown in it)
+        def jac(th):
+            cols = []
+            for i, h in enumerate(_THETA_FD):
+                e = np.zeros(3)
+                e[i] = h
+                cols.append((residual(p, th + e) - residual(p, th - e)) / (2 * h))
+            return np.array(cols).T
+
+        sol = least_squares(lambda th: residual(p, th), theta, jac=jac, bounds=(lo, hi), x_scale=[1.0, 1.0, 0.01],
+                            xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=polish_nfev)
         nfev += int(sol.nfev)
         if np.linalg.norm(sol.fun) < np.linalg.norm(r0):
             theta, r0 = sol.x, sol.fun
@@ -259,11 +272,12 @@ def evaluate(p: Params, theta) -> Gait:
     return g
 
 
-def find_gait(p: Params, search: bool = False, candidates: int = 3, designs: int = 4096) -> Gait:
+def find_gait(p: Params, search: bool = False, candidates: int = 3, designs: int = 4096,
+              swing_guess: float | None = None) -> Gait:
     """The fixed point for the stance design of ``p``; with ``search``, also for the best
     ``candidates`` designs of :func:`leglab.gait_screen.screen` (``designs`` Sobol points) when
     p's own has none. Returns the best (lowest residual); its ``binding`` says what the screen found."""
-    best = solve(p)
+    best = solve(p, None if swing_guess is None else (p.plan.phi0_deg, p.plan.dphi0, swing_guess))
     best.binding.insert(0, "design: the parameter set's own stance")
     if best.periodic or not search:
         return best

@@ -311,14 +311,19 @@ def read_config(config: str | Path) -> dict[str, Any]:
         raise ConfigError(f"config file '{path}' is not valid TOML: {exc}") from None
 
 
-def load_params(config: str | Path | None = None, sets: Iterable[str] = ()) -> Params:
-    """Defaults, then the TOML file ``config`` (if given), then each ``--set`` override."""
+def load_params(config: str | Path | None = None, sets: Iterable[str] = (),
+                base: Mapping[str, Mapping[str, Any]] | None = None) -> Params:
+    """Defaults, then ``base`` (overrides by section, e.g. a named gait), then the TOML file
+    ``config`` (if given), then each ``--set`` override."""
     raw: dict[str, dict[str, Any]] = read_config(config) if config is not None else {}
     if raw:
         try:  # the file alone first, so that a bad value in it is reported as the file's
             _from_raw(copy.deepcopy(raw))
         except ConfigError as exc:
             raise ConfigError(f"config file '{config}': {exc}") from None
+    for sec, values in (base or {}).items():
+        if isinstance(raw.get(sec, {}), dict):
+            raw[sec] = {**copy.deepcopy(dict(values)), **raw.get(sec, {})}
     for item in sets:
         sec, key, value = parse_set(item)
         if sec not in DEFAULTS:

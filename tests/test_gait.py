@@ -85,3 +85,51 @@ def test_the_solver_finds_a_known_fixed_point_and_its_eigenvalues(monkeypatch):
     assert g.theta["dphi0_radps"] == pytest.approx(1 / 0.7, abs=1e-6)
     np.testing.assert_allclose(sorted(abs(np.array(g.eigenvalues))), [0.0, 0.2, 0.3, 0.5], atol=1e-6)  # toe' row 0
     assert g.stable is True
+
+
+def _named():
+    from leglab.defaults import GAITS
+    from leglab.params import load_params
+
+    overrides, swing, _ = GAITS["periodic"]
+    p = load_params(base=overrides)
+    return p, np.array([p.plan.phi0_deg, p.plan.dphi0, swing])
+
+
+def test_the_named_gait_is_a_stable_fixed_point_of_the_physics():
+    """leglab.defaults.GAITS["periodic"]: one stride of leglab.contact's physics from its planned
+    touch-down lands at the period end in the same state (the definition of a fixed point, to the
+    search's tolerance), the impact sticks at mu_s 0.6, the knee stays short of straight (the
+    Reference accepts it), and the map's eigenvalues are inside the unit circle."""
+    p, theta = _named()
+    assert p.plan.mu_s == 0.6 and p.plan.formulation == "consistent"
+    r = gait.residual(p, theta)
+    assert np.linalg.norm(r) < gait.RESIDUAL_TOL
+    rec, _ = gait.one_stride(p, theta)
+    assert rec.impact["mode"] == "stick" and rec.toe_dx_td == 0.0
+    eig = np.linalg.eigvals(gait.jacobian(p, theta))
+    assert np.max(np.abs(eig)) < 1.0
+
+
+def test_the_engines_run_the_named_gait_as_leglab_does_with_their_servo_law():
+    """MuJoCo and Drake, open-loop on the named gait's reference, against leglab's physics with the
+    engines' servo law, by one per-period definition (validate.stride_periods): the first two
+    strides' apex height and forward speed within the stride target, 2 %."""
+    from leglab.stride import Reference
+    from validate.stride_cmd import analytic_strides, route_strides
+    from validate.stride_engines import drake_strides, mujoco_strides
+    from validate.stride_periods import per_period
+
+    p, theta = _named()
+    ref = Reference(p, theta[2])
+    phi, dphi = np.deg2rad(theta[0]), theta[1]
+    recs, note = analytic_strides(p, ref, 2, phi, dphi, servo=(p.sim.kp, p.sim.kv))
+    leg = route_strides(recs, ref, 2)
+    assert len(leg) == 2 and not note
+    t_end = 2 * ref.period + 0.01
+    for run in (mujoco_strides, drake_strides):
+        eng = per_period(run(p, ref, phi, dphi, t_end), ref.period, 2)
+        assert len(eng) == 2, run.__name__
+        for a, b in zip(leg, eng):
+            assert abs(b["apex_z_m"] - a["apex_z_m"]) < 0.02 * a["apex_z_m"], run.__name__
+            assert abs(b["apex_dx_mps"] - a["apex_dx_mps"]) < 0.02 * abs(a["apex_dx_mps"]), run.__name__

@@ -17,6 +17,7 @@ from typing import Any, Callable
 import numpy as np
 
 from leglab.artifacts import staged_output, write_json
+from leglab.defaults import GAITS
 from leglab.errors import ConfigError, NoFlightError, PlanError
 from leglab.params import Params, load_params, to_toml
 from leglab.stride import Reference, StrideRecord, stride
@@ -29,6 +30,9 @@ def build_parser(add_config_args: Callable[[argparse.ArgumentParser], None]) -> 
     parser.add_argument("--strides", type=int, default=10, help="strides to run open-loop (default 10)")
     parser.add_argument("--swing", type=float, default=None, metavar="S",
                         help="swing time [s]: skip the search and run the design plan.phi0_deg, plan.dphi0 with it")
+    parser.add_argument("--gait", choices=sorted(GAITS), default=None,
+                        help="start from a named periodic gait (leglab.defaults.GAITS: its stance, damper and swing); "
+                             "--config and --set apply on top")
     parser.add_argument("--search", action="store_true",
                         help="when the parameter set's stance has no periodic gait, screen 4096 stance designs "
                              "(batched planner) and solve the best 3 (minutes)")
@@ -117,15 +121,16 @@ def compare(routes: dict[str, list[dict[str, float]]], base: str = "analytic") -
 
 
 def run(p: Params, n: int, out: Path, swing: float | None = None, overwrite: bool = False,
-        search: bool = False) -> dict[str, Any]:
-    """The whole command; outputs appear in ``out`` only when complete."""
+        search: bool = False, swing_guess: float | None = None) -> dict[str, Any]:
+    """The whole command; outputs appear in ``out`` only when complete. ``swing_guess``: a swing
+    time [s] the solve tries first (a named gait's)."""
     from leglab import gait
     from validate.stride_engines import engine_run
 
     start = time.perf_counter()
     # Everything is computed before the output folder is touched (bad input writes nothing).
     if swing is None:
-        g = gait.find_gait(p, search=search)
+        g = gait.find_gait(p, search=search, swing_guess=swing_guess)
     else:
         g = gait.evaluate(p, np.array([p.plan.phi0_deg, p.plan.dphi0, swing]))
     theta = np.array([g.theta[k] for k in gait.NAMES])
@@ -182,13 +187,14 @@ def run(p: Params, n: int, out: Path, swing: float | None = None, overwrite: boo
 
 def main(args: argparse.Namespace) -> int:
     check_args(args)
-    params = load_params(args.config, args.sets)
+    named = GAITS[args.gait] if args.gait else None
+    params = load_params(args.config, args.sets, base=named[0] if named else None)
     from leglab.artifacts import check_out_dir
     from validate.__main__ import _default_out
 
     out = Path(args.out) if args.out is not None else _default_out("stride")
     check_out_dir(out, "validate stride", args.overwrite)  # before the computations, not after
-    res = run(params, args.strides, out, args.swing, args.overwrite, args.search)
+    res = run(params, args.strides, out, args.swing, args.overwrite, args.search, named[1] if named else None)
     fp = res["fixed_point"]
     print(f"gait: {'periodic' if res['periodic'] else 'NO fixed point'} (residual {res['residual']:.3g}); "
           f"design phi0 {res['design']['phi0_deg']:.4g} deg, dphi0 {res['design']['dphi0_radps']:.4g} rad/s, "
