@@ -28,17 +28,11 @@ from scipy.stats import qmc
 
 from leglab import design, kinematics, margins
 from leglab.params import Params
-from leglab.space import base_value
+from leglab.space import DEFAULT_SPACE, base_value
 from leglab.stride import KNEE_RANGE_DEG
 
-# The stance axes screened (the design search's default space without te, which becomes t*).
-AXES: tuple[tuple[str, float, float], ...] = (
-    ("plan.phi10_deg", 15.0, 50.0),
-    ("plan.dphi10", -2.0, 2.0),
-    ("plan.Td", 0.10, 0.35),
-    ("plan.s", 0.5, 0.99),
-    ("plan.phi_m_deg", 0.0, 30.0),
-)
+# The stance axes screened: the design search's default space without te (which becomes t*).
+AXES: tuple[tuple[str, float, float], ...] = tuple(ax for ax in DEFAULT_SPACE if ax[0] != "plan.te")
 HORIZON_S = 0.35  # [s] the longest stance screened (the design space's te bound)
 SAMPLES = 351  # samples of each planned stance (1 ms at the horizon)
 FRICTION_GUARD_S = 0.01  # [s] the friction demand is judged up to this long before unloading
