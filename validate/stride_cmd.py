@@ -53,7 +53,7 @@ def analytic_strides(p: Params, ref: Reference, n: int, phi: float, dphi: float,
     (ideal servos, or the engines' servo law); the note says why it stopped early."""
     out: list[StrideRecord] = []
     t0, toe_x, toe_dx, motors = 0.0, 0.0, 0.0, None
-    while t0 < n * ref.period and len(out) < MAX_TOUCHDOWNS_PER_PERIOD * n:
+    while t0 < (n + TAIL_PERIODS) * ref.period and len(out) < MAX_TOUCHDOWNS_PER_PERIOD * n:
         try:
             rec = stride(p, ref, t0, phi, dphi, toe_x, toe_dx, servo=servo, motors=motors, with_series=True)
         except NoFlightError as exc:
@@ -69,10 +69,12 @@ def analytic_strides(p: Params, ref: Reference, n: int, phi: float, dphi: float,
 
 
 def route_strides(recs: list[StrideRecord], ref: Reference, n: int) -> list[dict[str, float]]:
-    """leglab's per-period stride entries, from its strides' series (as the engines')."""
-    return per_period(concat([r.traj["series"] for r in recs]), ref.period, n)
+    """leglab's per-period stride entries, from its strides' series (as the engines') and impacts."""
+    impulses = [(r.touchdown_s, r.impact["P_Ns"]) for r in recs]
+    return per_period(concat([r.traj["series"] for r in recs]), ref.period, n, impulses)
 
 
+TAIL_PERIODS = 0.1  # every route runs this much past its last period (the last landing's impulse window)
 MAX_TOUCHDOWNS_PER_PERIOD = 20  # a route bouncing more often than this has stopped making strides
 NUDGE_RADPS = 1e-6  # [rad/s] the sensitivity check's change of the first touch-down's ankle rate
 PARTED_PCT = 2.0  # [%] strides whose apex height or speed differ by more than this have parted
@@ -140,7 +142,7 @@ def run(p: Params, n: int, out: Path, swing: float | None = None, overwrite: boo
     recs, note = analytic_strides(pd, ref, n, phi, dphi)
     servo_recs, servo_note = analytic_strides(pd, ref, n, phi, dphi, servo=(pd.sim.kp, pd.sim.kv))
     nudged, _ = analytic_strides(pd, ref, n, phi, dphi + NUDGE_RADPS, servo=(pd.sim.kp, pd.sim.kv))
-    t_end = n * ref.period + 0.1 * ref.period
+    t_end = (n + TAIL_PERIODS) * ref.period
     engines = {name: engine_run(name, pd, ref, phi, dphi, t_end, n) for name in ("mujoco", "drake")}
     routes = {"analytic": route_strides(recs, ref, n), "analytic_servo": route_strides(servo_recs, ref, n),
               **{k: v["strides"] for k, v in engines.items()}}

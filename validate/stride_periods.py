@@ -7,7 +7,9 @@ hops and mid-swing strikes are counted in ``flights``). From that flight: ``lift
 it) and ``apex_dx_mps`` (the COM's mean forward speed over it; ballistic, so constant). Over the
 period: ``max_Fn_N`` leaving out :data:`IMPACT_S` after each landing (leglab's impact is an
 impulse, an engine's a force spike of a few steps; neither is a stance force) and ``slip_m``, the
-toe's signed displacement while on the ground. A period without a flight has NaN flight values.
+toe's signed displacement while on the ground; ``landing_impulse_Ns`` (Ff, Fn) integrated over
+:data:`LANDING_WINDOW_S` after the flight's landing plus leglab's impulse there. A period without a
+flight has NaN flight values.
 
 Series: t [s] (N,), Fn, Ff [N] (N,), toe (N, 2) and com (N, 2) [m] (x, z) in the world.
 """
@@ -20,6 +22,7 @@ import numpy as np
 
 from leglab.stride import MIN_CLEARANCE
 
+LANDING_WINDOW_S = 1e-3  # [s] after a landing: the ground's momentum counted as the landing's (an engine's spike lasts a few steps)
 IMPACT_S = 0.005  # [s] after a landing: the impact, left out of max_Fn_N (as the contact comparison's settle time)
 KEYS = ("apex_z_m", "apex_dx_mps", "liftoff_s", "touchdown_s", "max_Fn_N", "slip_m")
 
@@ -43,9 +46,22 @@ def flights(series: dict[str, Any]) -> list[dict[str, float]]:
     return out
 
 
-def per_period(series: dict[str, Any], period: float, n: int) -> list[dict[str, float]]:
+def landing_impulse(series: dict[str, Any], t_td: float, impulses=()) -> list[float]:
+    """(Ff, Fn) integrated over [t_td, t_td + LANDING_WINDOW_S) [N s], plus any impulse (t, (Px, Pz))
+    the route applies at t_td (leglab's plastic impact): the momentum the ground gives on landing,
+    one definition for an impulsive and a compliant contact."""
+    t = np.asarray(series["t"], float)
+    sel = (t >= t_td) & (t < t_td + LANDING_WINDOW_S)
+    out = np.array([np.trapezoid(np.asarray(series[k], float)[sel], t[sel]) if sel.sum() > 1 else 0.0 for k in ("Ff", "Fn")])
+    for ti, imp in impulses:
+        if abs(ti - t_td) <= 2 * (t[1] - t[0]):
+            out = out + np.asarray(imp, float)
+    return out.tolist()
+
+
+def per_period(series: dict[str, Any], period: float, n: int, impulses=()) -> list[dict[str, float]]:
     """The stride.json entries for the first n periods the series covers (a period it does not
-    reach is left out: the route stopped)."""
+    reach is left out: the route stopped). ``impulses``: (t, (Px, Pz)) of an impulsive contact."""
     t = np.asarray(series["t"], float)
     if t.size < 2:
         return []
@@ -72,7 +88,8 @@ def per_period(series: dict[str, Any], period: float, n: int) -> list[dict[str, 
         if inside:
             a, b = max(inside, key=lambda ab: ab[1] - ab[0])
             row.update(liftoff_s=float(t[a]), touchdown_s=float(t[b]), apex_z_m=float(com[a:b, 1].max()),
-                       apex_dx_mps=float((com[b - 1, 0] - com[a, 0]) / (t[b - 1] - t[a])) if b - 1 > a else float("nan"))
+                       apex_dx_mps=float((com[b - 1, 0] - com[a, 0]) / (t[b - 1] - t[a])) if b - 1 > a else float("nan"),
+                       landing_impulse_Ns=landing_impulse(series, float(t[b]), impulses))
         out.append(row)
     return out
 
