@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from pathlib import Path
 from typing import Any
 
 from leglab.errors import ConfigError
@@ -24,6 +25,21 @@ def add_design_args(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--de-popsize", type=int, default=64, metavar="N", help="evolution population per axis (default 64)")
     parser.add_argument("--de-maxiter", type=int, default=100, metavar="N", help="evolution generations (default 100)")
     parser.add_argument("--local-maxfev", type=int, default=100, metavar="N", help="Nelder-Mead evaluations (default 100)")
+
+
+def prepare(args: argparse.Namespace, command: str, out: str | Path):
+    """A design command's inputs, all checked before any work: the base parameters, the search
+    space, the budget, the output folder (checked, not created) and the progress printer."""
+    from leglab.artifacts import check_out_dir
+    from leglab.params import load_params
+    from leglab.space import parse_space
+
+    base = load_params(args.config, args.sets)
+    space = parse_space(base, args.space)
+    budget = budget_of(args)
+    dest = check_out_dir(out, command, args.overwrite)  # nothing is created yet
+    say = (lambda s: None) if args.quiet else (lambda s: print(s, flush=True))
+    return base, space, budget, dest, say
 
 
 def budget_of(args: argparse.Namespace):
@@ -58,22 +74,15 @@ def plan_best(doc: dict[str, Any], result, config, base_sets: list[str]) -> None
 
 
 def run(args: argparse.Namespace) -> int:
-    from leglab.artifacts import check_out_dir, staged_output, write_json
+    from leglab.artifacts import staged_output, write_json
     from leglab.design import search
     from leglab.design_report import (compute_maps, phi2_extrapolation, render_md, search_summary, write_maps,
                                       write_region_csv)
-    from leglab.params import load_params
-    from leglab.space import parse_space
     from leglab.tables import TABLE3
 
     wall = time.perf_counter()
-    base = load_params(args.config, args.sets)
-    space = parse_space(base, args.space)
-    budget = budget_of(args)
-    overwrite = args.overwrite
-    out = check_out_dir(args.out, "leglab design", overwrite)  # nothing is created yet
-    say = (lambda s: None) if args.quiet else (lambda s: print(s, flush=True))
-    with staged_output(out, "leglab design", overwrite) as stage:
+    base, space, budget, out, say = prepare(args, "leglab design", args.out)
+    with staged_output(out, "leglab design", args.overwrite) as stage:
         result = search(space, args.objective, args.seed, budget, progress=say)
         maps = compute_maps(result, _in_process)
         doc = search_summary(result)

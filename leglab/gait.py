@@ -135,7 +135,6 @@ def solve_swing(p: Params, phi0_deg: float, dphi0: float, guess: float | None = 
 def solve(p: Params, theta0=None, iterations: int = ITERATIONS, polish_nfev: int = 8) -> Gait:
     """The nested fixed-point solve from theta0 (default: the plan's phi0, dphi0 and the swing of
     the phase root) for the stance design of ``p``."""
-    plan = {k: p.plan[k] for k in ("phi10_deg", "dphi10", "Td", "te", "s", "phi_m_deg")}
     phi0, dphi0 = (float(p.plan.phi0_deg), float(p.plan.dphi0)) if theta0 is None else map(float, theta0[:2])
     swing = None if theta0 is None else float(theta0[2])
     binding: list[str] = []
@@ -198,25 +197,7 @@ def solve(p: Params, theta0=None, iterations: int = ITERATIONS, polish_nfev: int
         nfev += int(sol.nfev)
         if np.linalg.norm(sol.fun) < np.linalg.norm(r0):
             theta, r0 = sol.x, sol.fun
-    res = float(np.linalg.norm(r0))
-    g = Gait(theta=dict(zip(NAMES, map(float, theta))), residual=res, periodic=res < RESIDUAL_TOL, plan=plan,
-             error=(r0 * _SCALE).tolist(), binding=binding, nfev=nfev)
-    try:
-        g.record, _ = one_stride(p, theta)
-    except LeglabError as exc:
-        g.binding.append(f"the best design's stride fails: {exc}")
-        return g
-    g.binding += constraints(p, g.record)
-    if g.periodic:
-        eig = np.linalg.eigvals(jacobian(p, theta))
-        g.eigenvalues = [complex(e) for e in eig]
-        g.stable = bool(np.all(np.abs(eig) < 1))
-    else:
-        e = g.error
-        g.binding.insert(0, f"no fixed point from this design: best scaled residual {res:.3g} (touch-down minus period "
-                            f"{1e3 * e[0]:.4g} ms, phi {np.rad2deg(e[1]):.4g} deg, phi' {e[2]:.4g} rad/s, toe' "
-                            f"{e[3]:.4g} m/s)")
-    return g
+    return _outcome(p, theta, r0, binding, nfev)
 
 
 def jacobian(p: Params, theta) -> np.ndarray:
@@ -258,17 +239,31 @@ def gait_summary(g: Gait) -> dict[str, Any]:
 
 def evaluate(p: Params, theta) -> Gait:
     """The map's residual and the stride at a given theta (no solving)."""
+    return _outcome(p, theta, residual(p, theta), [], 1)
+
+
+def _outcome(p: Params, theta, r: np.ndarray, binding: list[str], nfev: int) -> Gait:
+    """The Gait at theta with scaled residual r: its stride, what it breaks, and the map's
+    eigenvalues when it is a fixed point (else a binding line with the residual's parts)."""
     plan = {k: p.plan[k] for k in ("phi10_deg", "dphi10", "Td", "te", "s", "phi_m_deg")}
-    r = residual(p, theta)
     res = float(np.linalg.norm(r))
     g = Gait(theta=dict(zip(NAMES, map(float, theta))), residual=res, periodic=res < RESIDUAL_TOL, plan=plan,
-             error=(r * _SCALE).tolist(), nfev=1)
+             error=(r * _SCALE).tolist(), binding=binding, nfev=nfev)
     try:
         g.record, _ = one_stride(p, theta)
     except LeglabError as exc:
         g.binding.append(f"the stride fails: {exc}")
         return g
-    g.binding = constraints(p, g.record)
+    g.binding += constraints(p, g.record)
+    if g.periodic:
+        eig = np.linalg.eigvals(jacobian(p, theta))
+        g.eigenvalues = [complex(e) for e in eig]
+        g.stable = bool(np.all(np.abs(eig) < 1))
+    else:
+        e = g.error
+        g.binding.insert(0, f"no fixed point from this design: best scaled residual {res:.3g} (touch-down minus period "
+                            f"{1e3 * e[0]:.4g} ms, phi {np.rad2deg(e[1]):.4g} deg, phi' {e[2]:.4g} rad/s, toe' "
+                            f"{e[3]:.4g} m/s)")
     return g
 
 

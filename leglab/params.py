@@ -311,6 +311,18 @@ def read_config(config: str | Path) -> dict[str, Any]:
         raise ConfigError(f"config file '{path}' is not valid TOML: {exc}") from None
 
 
+def finite_number(text: str, context: str, allowed: str) -> float:
+    """float(text), or a ConfigError "{context} {text!r} is not a number; allowed: {allowed}" (or
+    "is not finite") for a command-line bound or value."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise ConfigError(f"{context} {text!r} is not a number; allowed: {allowed}") from None
+    if not math.isfinite(v):
+        raise ConfigError(f"{context} {text!r} is not finite; allowed: finite numbers")
+    return v
+
+
 def load_params(config: str | Path | None = None, sets: Iterable[str] = (),
                 base: Mapping[str, Mapping[str, Any]] | None = None) -> Params:
     """Defaults, then ``base`` (overrides by section, e.g. a named gait), then the TOML file

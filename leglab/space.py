@@ -17,7 +17,7 @@ from typing import Any, Iterable
 import numpy as np
 
 from leglab.errors import ConfigError
-from leglab.params import Params
+from leglab.params import Params, finite_number
 
 # The default space (bounds at least as wide as the stated design space): (key, low, high). The phi2 cubic of Eq. 11 is fitted over
 # the paper's 0.2 s; te beyond it extrapolates the cubic (phi2 peaks at 0.160 s, then falls).
@@ -106,13 +106,7 @@ def base_value(p: Params, key: str) -> float:
 
 
 def _parse_number(key: str, text: str, spec: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise ConfigError(f"--space {spec!r}: {key} bound {text!r} is not a number; allowed: KEY=LOW:HIGH or KEY=VALUE") from None
-    if not np.isfinite(v):
-        raise ConfigError(f"--space {spec!r}: {key} bound {text!r} is not finite; allowed: finite numbers")
-    return v
+    return finite_number(text, f"--space {spec!r}: {key} bound", "KEY=LOW:HIGH or KEY=VALUE")
 
 
 def _check_key(key: str, spec: str, base: Params) -> None:

@@ -17,7 +17,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from leglab.artifacts import check_out_dir, staged_output, write_json
+from leglab.artifacts import staged_output, write_json
 from leglab.errors import ConfigError
 
 N_BEST = 20
@@ -109,19 +109,12 @@ def main(args: argparse.Namespace) -> int:
     from leglab.design import search
     from leglab.design_report import (compute_maps, phi2_extrapolation, render_md, search_summary, write_maps,
                                       write_region_csv)
+    from leglab.design_cli import prepare
     from leglab.design_table3 import analyse, render_table3
-    from leglab.params import load_params
-    from leglab.space import parse_space
     from leglab.tables import TABLE3
 
     wall0 = time.perf_counter()
-    base = load_params(args.config, args.sets)
-    space = parse_space(base, args.space)
-    from leglab.design_cli import budget_of
-
-    budget = budget_of(args)
-    out = check_out_dir(args.out or _default_out(), "validate design", args.overwrite)  # nothing is created yet
-    say = (lambda s: None) if args.quiet else (lambda s: print(s, flush=True))
+    base, space, budget, out, say = prepare(args, "validate design", args.out or _default_out())
     timings: dict[str, Any] = {}
     runner = executor_runner(args.workers, args.scheduler, timings)
     with staged_output(out, "validate design", args.overwrite) as stage:

@@ -16,7 +16,7 @@ import numpy as np
 
 from leglab.defaults import DEFAULTS
 from leglab.errors import ConfigError
-from leglab.params import Params
+from leglab.params import Params, finite_number
 
 # The initial state is batched inside one planner call; every other key makes a group.
 BATCH_KEYS = ("plan.phi10_deg", "plan.dphi10")
@@ -30,13 +30,7 @@ class Axis:
 
 
 def _number(spec: str, text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise ConfigError(f"--grid {spec!r}: {text!r} is not a number; allowed: START:STOP:STEP or V1,V2,...") from None
-    if not math.isfinite(v):
-        raise ConfigError(f"--grid {spec!r}: {text!r} is not finite; allowed: finite numbers")
-    return v
+    return finite_number(text, f"--grid {spec!r}:", "START:STOP:STEP or V1,V2,...")
 
 
 def _count(start: float, stop: float, step: float) -> int:
