@@ -4,8 +4,8 @@ Pure numpy/scipy; never imports mujoco. See README.md and ../shared/design.md.
 """
 
 from leglab.errors import ConfigError, LeglabError, PlanError, SimulationError
-from leglab.params import Params, default_params, load_params
-from leglab.planner import Stance, plan_stance
+from leglab.model.params import Params, default_params, load_params
+from leglab.stance.planner import Stance, plan_stance
 
 __all__ = ["ConfigError", "LeglabError", "PlanError", "SimulationError", "Params", "default_params",
            "load_params", "Stance", "plan_stance"]

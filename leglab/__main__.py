@@ -10,10 +10,10 @@ from leglab.cli import add_config_args, guarded
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:
-    from leglab.artifacts import staged_output
-    from leglab.params import load_params
-    from leglab.plan_io import write_plan
-    from leglab.planner import plan_stance
+    from leglab.outputs import staged_output
+    from leglab.model.params import load_params
+    from leglab.stance.plan_io import write_plan
+    from leglab.stance.planner import plan_stance
 
     params = load_params(args.config, args.sets)
     with staged_output(args.out, "leglab plan", args.overwrite) as stage:
@@ -27,14 +27,14 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
-    from leglab.reproduce import reproduce
+    from leglab.paper.reproduce import reproduce
 
     reproduce(args.out, config=args.config, sets=args.sets, overwrite=args.overwrite)
     return 0
 
 
 def _cmd_design(args: argparse.Namespace) -> int:
-    from leglab.design_cli import run
+    from leglab.design.cli import run
 
     return run(args)
 
@@ -52,7 +52,7 @@ def main(argv: list[str] | None = None) -> int:
     rep.add_argument("--out", default="artifacts/reproduce", metavar="DIR", help="output folder (default: %(default)s)")
     rep.add_argument("--overwrite", action="store_true", help="replace the contents of a non-empty --out")
     rep.set_defaults(func=_cmd_reproduce)
-    from leglab.design_cli import add_design_args
+    from leglab.design.cli import add_design_args
 
     des = sub.add_parser("design", help="search stances meeting Eq. 10 with margin (analytic; no physics check)")
     add_config_args(des)

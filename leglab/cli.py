@@ -30,7 +30,7 @@ def guarded(func: Callable[[argparse.Namespace], int], args: argparse.Namespace,
     """Run a command: a LeglabError is a clear message and its exit status (above), an interrupt 130.
 
     SIGTERM (a killed job, a CI time-out) is turned into KeyboardInterrupt so that the staging
-    folders of :func:`leglab.artifacts.staged_output` are removed on the way out.
+    folders of :func:`leglab.outputs.staged_output` are removed on the way out.
     """
     signal.signal(signal.SIGTERM, _terminate)
     try:

@@ -19,7 +19,7 @@ class PlanError(LeglabError):
 
 
 class NoFlightError(PlanError):
-    """A stride whose toe never leaves the ground (rising leglab.stride.MIN_CLEARANCE) and lands again."""
+    """A stride whose toe never leaves the ground (rising leglab.stride.stride.MIN_CLEARANCE) and lands again."""
 
 
 class SimulationError(LeglabError):

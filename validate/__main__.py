@@ -24,13 +24,13 @@ def _default_out(kind: str) -> Path:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from leglab.params import explicit_keys, load_params, refuse_ignored
+    from leglab.model.params import explicit_keys, load_params, refuse_ignored
     from validate.run import IGNORED_BY_RUN, check_failures, diverged_cases, run
 
     params = load_params(args.config, args.sets)
     refuse_ignored(explicit_keys(args.config, args.sets), IGNORED_BY_RUN)
-    import validate.figures  # noqa: F401  (matplotlib)
-    import validate.record  # noqa: F401  (rerun)
+    import validate.output.figures  # noqa: F401  (matplotlib)
+    import validate.output.record  # noqa: F401  (rerun)
     from validate.engines import ENGINES, replays
 
     # Import every engine and writer before any output exists: an interrupt (SIGTERM) that lands
@@ -39,7 +39,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         replays(engine)
     out = Path(args.out) if args.out is not None else _default_out("validate")
     cases, _ = run(params, out, progress=not args.quiet, overwrite=args.overwrite)
-    from validate.verdict import EXPECTATION_TEXT, short
+    from validate.judge.verdict import EXPECTATION_TEXT, short
 
     print(f"\n{'case':<28} {'expected':<9} {'verdict':<22} worst signal (max err / scale)")
     for c in cases:
@@ -63,7 +63,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
-    from validate.sweep import main as sweep_main
+    from validate.sweep.cli import main as sweep_main
 
     return sweep_main(args)
 
@@ -71,19 +71,19 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv and argv[0] == "design":
-        from validate.design import build_parser as design_parser
-        from validate.design import main as design_main
+        from validate.design.cli import build_parser as design_parser
+        from validate.design.cli import main as design_main
 
         return guarded(design_main, design_parser(_add_config_args).parse_args(argv[1:]))
     if argv and argv[0] == "sweep":
-        from validate.sweep import build_parser
+        from validate.sweep.cli import build_parser
 
         args = build_parser(_add_config_args).parse_args(argv[1:])
         where = f"{args.out}/.chunks" if args.out else "the output folder's .chunks"
         return guarded(_cmd_sweep, args, f"interrupted: finished chunks are kept in {where}; rerun with --resume")
     if argv and argv[0] == "stride":
-        from validate.stride_cmd import build_parser as stride_parser
-        from validate.stride_cmd import main as stride_main
+        from validate.stride.cli import build_parser as stride_parser
+        from validate.stride.cli import main as stride_main
 
         return guarded(stride_main, stride_parser(_add_config_args).parse_args(argv[1:]))
     parser = argparse.ArgumentParser(prog="python -m validate", description=__doc__)

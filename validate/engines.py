@@ -1,8 +1,8 @@
-"""The engines behind one replay contract, by name: MuJoCo (validate/replay.py) and Drake
-(validate/drake_replay.py).
+"""The engines behind one replay contract, by name: MuJoCo (validate/mujoco/replay.py) and Drake
+(validate/drake/replay.py).
 
 Each engine's ``forward_replay(p, stance, ground=...)`` and ``inverse_replay(p, stance)`` take the
-same inputs and return the same signal names and units (validate/replay.py's docstrings), so a
+same inputs and return the same signal names and units (validate/mujoco/replay.py's docstrings), so a
 comparison can loop over :data:`ENGINES`. :func:`engine_record` is what the validation run keeps
 of an extra engine's forward replay in metrics.json (``cases[i].engines.<name>``).
 """
@@ -16,17 +16,17 @@ from typing import Any, Callable, NamedTuple
 import numpy as np
 
 from leglab.errors import ConfigError, SimulationError
-from leglab.params import Params
-from validate.cases import Case
-from validate.compare import signal_metrics
-from validate import contact_metrics as cm
+from leglab.model.params import Params
+from validate.judge.cases import Case
+from validate.judge.compare import signal_metrics
+from validate.judge import contact_metrics as cm
 
 ENGINES = ("mujoco", "drake")
-_MODULES = {"mujoco": "validate.replay", "drake": "validate.drake_replay"}
+_MODULES = {"mujoco": "validate.mujoco.replay", "drake": "validate.drake.replay"}
 
 def contact_summary(out: dict[str, np.ndarray]) -> dict[str, Any]:
     """An engine's frictional-ground figures without a reference (SI units): the definitions of
-    :func:`validate.contact_metrics.engine_metrics`, plus ``steps_off_floor`` (samples off the floor
+    :func:`validate.judge.contact_metrics.engine_metrics`, plus ``steps_off_floor`` (samples off the floor
     after the first 5 ms and before lift-off or te) and ``off_floor_first_5ms``."""
     t = np.asarray(out["t"], float)
     toe = np.asarray(out["toe_dx"], float) - out["toe_dx"][0]

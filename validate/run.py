@@ -12,17 +12,19 @@ from typing import Any, Callable
 import numpy as np
 from tqdm import tqdm
 
-from leglab import constraints, kinematics
-from leglab.artifacts import staged_output, write_json
+from leglab.stance import eq10 as constraints
+
+from leglab.model import kinematics
+from leglab.outputs import staged_output, write_json
 from leglab.errors import PlanError, SimulationError
-from leglab.params import Params, to_toml
-from leglab.planner import Stance, plan_stance
-from validate import diagnose
-from validate.cases import FORMULATIONS, REPLAYS, Case
-from validate.compare import fill_metrics
-from validate.contact_check import judge_case
+from leglab.model.params import Params, to_toml
+from leglab.stance.planner import Stance, plan_stance
+from validate.judge import diagnose
+from validate.judge.cases import FORMULATIONS, REPLAYS, Case
+from validate.judge.compare import fill_metrics
+from validate.judge.contact import judge_case
 from validate.engines import engine_record
-from validate.tolerances import EXPECTED_TO_AGREE, TOE_SLIP_LIMIT
+from validate.judge.tolerances import EXPECTED_TO_AGREE, TOE_SLIP_LIMIT
 
 PLAN_POINTS = ("toe", "ankle", "knee", "hip", "T", "H")
 # The run compares every formulation and ground by design; a setting of these would be dropped.
@@ -39,7 +41,7 @@ EXTRAS = ("track_phi1", "track_phi2", "loop_closure", "crank_error", "toe_dx", "
 
 def time_grid(p: Params) -> np.ndarray:
     """The MuJoCo step times over the stance [s]: the one time base of every comparison."""
-    from validate.replay import sim_times
+    from validate.mujoco.replay import sim_times
 
     return sim_times(p)
 
@@ -115,7 +117,7 @@ def _forward_case(p: Params, stance: Stance, ground: str, replay: Callable[..., 
 
 def _judge(case: Case) -> Case:
     """A formulation that is not the chain's physics is expected to differ from MuJoCo
-    (validate/verdict.py): its case is as expected when some signal is outside tolerance."""
+    (validate/judge/verdict.py): its case is as expected when some signal is outside tolerance."""
     if case.formulation not in EXPECTED_TO_AGREE and case.expectation == "agree":
         case.expectation = "differ"
         case.passed = not all(s["pass"] for s in case.signals.values())
@@ -132,7 +134,7 @@ def _drake_contact(p: Params, stance: Stance, case: Case) -> dict[str, np.ndarra
         case.diagnosis.setdefault("notes", []).append(f"Drake on frictional ground: {rec['error']}")
         return None
     from leglab.errors import SimulationError
-    from validate.drake_replay import forward_replay
+    from validate.drake.replay import forward_replay
 
     try:
         return forward_replay(p, stance, ground="contact")
@@ -173,10 +175,10 @@ def _first(t: np.ndarray, bad: np.ndarray) -> float | None:
 
 def planned_stances(p: Params) -> list[tuple[str, Params]]:
     """The plans a run replays: each formulation's plan of ``p``, then the named stance ``feasible``
-    (leglab.defaults.STANCES: consistent, from the design search) with p's other sections. A named
+    (leglab.model.defaults.STANCES: consistent, from the design search) with p's other sections. A named
     stance was found for the Table I leg: it is replayed only when p's leg and spring are the defaults'."""
-    from leglab.defaults import STANCES
-    from leglab.params import default_params
+    from leglab.model.defaults import STANCES
+    from leglab.model.params import default_params
 
     plans = [(f, p.replace(plan={"formulation": f})) for f in FORMULATIONS]
     d = default_params()
@@ -187,7 +189,7 @@ def planned_stances(p: Params) -> list[tuple[str, Params]]:
 
 def run_cases(p: Params, progress: bool = True) -> tuple[list[Case], dict[str, Stance]]:
     """Plan every stance of :func:`planned_stances` and replay each plan; every case with its metrics."""
-    from validate.replay import forward_replay, inverse_replay
+    from validate.mujoco.replay import forward_replay, inverse_replay
 
     cases: list[Case] = []
     stances: dict[str, Stance] = {}
@@ -217,7 +219,7 @@ def run_cases(p: Params, progress: bool = True) -> tuple[list[Case], dict[str, S
 
 def headline(cases: list[Case]) -> list[str]:
     """One line per case: what is expected, the verdict, the worst normalized error."""
-    from validate.verdict import short
+    from validate.judge.verdict import short
 
     lines = []
     for c in cases:
@@ -298,10 +300,10 @@ def drake_settings(p: Params) -> dict[str, Any]:
 
 def write_outputs(out: Path, p: Params, cases: list[Case], elapsed: float) -> dict[str, Any]:
     """Everything the run writes, into ``out`` (a staging folder)."""
-    from validate.figures import write_figures
-    from validate.mjmodel import save_xml
-    from validate.record import write_recording
-    from validate.report import render
+    from validate.output.figures import write_figures
+    from validate.mujoco.model import save_xml
+    from validate.output.record import write_recording
+    from validate.output.report import render
 
     settings = mujoco_settings(p)
     metrics = {"schema": 1, "parameters": p.to_dict(), "mujoco": settings, "drake": drake_settings(p),

@@ -1,0 +1,137 @@
+"""The periodic-gait search (leglab.stride.gait, leglab.stride.screen).
+
+Expected values: the stride itself (leglab.stride.stride, tested in test_stride.py) evaluated at points the
+search did not choose, for the claim the search makes about the default stance (the touch-down
+jumps across the period end instead of reaching it); the single planner (leglab.stance.planner.plan_stance)
+for the screen's batched quantities (unloading time, ballistic reach, friction demand); a synthetic
+map with a fixed point and Jacobian known by hand for the solver.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from leglab.stride import gait
+
+from leglab.model import kinematics
+from leglab.stride.screen import HORIZON_S, screen
+from leglab.model.params import default_params
+from leglab.stance.planner import plan_stance
+
+
+def test_default_stance_touchdown_jumps_across_the_period_end():
+    """solve_swing brackets a sign change of (touch-down - period) that is a jump, not a root:
+    strides at swing times across the bracket all land more than 5 ms from the period end (the
+    leg flies over it or the toe strikes mid-swing)."""
+    p = default_params()
+    swing, info = gait.solve_swing(p, 0.0, 0.0)
+    assert swing is None
+    grid, errs = np.array(info["swing_grid_s"]), np.array(info["phase_error_s"])
+    k = next(i for i in range(len(grid) - 1) if np.isfinite(errs[i:i + 2]).all() and errs[i] * errs[i + 1] <= 0)
+    inner = [gait.phase_error(p, 0.0, 0.0, s) for s in np.linspace(grid[k], grid[k + 1], 5)[1:-1]]
+    assert min(abs(e) for e in inner) > 0.005  # s
+
+
+def test_screen_matches_the_single_planner():
+    p = default_params()
+    sc = screen(p, 64, seed=3)
+    checked = 0
+    for i in np.flatnonzero(np.isfinite(sc.unload_s))[:3]:
+        values = {k: v for k, v in sc.plan_values(int(i)).items() if k != "te"}
+        te = float(sc.unload_s[i]) + 0.001
+        st = plan_stance(p.replace(plan={**values, "te": te}), t_eval=np.linspace(0.0, te, int(te / 1e-4) + 1))
+        j = int(np.flatnonzero(st.Fn <= 0)[0])
+        t_star = np.interp(0.0, [st.Fn[j], st.Fn[j - 1]], [st.t[j], st.t[j - 1]])
+        assert sc.unload_s[i] == pytest.approx(t_star, abs=2e-4)  # s (the screen samples 1 ms)
+        pos, vel, _ = kinematics.total_com(p, st.q, st.qd)
+        reach = pos[1, j - 1] + max(vel[1, j - 1], 0.0) ** 2 / (2 * p.leg.g) - pos[1, 0]
+        assert sc.reach_m[i] == pytest.approx(reach, abs=2e-3)  # m, at the screen's 1 ms sampling
+        # the friction demand on the screen's own 1 ms samples up to 10 ms before unloading
+        grid = np.linspace(0.0, HORIZON_S, 351)
+        grid = grid[grid <= sc.unload_s[i] - 0.01]
+        on = plan_stance(p.replace(plan={**values, "te": te}), t_eval=grid)
+        assert sc.friction[i] == pytest.approx(np.max(np.abs(on.Ff) / on.Fn), rel=1e-6)
+        checked += 1
+    assert checked >= 1
+    counts = sc.counts()
+    assert counts["designs"] == 64 and counts["unload"] >= counts["reach"] >= counts["stick"]
+
+
+def _synthetic(monkeypatch):
+    """Replace the stride by a map whose fixed point and Jacobian are known by hand: touch-down at
+    0.23 + 0.8 swing (period 0.2 + swing: phase root at swing 0.15 s), phi' = 0.5 phi + 0.01 rad,
+    dphi' = 0.3 dphi + 1 rad/s (fixed point phi 0.02 rad, dphi 1 / 0.7 rad/s); in x the map is
+    linear with eigenvalues 0.2, 0.5, 0.3 and 0."""
+    from types import SimpleNamespace
+
+    def one_stride(p, theta):
+        phi0, dphi0, swing = np.deg2rad(theta[0]), theta[1], theta[2]
+        rec = SimpleNamespace(touchdown_s=0.23 + 0.8 * swing, phi_td=0.5 * phi0 + 0.01, dphi_td=0.3 * dphi0 + 1.0,
+                              toe_dx_td=0.0, modes=["stick"], impact={"mode": "stick", "P_Ns": [0.0, 1.0]}, slip_m=0.0,
+                              apex_z_m=0.4, apex_dx_mps=0.1, liftoff_s=0.2, max_friction_ratio=0.1)
+        return rec, SimpleNamespace(period=0.2 + swing)
+
+    a = np.diag([0.2, 0.5, 0.3, 0.0])
+    monkeypatch.setattr(gait, "one_stride", one_stride)
+    monkeypatch.setattr(gait, "Reference", lambda p, swing: None)
+    monkeypatch.setattr(gait, "stride_map", lambda p, ref, x: a @ np.asarray(x) + np.array([0.0, 0.01, 1.0, 0.0]))
+
+
+def test_the_solver_finds_a_known_fixed_point_and_its_eigenvalues(monkeypatch):
+    _synthetic(monkeypatch)
+    g = gait.solve(default_params())
+    assert g.periodic and g.residual < gait.RESIDUAL_TOL
+    assert g.theta["swing_s"] == pytest.approx(0.15, abs=1e-9)
+    assert g.theta["phi0_deg"] == pytest.approx(np.rad2deg(0.02), abs=1e-6)
+    assert g.theta["dphi0_radps"] == pytest.approx(1 / 0.7, abs=1e-6)
+    np.testing.assert_allclose(sorted(abs(np.array(g.eigenvalues))), [0.0, 0.2, 0.3, 0.5], atol=1e-6)  # toe' row 0
+    assert g.stable is True
+
+
+def _named():
+    from leglab.model.defaults import GAITS
+    from leglab.model.params import load_params
+
+    overrides, swing, _ = GAITS["periodic"]
+    p = load_params(base=overrides)
+    return p, np.array([p.plan.phi0_deg, p.plan.dphi0, swing])
+
+
+def test_the_named_gait_is_a_stable_fixed_point_of_the_physics():
+    """leglab.model.defaults.GAITS["periodic"]: one stride of leglab.contact.reference's physics from its planned
+    touch-down lands at the period end in the same state (the definition of a fixed point, to the
+    search's tolerance), the impact sticks at mu_s 0.6, the knee stays short of straight (the
+    Reference accepts it), and the map's eigenvalues are inside the unit circle."""
+    p, theta = _named()
+    assert p.plan.mu_s == 0.6 and p.plan.formulation == "consistent"
+    r = gait.residual(p, theta)
+    assert np.linalg.norm(r) < gait.RESIDUAL_TOL
+    rec, _ = gait.one_stride(p, theta)
+    assert rec.impact["mode"] == "stick" and rec.toe_dx_td == 0.0
+    eig = np.linalg.eigvals(gait.jacobian(p, theta))
+    assert np.max(np.abs(eig)) < 1.0
+
+
+def test_the_engines_run_the_named_gait_as_leglab_does_with_their_servo_law():
+    """MuJoCo and Drake, open-loop on the named gait's reference, against leglab's physics with the
+    engines' servo law, by one per-period definition (validate.stride.periods): the first two
+    strides' apex height and forward speed within the stride target, 2 %."""
+    from leglab.stride.stride import Reference
+    from validate.stride.cli import analytic_strides, route_strides
+    from validate.stride.engines import drake_strides, mujoco_strides
+    from validate.stride.periods import per_period
+
+    p, theta = _named()
+    ref = Reference(p, theta[2])
+    phi, dphi = np.deg2rad(theta[0]), theta[1]
+    recs, note = analytic_strides(p, ref, 2, phi, dphi, servo=(p.sim.kp, p.sim.kv))
+    leg = route_strides(recs, ref, 2)
+    assert len(leg) == 2 and not note
+    t_end = 2 * ref.period + 0.01
+    for run in (mujoco_strides, drake_strides):
+        eng = per_period(run(p, ref, phi, dphi, t_end), ref.period, 2)
+        assert len(eng) == 2, run.__name__
+        for a, b in zip(leg, eng):
+            assert abs(b["apex_z_m"] - a["apex_z_m"]) < 0.02 * a["apex_z_m"], run.__name__
+            assert abs(b["apex_dx_mps"] - a["apex_dx_mps"]) < 0.02 * abs(a["apex_dx_mps"]), run.__name__

@@ -1,0 +1,159 @@
+"""The stride (leglab.stride.stride): the periodic reference and the leg's hybrid motion under it.
+
+Expected values: the planned stance (the reference must equal it on [0, te]); the reference's
+continuity at the period boundary (C2 by the minimum-jerk swing's six boundary values); the knee
+bump's definition 64 D tau^3 (1 - tau)^3; physics: Coulomb's law in stance (|Ff| <= mu_s Fn, the
+toe at rest while it sticks), the COM ballistic in flight (z + g t^2 / 2 linear in t, so the
+apex from the lift-off state is exact), the toe on the ground at touch-down and above it between.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+import pytest
+
+from leglab.errors import ConfigError
+from leglab.model.params import default_params
+from leglab.stance.planner import plan_stance
+from leglab.stride.stride import Reference, stride
+
+SWING_S = 0.15  # the default stance's swing that flies (the toe lands after the period end)
+
+
+@functools.cache
+def _one():
+    p = default_params()
+    ref = Reference(p, SWING_S)
+    return p, ref, stride(p, ref, 0.0, 0.0, 0.0)
+
+
+def test_reference_is_the_plan_in_stance_and_c2_at_the_period():
+    p, ref, _ = _one()
+    t = np.linspace(0.0, p.plan.te, 57)
+    st = plan_stance(p, t_eval=t)
+    r = ref.arrays(t)
+    np.testing.assert_allclose(r["q12"], st.q[:2], atol=1e-9)
+    np.testing.assert_allclose(r["qd12"], st.qd[:2], atol=1e-7)
+    np.testing.assert_allclose(r["k"], st.k, rtol=1e-8)
+    eps = 1e-7
+    before, after = ref.arrays(np.array([ref.period - eps])), ref.arrays(np.array([ref.period + eps]))
+    np.testing.assert_allclose(after["q12"], before["q12"] + 2 * eps * before["qd12"], atol=1e-10)
+    np.testing.assert_allclose(after["qd12"], before["qd12"] + 2 * eps * before["qdd12"], atol=1e-7)
+    np.testing.assert_allclose(after["qdd12"], before["qdd12"], atol=0.05)  # rad/s^2, of ~100
+
+
+def test_knee_bump_is_c2_and_peaks_at_mid_swing():
+    p = default_params()
+    d = np.deg2rad(25.0)
+    plain, bumped = Reference(p, 0.2), Reference(p.replace(stride={"retract_deg": 25.0}), 0.2)
+    te = p.plan.te
+    tau = np.linspace(0.0, 1.0, 41)
+    t = te + 0.2 * tau
+    a, b = plain.arrays(t), bumped.arrays(t)
+    np.testing.assert_allclose(b["q12"][0], a["q12"][0], atol=1e-12)  # the thigh is not touched
+    np.testing.assert_allclose(b["q12"][1] - a["q12"][1], 64 * d * tau**3 * (1 - tau) ** 3, atol=1e-9)
+    assert b["q12"][1][20] - a["q12"][1][20] == pytest.approx(d, abs=1e-9)
+    for key, tol in (("qd12", 1e-6), ("qdd12", 1e-3)):  # rate and acceleration continuous at both ends
+        np.testing.assert_allclose(b[key][:, [0, -1]], a[key][:, [0, -1]], atol=tol)
+
+
+def test_stance_obeys_coulomb_and_the_stuck_toe_rests():
+    p, ref, rec = _one()
+    tr = rec.traj
+    mu = p.plan.mu_s
+    loaded = tr["Fn"] > 0
+    assert loaded.mean() > 0.9
+    assert np.all(np.abs(tr["Ff"][loaded]) <= mu * tr["Fn"][loaded] + 1e-9)  # the toe slides rather than exceed it
+    stuck = tr["mode_stance"] == 0
+    runs = np.split(tr["toe_x_stance"][stuck], np.flatnonzero(np.diff(np.flatnonzero(stuck)) > 1) + 1)
+    for x in runs:
+        assert np.ptp(x) < 1e-12  # m: a sticking toe does not move
+    assert rec.slip_m > 1e-3  # the default stance does slide (leglab.contact.reference: 5.65 mm in its first 41 ms)
+
+
+def test_flight_is_ballistic_and_lands_on_the_ground():
+    p, ref, rec = _one()
+    tr = rec.traj
+    t, z = tr["t_flight"] - rec.liftoff_s, tr["com_z_flight"]
+    lin = z + 0.5 * p.leg.g * t**2  # a ballistic COM: linear in t
+    fit = np.polyfit(t, lin, 1)
+    assert np.abs(np.polyval(fit, t) - lin).max() < 1e-8  # m
+    assert z.max() <= rec.apex_z_m + 1e-12 and z.max() > rec.apex_z_m - 2e-6  # the exact apex vs 200 samples
+    assert abs(tr["toe_xz"][1][-1]) < 1e-9  # m: touch-down on the ground
+    assert tr["toe_xz"][1][1:-1].min() > 0  # in the air in between
+    assert tr["toe_xz"][1].max() >= 1e-4  # a flight, not a hop within the stance
+    assert rec.liftoff_s < rec.touchdown_s and rec.impact["P_Ns"][1] > 0
+    assert any(abs(t_ - rec.liftoff_s) < 1e-12 and to == "flight" for t_, _, to in rec.transitions)
+
+
+def test_bad_stride_inputs_are_config_errors():
+    p, ref, _ = _one()
+    with pytest.raises(ConfigError, match="swing time = 0"):
+        Reference(p, 0.0)
+
+
+@functools.cache
+def _engines():
+    from validate.stride.engines import drake_strides, mujoco_strides
+    from validate.stride.periods import flights
+
+    p, ref, rec = _one()
+    servo = stride(p, ref, 0.0, 0.0, 0.0, servo=(p.sim.kp, p.sim.kv), with_series=True)
+    t_end = servo.touchdown_s + 0.005
+    series = {"mujoco": mujoco_strides(p, ref, 0.0, 0.0, t_end), "drake": drake_strides(p, ref, 0.0, 0.0, t_end)}
+    first = {k: flights(v)[0] for k, v in series.items()}
+    first["leglab"] = flights(servo.traj["series"])[0]
+    return p, rec, servo, first
+
+
+def test_engines_follow_leglab_with_their_servo_law_on_the_first_flight():
+    """The reference open-loop in MuJoCo and Drake (PD servos kp, kv with their own feed-forward,
+    their own frictional contact) vs leglab's contact physics with the same servo law, each route's
+    first flight by one definition (validate.stride.periods.flights): the contact target for
+    lift-off (2 ms); touch-down within 2 ms; apex height within 2 % (the stride target); the forward
+    speed, near 0 here, within 0.02 m/s."""
+    p, _, servo, first = _engines()
+    ref = first["leglab"]
+    assert 0 <= ref["liftoff_s"] - servo.liftoff_s < 3e-3  # the toe crosses the 0.1 mm clearance after it leaves
+    for name in ("mujoco", "drake"):
+        e = first[name]
+        assert abs(e["liftoff_s"] - ref["liftoff_s"]) < 2e-3, name
+        assert abs(e["touchdown_s"] - ref["touchdown_s"]) < 2e-3, name
+        assert abs(e["apex_z_m"] - ref["apex_z_m"]) < 0.02 * ref["apex_z_m"], name
+        assert abs(e["apex_dx_mps"] - ref["apex_dx_mps"]) < 0.02, name
+
+
+def test_the_servo_law_is_what_parts_the_engines_from_the_ideal_stride():
+    """Switching leglab's servos from ideal to the engines' law moves the lift-off by > 20 ms
+    (measured 32.5 ms: the ideal motors hold the toe down into the swing); with it the engines are
+    within 2 ms (above)."""
+    _, ideal, servo, first = _engines()
+    assert ideal.liftoff_s - servo.liftoff_s > 0.02
+    for name in ("mujoco", "drake"):
+        assert abs(first[name]["liftoff_s"] - ideal.liftoff_s) > 0.02
+
+
+def test_mujoco_and_drake_agree_on_the_first_flight():
+    _, _, _, first = _engines()
+    a, b = first["mujoco"], first["drake"]
+    assert abs(a["liftoff_s"] - b["liftoff_s"]) < 1e-3  # s
+    assert abs(a["touchdown_s"] - b["touchdown_s"]) < 2e-3
+    assert abs(a["apex_z_m"] - b["apex_z_m"]) < 1e-3  # m
+    assert abs(a["apex_dx_mps"] - b["apex_dx_mps"]) < 0.01  # m/s
+
+
+def test_a_reference_that_straightens_the_knee_is_refused():
+    """A stance whose knee angle theta1 = pi - phi1 - phi2 (Sec. 2.2) passes 180 deg (straight: the
+    four-bar's toggle, where MuJoCo and Drake diverge) is bad input; the planned stance itself shows
+    it (theta1 computed here from its phi1, phi2)."""
+    plan = {"phi10_deg": 24.8099, "dphi10": 0.8622, "Td": 0.2595, "te": 0.1626, "s": 0.5288, "phi_m_deg": 25.2279,
+            "phi2_coeffs_deg": [2059.37, -2443.88, 253.73, 26.61]}
+    p = default_params().replace(plan=plan)
+    st = plan_stance(p)
+    assert np.max(np.pi - st.q[0] - st.q[1]) > np.pi  # hyperextended within the stance
+    with pytest.raises(ConfigError, match="knee angle"):
+        Reference(p, 0.19)
+    default = default_params()
+    Reference(default, SWING_S)  # the paper's stance keeps theta1 within 99-139 deg

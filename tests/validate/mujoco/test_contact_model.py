@@ -1,0 +1,142 @@
+"""The frictional ground on the toe's root slides (validate/mujoco/slides_ground.py), from MuJoCo's own output.
+
+Expected values come from Coulomb's law and the unilateral contact (the physics the model must
+show), from the pinned model (an independent constraint: joint equalities), and from the analytic
+contact reference leglab.contact.reference (numpy/scipy; the targets of validate.judge.contact_metrics).
+"""
+
+from __future__ import annotations
+
+
+import mujoco
+import numpy as np
+import pytest
+
+from leglab.contact import reference as contact
+from leglab.errors import ConfigError
+from leglab.model.params import default_params, load_params
+from leglab.stance.planner import plan_stance
+from validate.mujoco import batch_replay
+from validate.judge import contact_targets
+from validate.mujoco import replay
+from validate.mujoco import slides_ground as toe_ground
+from validate.mujoco import model as mm
+
+P = default_params()
+BW = P.total_mass * P.leg.g
+
+
+def _run(sets=(), ground="contact"):
+    p = load_params(sets=list(sets))
+    stance = plan_stance(p, t_eval=replay.sim_times(p))
+    return p, stance, replay.forward_replay(p, stance, ground)
+
+
+@pytest.fixture(scope="module")
+def default_run():
+    return _run()
+
+
+def test_ground_is_one_sided() -> None:
+    """Pulled up by 3 body weights at the rack, the toe leaves the floor and the floor never pulls."""
+    model = mm.build_model(P, "contact")
+    data = mujoco.MjData(model)
+    q = np.deg2rad([37.0, 18.6, 37.0])
+    mm.set_state(model, data, q, np.zeros(3))
+    idx = mm.Index.of(model)
+    data.ctrl[idx.motor1], data.ctrl[idx.motor2], data.ctrl[idx.spring] = q[0], q[1], 1e4  # hold the pose
+    data.xfrc_applied[model.body("rack").id, 2] = 3 * BW
+    fric = toe_ground.LaggedFriction(model, P)
+    fn, z = [], []
+    for _ in range(200):
+        mujoco.mj_step(model, data)
+        fric.update(model, data)
+        fn.append(fric.normal_force(data))
+        z.append(data.qpos[model.jnt_qposadr[model.joint("toe_z").id]])
+    assert min(fn) >= 0.0  # a limit constraint pushes only
+    assert z[-1] > 1e-3 and fn[-1] == 0.0  # lifted: no force holds it down
+
+
+def test_friction_is_coulomb_bounded(default_run) -> None:
+    """|Ff| <= mu Fn in MuJoCo's constraint forces, and |Ff| = mu Fn while the toe slides.
+
+    After the first 5 ms (the servos' start transient, where Fn falls by 12 N in 1 ms): the
+    bound is mu times Fn predicted one step ahead, exact to O(dt^2 Fn''); 1e-3 BW allows that."""
+    p, _, f = default_run
+    late = f["t"] >= contact_targets.SETTLE
+    assert np.all(f["Fn"] >= 0.0)
+    excess = np.abs(f["Ff"]) - p.plan.mu_s * f["Fn"]
+    assert excess[late].max() < 1e-3 * BW
+    v = np.gradient(f["toe_dx"], f["t"])
+    sliding = late & (np.abs(v) > 0.01) & (f["t"] < 0.035)  # the default plan slides forward until ~41 ms
+    assert sliding.sum() > 50
+    np.testing.assert_allclose(np.abs(f["Ff"][sliding]), p.plan.mu_s * f["Fn"][sliding], rtol=1e-2)  # the predicted Fn: 0.5 % early on
+    assert np.all(f["Ff"][sliding] * v[sliding] < 0)  # friction on the leg opposes the toe's velocity
+
+
+def test_large_friction_sticks_like_the_pin() -> None:
+    """mu_s = 2: the toe stays put (0.05 mm) and the GRF is the pinned model's (joint equalities)."""
+    sets = ("plan.mu_s=2.0",)
+    p, _, contact = _run(sets)
+    _, _, pinned = _run(sets, "pinned")
+    assert np.abs(contact["toe_dx"]).max() < 5e-5 and np.abs(contact["toe_dz"]).max() < 5e-5
+    for name in ("Ff", "Fn"):
+        assert np.abs(contact[name] - pinned[name]).max() < 5e-3 * BW, name
+    assert contact["contact"].all()
+
+
+def test_toe_stays_on_the_floor_while_sliding(default_run) -> None:
+    """The stock geom contact lifts a sliding toe (convex cone); the slides model never does."""
+    p, _, f = default_run
+    assert f["toe_dx"].max() > 5e-3  # it slides millimetres
+    assert f["contact"].all() and np.abs(f["toe_dz"]).max() < 1e-6
+
+
+def test_batch_replay_equals_forward_replay_on_slides_ground(default_run) -> None:
+    """The batch path (mujoco.batch, the bound rewritten between steps) gives forward_replay's steps."""
+    p, stance, _ = default_run
+    f = replay.forward_replay(p, stance, "contact", feedforward=False)
+    out = batch_replay.replay_batch(p, stance, "contact")
+    for name in ("Ff", "Fn"):
+        assert np.abs(out[name][0] - f[name]).max() < 1e-6, name
+    assert np.abs(out["toe_dx"][0] - f["toe_dx"]).max() < 1e-9
+    np.testing.assert_array_equal(out["contact"][0], f["contact"])
+
+
+def test_agrees_with_the_analytic_reference_on_the_default_plan(default_run) -> None:
+    """Slip onset, end, final displacement and contact within the targets; the GRF within 3 % BW
+    RMS away from the stick transition (validate.studies.contact: after it, the PD servos ring)."""
+    p, stance, f = default_run
+    ref = contact.simulate(p, stance, t_eval=f["t"])
+    c = contact_targets.compare(ref, f, BW)
+    for key in ("slip_onset_s", "slip_end_s", "slip_final_m", "liftoff_s", "steps_off_floor"):
+        assert c[key]["pass"], (key, c[key])
+    t = f["t"]
+    away = (t >= contact_targets.SETTLE) & ((t < c["reference"]["slip_end_s"] - 3e-3) | (t > 0.07))
+    for name in ("Ff", "Fn"):
+        err = (f[name] - getattr(ref, name))[away] / BW
+        assert np.sqrt(np.mean(err**2)) < 0.03 and np.abs(err).max() < 0.10, name
+
+
+def test_agrees_with_the_pd_servo_reference_within_every_target(default_run) -> None:
+    """With the engines' servo law in the reference too (PD kp, kv + feed-forward), every target of
+    validate.judge.contact_targets holds on the default plan (measured: GRF 0.3 % BW RMS, 3.7 % max)."""
+    p, stance, f = default_run
+    ref = contact.simulate(p, stance, t_eval=f["t"], servo=(p.sim.kp, p.sim.kv))
+    c = contact_targets.compare(ref, f, BW)
+    assert c["all_pass"], {k: v for k, v in c.items() if isinstance(v, dict) and not v.get("pass", True)}
+
+
+@pytest.mark.parametrize("key, value, match", [
+    ("sim.contact_model", '"mud"', "allowed: slides, geom"),
+    ("sim.cone", '"round"', "allowed: elliptic, pyramidal"),
+    ("sim.toe_geom", '"cone"', "allowed: sphere, box"),
+    ("sim.noslip_iterations", "-1", "noslip_iterations"),
+    ("sim.solver_iterations", "0", "solver_iterations"),
+    ("sim.impratio", "0", "0 < impratio <= 10000"),
+    ("sim.contact_dampratio", "-1", "0 < contact_dampratio <= 100"),
+    ("sim.solver_tolerance", "-1e-3", "0 <= solver_tolerance <= 0.01"),
+])
+def test_bad_contact_settings_are_config_errors(key, value, match) -> None:
+    with pytest.raises(ConfigError, match=match):
+        load_params(sets=[f"{key}={value}"])

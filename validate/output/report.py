@@ -1,0 +1,176 @@
+"""report.md: the validation run, readable without the code."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+
+from leglab.model.params import Params, sources
+from validate.judge.cases import Case
+from validate.judge.tolerances import CONTACT_SETTLE_TIME
+from validate.judge.verdict import EXPECTATION_TEXT, row_status, short
+
+REPRODUCTION = "../reproduce/reproduce.md"  # python -m leglab reproduce's default output, beside artifacts/validate-*
+
+
+def _fmt(v: Any) -> str:
+    if isinstance(v, (bool, np.bool_)):
+        return "pass" if v else "FAIL"
+    if isinstance(v, (float, np.floating)):
+        if not np.isfinite(v):
+            return str(v)
+        return f"{v:.4g}"
+    if v is None:
+        return "-"
+    return str(v).replace("|", "\\|")  # a literal pipe would split the markdown cell
+
+
+def _table(header: Sequence[str], rows: Sequence[Sequence[Any]]) -> list[str]:
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(_fmt(c) for c in row) + " |" for row in rows]
+    return lines
+
+
+def agreement_table(cases: Sequence[Case]) -> list[str]:
+    """One row per case and signal: errors, normalized error, tolerances, status.
+
+    Status: pass/FAIL where the case is expected to agree (with the plan or the contact reference); within/off where it is not (a
+    formulation that differs from physics), so no row contradicts its case's verdict.
+    """
+    from validate.output.record_style import display
+
+    rows = []
+    for c in cases:
+        for name, s in c.signals.items():
+            unit, f = display(name)  # angles in degrees, as everywhere a user reads them
+            rows.append([f"`{c.id}`", c.expectation, name, unit, f * s["max_abs_err"], f * s["rms_err"], f * s["scale"],
+                         s["max_rel_err"], f * s["tol_abs"], s["tol_rel"], row_status(c, bool(s["pass"]))])
+    return _table(["case", "expected", "signal", "unit", "max abs err", "RMS err", "scale", "max rel err", "tol abs",
+                   "tol rel", "status"], rows)
+
+
+def plan_constraints_table(cases: Sequence[Case]) -> list[str]:
+    """Does the plan itself meet Eq. 10? One row per formulation and predicate (leglab's numbers)."""
+    rows, seen = [], set()
+    for c in cases:
+        if c.formulation in seen or not c.plan_constraints:
+            continue
+        seen.add(c.formulation)
+        for name, r in c.plan_constraints.items():
+            rows.append([c.formulation, name, r.get("rule"), r.get("value"), "meets" if r.get("pass") else "BREAKS",
+                         r.get("first_violation_t")])
+    return _table(["plan", "predicate", "rule", "value", "the plan", "first violation [s]"], rows)
+
+
+def constraints_table(cases: Sequence[Case]) -> list[str]:
+    """Eq. 10 on MuJoCo's output beside the plan's own verdict: does MuJoCo disagree with the plan?"""
+    rows = []
+    for c in cases:
+        if not c.constraints:
+            continue
+        for name, r in c.constraints.items():
+            pr = c.plan_constraints.get(name)
+            if pr is None:
+                same = "-"
+            else:
+                same = "same verdict" if bool(pr["pass"]) == bool(r["pass"]) else "DISAGREES"
+            rows.append([f"`{c.id}`", name, r["rule"], None if pr is None else ("meets" if pr["pass"] else "breaks"),
+                         r["value"], "meets" if r["pass"] else "breaks", same, r["first_violation_t"]])
+    return _table(["case", "predicate", "rule", "plan", "MuJoCo value", "MuJoCo", "MuJoCo vs plan",
+                   "first violation in MuJoCo [s]"], rows)
+
+
+def parameters_table(p: Params) -> list[str]:
+    src = sources()
+    rows = []
+    for sec, values in p.to_dict().items():
+        for key, val in values.items():
+            rows.append([f"{sec}.{key}", val, src[sec][key]])
+    return _table(["key", "value (SI)", "source"], rows)
+
+
+def _diagnosis_lines(c: Case) -> list[str]:
+    d = c.diagnosis
+    if not d:
+        return []
+    lines = [f"### `{c.id}`", ""]
+    if "explained" in d:
+        lines.append("Printed minus consistent generalized forces along this plan, per printed term "
+                     "(max |difference| in N m; in brackets its share: sum over time of |term difference| over "
+                     "sum of |total difference|, which exceeds 100% where terms cancel each other):")
+        lines.append("")
+        rows = []
+        for name, rowd in d["terms"].items():
+            rows.append([name] + [f"{rowd[r]['max_abs_diff']:.4g} ({100 * rowd[r]['share']:.0f}%)" for r in ("tau1", "tau2", "ankle")])
+        lines += _table(["term", "tau1 row", "tau2 row", "ankle row"], rows)
+        lines.append("")
+        expl = ", ".join(f"{row}: {100 * v:.1f}%" for row, v in d["explained"].items())
+        lines.append(f"Fraction of MuJoCo-minus-plan explained by these terms (inverse replay): {expl}.")
+        if d.get("ranked_terms"):
+            lines.append(f"Terms that differ, largest first: {', '.join(d['ranked_terms'])}.")
+    for note in d.get("notes", []):
+        lines.append(f"- {note}")
+    lines.append("")
+    return lines
+
+
+def render(p: Params, cases: Sequence[Case], settings: dict[str, Any], figures: Sequence[Path],
+           summary: dict[str, Any]) -> str:
+    """The whole report as markdown."""
+    out = ["# leglab validation report", ""]
+    out += [
+        "Both formulations of the paper's stance planner (`consistent`: derived from first principles; "
+        "`printed`: Eq. 1-6 as printed) planned with the same parameters, each plan replayed in MuJoCo "
+        "(inverse dynamics of the planned motion; forward replay with position servos and the passive, "
+        "k(t)-driven ankle, toe pinned or in frictional contact). MuJoCo's numbers come from MuJoCo "
+        "only (constraint/contact forces, actuator forces, joint states); the plan enters only as inputs.",
+        "",
+        "## Headline",
+        "",
+    ]
+    out += [f"- {line}" for line in summary.get("headline", [])]
+    out += ["", "What each expectation means (the project's findings, not a hope): "
+            + "; ".join(f"**{k}**: {EXPECTATION_TEXT.get(k, k)}" for k in dict.fromkeys(c.expectation for c in cases))
+            + ". `--check` enforces the consistent formulation's cases. The printed formulation's diagnosis "
+            "(below) says how much of its difference each printed term explains.", "",
+            f"The paper's own numbers beside ours: `python -m leglab reproduce` writes "
+            f"[reproduce.md]({REPRODUCTION}) (Tables II-III, Sec. 4.3, Figs. 2, 4-7; paper values drawn in the same figures)."]
+    out += ["", "## Agreement", "",
+            f"A signal passes when max |MuJoCo - plan| <= tol_abs + tol_rel * scale; scale = body weight "
+            f"({p.total_mass * p.leg.g:.4g} N) for Ff, Fn; planned peak for tau1, tau2, phi; leg length for x, z. "
+            f"Contact cases are compared after the first {1000 * CONTACT_SETTLE_TIME:.0f} ms. Units SI, angles in degrees "
+            "(metrics.json: SI, rad).", ""]
+    out += agreement_table(cases)
+    out += ["", "Case verdicts: " + ", ".join(f"`{c.id}` {short(c)}" for c in cases), ""]
+    res_rows = [[f"`{c.id}`", c.ankle_residual_max] for c in cases if c.ankle_residual_max is not None]
+    if res_rows:
+        out += ["### Passive-ankle residual (inverse replay)", "",
+                "The torque [N m] the ankle would need, beyond what the spring gives, for MuJoCo to follow "
+                "the planned motion exactly: how far each plan is from being physically realizable.", ""]
+        out += _table(["case", "max |residual| [N m]"], res_rows) + [""]
+    from validate.output.contact_views import report_lines
+
+    out += report_lines(cases)
+    out += ["## Eq. 10: does the plan break it?", "",
+            "leglab's Eq. 10 on each formulation's plan (Ff, Fn from the plan's own dynamics).", ""]
+    out += plan_constraints_table(cases) + [""]
+    out += ["## Eq. 10: does MuJoCo disagree with the plan?", "",
+            "The same predicates on what MuJoCo produced in each forward replay, beside the plan's verdict.", ""]
+    out += constraints_table(cases) + [""]
+    out += ["## Diagnosis", ""]
+    for c in cases:
+        out += _diagnosis_lines(c)
+    out += ["## MuJoCo settings", ""]
+    out += _table(["setting", "value"], [[k, v] for k, v in settings.items()]) + [""]
+    out += ["## Parameters", ""]
+    out += parameters_table(p) + [""]
+    if figures:
+        out += ["## Figures", ""]
+        out += [f"![{f.stem}]({f.as_posix()})" for f in figures]
+        out.append("")
+    out += ["## Reproduce this run", "",
+            "`config.toml` beside this report is the resolved parameter set and `model_*.xml` the compiled MJCF "
+            "of each ground: `python -m validate --config config.toml` re-runs it.", ""]
+    return "\n".join(out)
