@@ -1,6 +1,6 @@
 """leglab: the analytic side of the leg-model cross-validation (the paper's Eq. 1-11).
 
-Pure numpy/scipy; never imports mujoco. See README.md and ../shared/design.md.
+Pure numpy/scipy; never imports mujoco. See README.md and docs/design.md.
 """
 
 from leglab.errors import ConfigError, LeglabError, PlanError, SimulationError

@@ -1,1 +1,1 @@
-"""validate: runs leglab's plans through MuJoCo and compares (design notes sec. 1, 5)."""
+"""validate: runs leglab's plans through MuJoCo and compares (docs/design.md sec. 1, 5)."""

@@ -52,7 +52,7 @@ def touchdown_ratio(p, phi10_deg, dphi10) -> np.ndarray:
     At touch-down the forcing F0 sin(w t) vanishes, so phi''(0) = -w0^2 phi0 (w0 = pi / (Td s)): with
     phi0 = 0 the state (q, q', q'') at t = 0, hence the GRF, depends on phi10, dphi10, Eq. 11 and
     dphi0 only, whatever Td, te, s and phi_m; with phi0 != 0 it depends on Td and s through w0
-    (design notes sec. 8: look at t = 0 first).
+    (docs/design.md sec. 8: look at t = 0 first).
     """
     from leglab.stance import eq10 as constraints
     from leglab.stance import deflection

@@ -5,7 +5,7 @@ Lagrangian of the chain pinned at the toe (the pin does no work, so the GRF does
     M(q) q'' + c(q, q') + g(q) + s(q, k) + d(q, q') = Q,    Q = (tau1, tau2, tau_ankle)
 
 M and c equal the printed Eq. 2-3 (3x3 lower-right blocks); g = dV/dq includes the rack mass m
-at the hip; s = dVs/dq for either spring law (design notes sec. 2); d = dR/dq' the ankle's
+at the hip; s = dVs/dq for either spring law (docs/design.md sec. 2); d = dR/dq' the ankle's
 damping from the Rayleigh function R = 1/2 c v^2, v = phi' (torsional, c in N m s/rad) or
 v = d|T - H|/dt (linear, c in N s/m along the spring). Q are the generalized
 forces: tau1, tau2 the motor torques [N m] (motor 2 through a parallelogram four-bar, so its

@@ -33,14 +33,14 @@ DEFAULTS: dict[str, dict[str, tuple[Any, str]]] = {
         # 0.039768 m); rounded here to 4 significant digits.
         "l30": (0.02761, "fit to Sec. 4.3 k ranges (least squares in log k over the 4 endpoints), consistent formulation, "
                          "torsional law, rounded to 4 significant digits; printed formulation's fit 0.03977 [m]"),
-        "law": ("torsional", "design notes sec. 2: torsional k l30^2 phi (the paper's planning)"),
+        "law": ("torsional", "docs/design.md sec. 2: torsional k l30^2 phi (the paper's planning)"),
         # The paper's planning has no damping; its Sec. 5 names the friction of the stiffness-adjusting
         # mechanism as the next step but gives no value, so 0 (the undamped ankle) is the default.
         "damping": (0.0, "assumption: undamped ankle as in the paper's planning (Sec. 5 names the mechanism's friction "
                          "but gives no value); N m s/rad on phi (torsional law) or N s/m along the spring (linear law)"),
     },
     "plan": {
-        "formulation": ("consistent", "design notes sec. 3"),
+        "formulation": ("consistent", "docs/design.md sec. 3"),
         "Td": (0.14, "Sec. 4.1 unified parameters, excitation cycle [s]"),
         "te": (0.2, "Sec. 4.1 unified parameters, stance duration [s]"),
         "s": (0.947, "Sec. 4.1 unified parameters, frequency ratio [-]"),

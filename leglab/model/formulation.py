@@ -1,4 +1,4 @@
-"""Dispatch between the two formulations (design notes sec. 3)."""
+"""Dispatch between the two formulations (docs/design.md sec. 3)."""
 
 from __future__ import annotations
 

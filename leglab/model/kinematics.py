@@ -1,4 +1,4 @@
-"""Toe-rooted planar kinematics of the leg (design notes sec. 2).
+"""Toe-rooted planar kinematics of the leg (docs/design.md sec. 2).
 
 x forward, z up, toe at the origin. q = (phi1, phi2, phi3) are the elevation angles of thigh,
 shank and foot from the vertical [rad]. Every point of the leg is a sum of segment vectors

@@ -77,6 +77,11 @@ class Params:
         leg = self.leg
         return leg.m + leg.m1 + leg.m2 + leg.m3
 
+    @property
+    def body_weight(self) -> float:
+        """(m + m1 + m2 + m3) g [N]: the scale of every force comparison."""
+        return self.total_mass * self.leg.g
+
     def replace(self, **sections: Mapping[str, Any]) -> "Params":
         """A copy with some keys changed, re-validated: ``p.replace(plan={"s": 0.9})``.
 

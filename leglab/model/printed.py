@@ -9,7 +9,7 @@ arm and signs, c_r = spring.damping for the torsional law [N m s/rad], c_r = spr
 for the linear law (as Eq. 6 turns k [N/m] into k l30^2).
 
 with (Ff, Fn) from the centroid theorem (:func:`leglab.model.consistent.grf`). Where it departs from
-the consistent form (design notes sec. 3):
+the consistent form (docs/design.md sec. 3):
 
 - M and C (Eq. 2-3): identical to the consistent ones.
 - G_q (Eq. 4): the gravity of a chain hung from the hip, without the rack mass m; the consistent

@@ -79,7 +79,7 @@ def combine(margins: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray, np.
 
 def stance_metrics(p: Params, stance: Stance, mu_s, k_scale=1.0) -> dict[str, np.ndarray]:
     """Margins, binding and the objectives' quantities of planned stances (arrays (G,) or ())."""
-    weight = p.total_mass * p.leg.g
+    weight = p.body_weight
     m = margins_arrays(stance.t, stance.dx, stance.z, stance.Ff, stance.Fn, mu_s, weight)
     margin, binding, binding_t = combine(m)
     k = np.asarray(stance.k) * np.asarray(k_scale, float)[..., None] if np.ndim(k_scale) else np.asarray(stance.k) * k_scale

@@ -1,4 +1,4 @@
-"""Independence of the two routes (design notes sec. 1), checked on the source by its AST.
+"""Independence of the two routes (docs/design.md sec. 1), checked on the source by its AST.
 
 - leglab/ (the analytic side) never imports mujoco nor pydrake (the second engine): no ``import mujoco``, ``import mujoco.x``,
   ``from mujoco(.x) import ...`` and no ``importlib.import_module`` / ``__import__`` of it,
@@ -10,7 +10,7 @@
   they import (a package's ``__init__`` run by Python on the way is not followed: it is not a
   use of its names).
 
-Expected: the rule itself, from the design notes; the checker is shown to catch each kind of
+Expected: the rule itself, from docs/design.md sec. 1; the checker is shown to catch each kind of
 import on small snippets first.
 """
 

@@ -274,7 +274,7 @@ def bench_feedforward() -> dict:
             p = pb.replace(plan={"formulation": f})
             t = replay.sim_times(p)
             st = plan_batch(p, np.deg2rad(P[sel]), D[sel], t)
-            bw = p.total_mass * p.leg.g
+            bw = p.body_weight
             for ground in ("pinned", "contact"):
                 for j, g in enumerate(sel):
                     one = _pick(st, j)

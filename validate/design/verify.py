@@ -49,7 +49,7 @@ def plan_margins(p: Params, stance) -> dict[str, Any]:
 
 def engine_margins(p: Params, out: dict[str, np.ndarray], ground: str) -> dict[str, Any]:
     """Eq. 10 margins on an engine's output (t, dx, z, Ff, Fn; on contact also toe_drift, contact)."""
-    weight = p.total_mass * p.leg.g
+    weight = p.body_weight
     m = mg.margins_arrays(out["t"], out["dx"], out["z"], out["Ff"], out["Fn"], p.plan.mu_s, weight)
     res = {n: float(m[n]) for n in mg.PREDICATES}
     times = {n: float(m[f"{n}_t"]) for n in mg.PREDICATES}
@@ -69,7 +69,7 @@ def engine_margins(p: Params, out: dict[str, np.ndarray], ground: str) -> dict[s
 
 def grf_agreement(p: Params, stance, out: dict[str, np.ndarray]) -> dict[str, float]:
     """max |engine - plan| of Ff, Fn after the contact settle time, in body weights."""
-    weight = p.total_mass * p.leg.g
+    weight = p.body_weight
     keep = np.asarray(out["t"]) >= CONTACT_SETTLE_TIME
     return {f"{k}_max_err_bw": float(np.max(np.abs(np.asarray(out[k])[keep] - np.asarray(getattr(stance, k))[keep])) / weight)
             for k in ("Ff", "Fn")}

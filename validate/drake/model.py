@@ -26,7 +26,7 @@ Joint angles vs the elevation angles q = (phi1, phi2, phi3): qj = A q,
 
     toe = phi3 (axis -y), ankle = phi2 + phi3 (+y), knee = phi1 + phi2 (-y).
 
-Ankle spring (design notes sec. 2), computed from Drake's state: torsional, torque
+Ankle spring (docs/design.md sec. 2), computed from Drake's state: torsional, torque
 k l30^2 (phi3 - phi1) between thigh and foot; or linear, a spring from T (thigh, l30 above the
 knee) to H (foot line, l30 beyond the ankle) with rest length l2, tension k (|T - H| - l2)
 applied at T and H through Drake's point Jacobians; plus the damper spring.damping on the

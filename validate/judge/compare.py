@@ -15,7 +15,7 @@ def scale_for(signal: str, plan: np.ndarray, p: Params) -> float:
     """Normalization: forces by body weight, torques and phi by their planned peak, x and z by
     the leg length l1 + l2 + l3."""
     if signal in ("Ff", "Fn"):
-        return p.total_mass * p.leg.g
+        return p.body_weight
     if signal in ("x", "z"):
         return p.leg.l1 + p.leg.l2 + p.leg.l3
     peak = float(np.max(np.abs(plan)))

@@ -54,7 +54,7 @@ def judge_engine(p: Params, t: np.ndarray, ref: contact.ContactResult, ref_figur
                  sim: dict[str, np.ndarray]) -> dict[str, Any]:
     """One engine against the reference: {"contact": figures, "signals", "events", "pass"}."""
     eng = engine_signals(sim)
-    bw = p.total_mass * p.leg.g
+    bw = p.body_weight
     figures = engine_metrics(t, eng["toe_x"], eng["mode"] == 0, eng["Ff"], eng["Fn"], p.plan.te, ref=ref,
                              body_weight=bw, toe_vx=eng["toe_v"])
     lifts = [v for v in (ref_figures["liftoff_s"], figures["liftoff_s"]) if v is not None]

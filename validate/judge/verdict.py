@@ -7,7 +7,7 @@ Expectations (what the project finds, set by :mod:`validate.run`):
 - ``reference``: on frictional ground (either formulation) MuJoCo must reproduce the analytic
   contact reference of the same plan (leglab.contact.reference: the toe sticks, slides or lifts as Coulomb
   friction and the normal constraint say), signal by signal and on the slip figures;
-- ``differ``: the printed formulation is not the chain's physics (design notes Sec. 3), so MuJoCo
+- ``differ``: the printed formulation is not the chain's physics (docs/design.md sec. 3), so MuJoCo
   must differ from its plan; the diagnosis says how much each printed term explains.
 
 ``case.passed`` is "turned out as expected". A signal row's status says whether it is within its

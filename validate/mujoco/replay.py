@@ -1,7 +1,7 @@
 """MuJoCo's replays of a planned stance: inverse (mj_inverse) and forward (servos + passive ankle).
 
 From leglab only the parameter set and the plan's trajectories are used (``stance.t, q, qd, qdd,
-k``); every reported force, torque and deflection is MuJoCo's own (see design notes sec. 1).
+k``); every reported force, torque and deflection is MuJoCo's own (see docs/design.md sec. 1).
 
 Inverse replay. The plan's q, q', q'' are set with the toe at rest on the ground point
 (:func:`validate.mujoco.model.set_state`) in the model without pin and contact (constraints off),

@@ -59,7 +59,7 @@ def apply(spec: mujoco.MjSpec, p: Params) -> None:
     jz.solimp_limit = solimp
     # A placeholder bound (mu_s x body weight, what a saved XML runs with); the replays overwrite
     # it every step with mu Fn.
-    jx.frictionloss = mu_pair(p)[0] * p.total_mass * p.leg.g
+    jx.frictionloss = mu_pair(p)[0] * p.body_weight
     jx.solref_friction = [sim.contact_solref, 1.0]
     jx.solimp_friction = solimp
 

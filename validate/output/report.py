@@ -139,7 +139,7 @@ def render(p: Params, cases: Sequence[Case], settings: dict[str, Any], figures: 
             f"[reproduce.md]({REPRODUCTION}) (Tables II-III, Sec. 4.3, Figs. 2, 4-7; paper values drawn in the same figures)."]
     out += ["", "## Agreement", "",
             f"A signal passes when max |MuJoCo - plan| <= tol_abs + tol_rel * scale; scale = body weight "
-            f"({p.total_mass * p.leg.g:.4g} N) for Ff, Fn; planned peak for tau1, tau2, phi; leg length for x, z. "
+            f"({p.body_weight:.4g} N) for Ff, Fn; planned peak for tau1, tau2, phi; leg length for x, z. "
             f"Contact cases are compared after the first {1000 * CONTACT_SETTLE_TIME:.0f} ms. Units SI, angles in degrees "
             "(metrics.json: SI, rad).", ""]
     out += agreement_table(cases)

@@ -73,7 +73,7 @@ def write_figures(out: Path, p: Params, ref: Reference, series: dict[str, Any],
     plt.close(fig)
 
     fig, axes = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
-    bw = p.total_mass * p.leg.g
+    bw = p.body_weight
     for name, s in series.items():
         if s is None or not len(s["t"]):
             continue
@@ -106,7 +106,7 @@ def write_recording(path: Path, p: Params, ref: Reference, recs: list[StrideReco
     blueprint = rrb.Blueprint(rrb.Horizontal(rrb.Spatial2DView(origin="/world", name="leg"),
                                              rrb.TimeSeriesView(origin="/Fn", name="Fn [N]")))
     rec.save(path, default_blueprint=blueprint)
-    scale = 0.1 / (p.total_mass * p.leg.g)  # 10 cm per body weight
+    scale = 0.1 / (p.body_weight)  # 10 cm per body weight
     screen = lambda xz: np.asarray(xz, float) * np.array([1.0, -1.0])  # noqa: E731  z up -> screen y down
     ana = analytic_series(p, ref, recs)
     series = {"analytic": ana, **{k: v["series"] for k, v in engines.items() if v["series"] is not None}}

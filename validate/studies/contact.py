@@ -133,7 +133,7 @@ def run_one(plan_sets: list[str], setting: list[str]) -> dict[str, Any]:
         return {"status": f"diverged: {exc}"[:90], "reference": contact_metrics.reference_metrics(ref, p.plan.te)}
     finally:
         toe_ground.PREDICT = saved
-    bw = p.total_mass * p.leg.g
+    bw = p.body_weight
     res = cm.compare(ref, out, bw)
     res["status"] = "ok"
     res["Fn_max_away_bw"] = _away_from_transitions(ref, out, bw)

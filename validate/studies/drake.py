@@ -21,7 +21,7 @@ from validate.engines import contact_summary
 
 def pinned_errors(p: Params, stance: Any, out: dict[str, np.ndarray]) -> dict[str, float]:
     """Max |replay - plan|: phi [deg], Ff, Fn [% body weight], tau1, tau2 [% of the planned peak]."""
-    bw = p.total_mass * p.leg.g
+    bw = p.body_weight
     err = {"phi_deg": math.degrees(float(np.abs(out["phi"] - stance.phi).max()))}
     for name in ("Ff", "Fn"):
         err[name] = 100 * float(np.abs(out[name] - getattr(stance, name)).max()) / bw
@@ -33,7 +33,7 @@ def pinned_errors(p: Params, stance: Any, out: dict[str, np.ndarray]) -> dict[st
 
 def reference_errors(p: Params, ref: Any, out: dict[str, np.ndarray]) -> dict[str, float]:
     """RMS and max |Ff, Fn - reference| after the first 5 ms [% body weight]."""
-    bw = p.total_mass * p.leg.g
+    bw = p.body_weight
     w = out["t"] >= SETTLE
     err = {}
     for name in ("Ff", "Fn"):

@@ -34,7 +34,7 @@ def errors(p: Params, ground: str = "pinned", reference: dict[str, np.ndarray] |
     except SimulationError as exc:
         return {"status": f"diverged: {exc}"}
     ref = reference if reference is not None else stance.columns()
-    bw = p.total_mass * p.leg.g
+    bw = p.body_weight
     m = stance.t >= after
     err = lambda name: np.abs(f[name] - ref[name])[m].max()  # noqa: E731
     drift = np.hypot(f["toe_dx"] - ref.get("toe_dx", 0.0), f["toe_dz"] - ref.get("toe_dz", 0.0))
@@ -98,7 +98,7 @@ def link_effect(base: list[str]) -> str:
         p = load_params(sets=base + [f"sim.link_mass={mass}", f"sim.link_armature={arm}"])
         stance = plan_stance(p)
         inv = replay.inverse_replay(p, stance)
-        bw = p.total_mass * p.leg.g
+        bw = p.body_weight
         rel = lambda n: 100 * np.abs(inv[n] - getattr(stance, n)).max() / np.abs(getattr(stance, n)).max()  # noqa: E731
         absbw = lambda n: 100 * np.abs(inv[n] - getattr(stance, n)).max() / bw  # noqa: E731
         lines.append(f"| {mass} | {arm} | {rel('tau1'):.2e} | {rel('tau2'):.2e} | {absbw('Ff'):.2e} | {absbw('Fn'):.2e} |")

@@ -3,7 +3,7 @@
 Where each expected value comes from:
 
 - the consistent equations of motion: a Lagrangian of the toe-rooted chain derived with sympy
-  here, at test time, from the geometry alone (design notes sec. 2);
+  here, at test time, from the geometry alone (docs/design.md sec. 2);
 - the printed blocks: Eq. 2-6 of the paper, typed in below term by term;
 - energy conservation, the static GRF (total weight) and the GRF as the total mass times the
   COM acceleration (finite differences of COM positions computed by hand here).
@@ -356,7 +356,7 @@ def test_term_comparison_differences_sum_to_printed_minus_consistent(law):
     _close(total, expected, rtol=1e-9)
     for v in comp.values():
         np.testing.assert_array_equal(v["diff"], v["printed"] - v["consistent"])
-    # Eq. 2-3 agree with the derivation (design notes sec. 3); the pinned toe does no work.
+    # Eq. 2-3 agree with the derivation (docs/design.md sec. 3); the pinned toe does no work.
     np.testing.assert_array_equal(comp["inertia"]["diff"], 0.0)
     np.testing.assert_array_equal(comp["centrifugal"]["diff"], 0.0)
     np.testing.assert_array_equal(comp["grf"]["consistent"], 0.0)

@@ -1,6 +1,6 @@
 """Tests for leglab.model.kinematics.
 
-Expected positions are the toe-rooted zig-zag of the design notes (sec. 2), written out by hand
+Expected positions are the toe-rooted zig-zag of the docs/design.md (sec. 2), written out by hand
 below; velocities, accelerations and Jacobians are checked against finite differences of those
 positions along a smooth q(t).
 """

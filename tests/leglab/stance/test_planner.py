@@ -224,7 +224,7 @@ def test_plan_derivatives_and_grf_match_finite_differences():
     np.testing.assert_allclose(st.qdd[:, inner], central(st.qd), rtol=0, atol=5e-5)
     pos = kinematics.total_com(p, st.q)[0]
     acc = (pos[:, 2:] - 2 * pos[:, 1:-1] + pos[:, :-2]) / dt**2
-    weight = p.total_mass * p.leg.g
+    weight = p.body_weight
     np.testing.assert_allclose(st.Ff[inner], p.total_mass * acc[0], rtol=0, atol=1e-5 * weight)
     np.testing.assert_allclose(st.Fn[inner], p.total_mass * (acc[1] + p.leg.g), rtol=0, atol=1e-5 * weight)
 

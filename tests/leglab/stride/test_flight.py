@@ -92,7 +92,7 @@ def test_locked_flight_is_ballistic_and_conserves_energy(law, c):
         pos, vel = flight.com_state(p, y[:2, i], y[3:5, i], q, qd)
         vcom.append(vel)
         spring = dynamics.spring_energy(p, q, k)
-        energy.append(_kinetic(p, y[3:5, i], q, qd) + p.total_mass * p.leg.g * pos[1] + spring)
+        energy.append(_kinetic(p, y[3:5, i], q, qd) + p.body_weight * pos[1] + spring)
     vcom, energy = np.array(vcom), np.array(energy)
     # The COM: horizontal velocity constant, vertical falling at g.
     np.testing.assert_allclose(vcom[:, 0], vcom[0, 0], atol=1e-8)

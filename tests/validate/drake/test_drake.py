@@ -42,7 +42,7 @@ def _forward(sets: tuple[str, ...] = (), ground: str = "pinned"):
 
 
 def _bw(p: Params) -> float:
-    return p.total_mass * p.leg.g
+    return p.body_weight
 
 
 def _rel(a, b) -> float:

@@ -83,7 +83,7 @@ def test_feasible_stance_sticks_and_agrees_on_frictional_ground(default_run):
 
 
 def test_printed_formulation_disagrees_with_physics(default_run):
-    # The printed G_q, F_q and M_sq differ from the chain's physics (design notes sec. 3): MuJoCo
+    # The printed G_q, F_q and M_sq differ from the chain's physics (docs/design.md sec. 3): MuJoCo
     # replaying the printed plan must not reproduce its torques.
     cases = {c["id"]: c for c in _metrics(default_run)["cases"]}
     inv = cases["printed/inverse/pinned"]

@@ -217,7 +217,7 @@ def test_forward_replay_pinned_with_large_damping_meets_the_tolerances(law):
     st = plan_stance(p, t_eval=replay.sim_times(p))
     fwd = replay.forward_replay(p, st, "pinned")
     tol = TOLERANCES[("forward", "pinned")]
-    bw = p.total_mass * p.leg.g
+    bw = p.body_weight
     assert np.abs(fwd["phi"] - st.phi).max() <= tol["phi"][0]
     for name in ("Ff", "Fn"):
         assert np.abs(fwd[name] - getattr(st, name)).max() <= tol[name][1] * bw, name
@@ -251,6 +251,6 @@ def test_drake_with_damping_agrees_with_the_plan(law):
     tol = TOLERANCES[("forward", "pinned")]
     assert np.abs(fwd["phi"] - st.phi).max() <= tol["phi"][0]
     for name in ("Ff", "Fn"):
-        assert np.abs(fwd[name] - getattr(st, name)).max() <= tol[name][1] * p.total_mass * p.leg.g, name
+        assert np.abs(fwd[name] - getattr(st, name)).max() <= tol[name][1] * p.body_weight, name
     off = dr.forward_replay(p.replace(spring={"damping": 0.0}), st, "pinned")
     assert np.abs(off["phi"] - st.phi).max() > 5 * tol["phi"][0]

@@ -211,7 +211,7 @@ def test_stiffness_is_a_control_inside_rollout() -> None:
 def test_stance_keyframe_stands_for_two_seconds_from_its_own_controls() -> None:
     """The scene as a user opens it (keyframe "stance", nothing else set) stands for 2 s.
 
-    Expected from the design: the servo targets are the keyframe's phi1, phi2 (design notes Sec. 2)
+    Expected from the design: the servo targets are the keyframe's phi1, phi2 (docs/design.md sec. 2)
     and the ankle spring's k is the default plan's k(0) (leglab's planner, an independent route
     from the XML's number), so the hip stays up and no MuJoCo warning fires.
     """

@@ -41,7 +41,7 @@ def _rel(a, b) -> float:
 
 
 def _bw(p: Params) -> float:
-    return p.total_mass * p.leg.g
+    return p.body_weight
 
 
 def test_inverse_replay_equals_the_plan_without_links() -> None:

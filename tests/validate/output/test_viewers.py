@@ -1,7 +1,7 @@
 """The real viewers, headless: MuJoCo's offscreen renderer and the rerun viewer's screenshot.
 
 Both need system packages (EGL or OSMesa; Xvfb and a Vulkan software driver) that `.ci/run`
-installs from Debian's packages (see ../shared/viewers.md). Without them the tests skip, except
+installs from Debian's packages (see docs/viewers.md). Without them the tests skip, except
 under CI (environment variable CI set), where a missing package is a failure.
 """
 
@@ -28,7 +28,7 @@ def _need(ok: bool, what: str) -> None:
     if ok:
         return
     if os.environ.get("CI"):
-        pytest.fail(f"{what} is missing; .ci/run installs it (apt-get, see ../shared/viewers.md)")
+        pytest.fail(f"{what} is missing; .ci/run installs it (apt-get, see docs/viewers.md)")
     pytest.skip(f"{what} is missing (install it as .ci/run does)")
 
 
