@@ -7,18 +7,17 @@ import sys
 from pathlib import Path
 
 from leglab.cli import add_config_args, guarded
+from leglab.design import cli as design_cli
+from leglab.model.params import load_params
+from leglab.outputs import staged_output
+from leglab.stance import plan_io, planner
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:
-    from leglab.outputs import staged_output
-    from leglab.model.params import load_params
-    from leglab.stance.plan_io import write_plan
-    from leglab.stance.planner import plan_stance
-
     params = load_params(args.config, args.sets)
     with staged_output(args.out, "leglab plan", args.overwrite) as stage:
-        stance = plan_stance(params)
-        summary = write_plan(stage, params, stance)
+        stance = planner.plan_stance(params)
+        summary = plan_io.write_plan(stage, params, stance)
     verdict = "meets" if summary["all_pass"] else "violates"
     failed = [n for n, r in summary["constraints"].items() if not r["pass"]]
     print(f"plan ({params.plan.formulation}): {verdict} Eq. 10{' (' + ', '.join(failed) + ')' if failed else ''}; "
@@ -27,16 +26,12 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
+    # Lazily: the reproduction draws its figures with matplotlib (seconds to import), which plan
+    # and design should not pay for at startup.
     from leglab.paper.reproduce import reproduce
 
     reproduce(args.out, config=args.config, sets=args.sets, overwrite=args.overwrite)
     return 0
-
-
-def _cmd_design(args: argparse.Namespace) -> int:
-    from leglab.design.cli import run
-
-    return run(args)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -52,15 +47,13 @@ def main(argv: list[str] | None = None) -> int:
     rep.add_argument("--out", default="artifacts/reproduce", metavar="DIR", help="output folder (default: %(default)s)")
     rep.add_argument("--overwrite", action="store_true", help="replace the contents of a non-empty --out")
     rep.set_defaults(func=_cmd_reproduce)
-    from leglab.design.cli import add_design_args
-
     des = sub.add_parser("design", help="search stances meeting Eq. 10 with margin (analytic; no physics check)")
     add_config_args(des)
-    add_design_args(des)
+    design_cli.add_design_args(des)
     des.add_argument("--out", default="artifacts/design-plan", metavar="DIR", help="output folder (default: %(default)s)")
     des.add_argument("--overwrite", action="store_true", help="replace the contents of a non-empty --out")
     des.add_argument("--quiet", action="store_true", help="no progress lines")
-    des.set_defaults(func=_cmd_design)
+    des.set_defaults(func=design_cli.run)
     args = parser.parse_args(argv)
     return guarded(args.func, args)
 

@@ -5,10 +5,10 @@ from __future__ import annotations
 
 import argparse
 import sys
-from datetime import datetime, timezone
 from pathlib import Path
 
 from leglab.cli import EXIT_DIVERGED, add_config_args, guarded
+from validate.out_dirs import default_out
 
 
 def _add_config_args(parser: argparse.ArgumentParser) -> None:
@@ -16,11 +16,6 @@ def _add_config_args(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", metavar="DIR", help="output folder (default: a new folder under artifacts/)")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     parser.add_argument("--overwrite", action="store_true", help="replace the contents of a non-empty --out")
-
-
-def _default_out(kind: str) -> Path:
-    stamp = datetime.now(timezone.utc).strftime("%Y%m%dT%H%M%SZ")
-    return Path("artifacts") / f"{kind}-{stamp}"
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
@@ -37,7 +32,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     # inside a C extension's import surfaces as SystemError, not as KeyboardInterrupt.
     for engine in ENGINES:
         replays(engine)
-    out = Path(args.out) if args.out is not None else _default_out("validate")
+    out = Path(args.out) if args.out is not None else default_out("validate")
     cases, _ = run(params, out, progress=not args.quiet, overwrite=args.overwrite)
     from validate.judge.verdict import EXPECTATION_TEXT, short
 

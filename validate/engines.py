@@ -17,9 +17,10 @@ import numpy as np
 
 from leglab.errors import ConfigError, SimulationError
 from leglab.model.params import Params
+from validate.judge import contact_metrics as cm
 from validate.judge.cases import Case
 from validate.judge.compare import signal_metrics
-from validate.judge import contact_metrics as cm
+from validate.judge.tolerances import CONTACT_REFERENCE_SETTLE
 
 ENGINES = ("mujoco", "drake")
 _MODULES = {"mujoco": "validate.mujoco.replay", "drake": "validate.drake.replay"}
@@ -36,8 +37,8 @@ def contact_summary(out: dict[str, np.ndarray]) -> dict[str, Any]:
     figures = cm.engine_metrics(t, toe, on_floor, out["Ff"], out["Fn"], float(t[-1]), toe_vx=speed)
     end = figures["liftoff_s"] if figures["liftoff_s"] is not None else t[-1]
     off = ~on_floor
-    figures["steps_off_floor"] = int((off & (t >= cm.SETTLE) & (t < end)).sum())
-    figures["off_floor_first_5ms"] = int((off & (t < cm.SETTLE)).sum())
+    figures["steps_off_floor"] = cm.steps_off_floor(t, off, end)
+    figures["off_floor_first_5ms"] = int((off & (t < CONTACT_REFERENCE_SETTLE)).sum())
     return figures
 
 

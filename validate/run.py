@@ -6,25 +6,33 @@ from __future__ import annotations
 
 import re
 import time
+from importlib.metadata import version
 from pathlib import Path
 from typing import Any, Callable
 
+import mujoco
 import numpy as np
 from tqdm import tqdm
 
-from leglab.stance import eq10 as constraints
-
-from leglab.model import kinematics
-from leglab.outputs import staged_output, write_json
 from leglab.errors import PlanError, SimulationError
-from leglab.model.params import Params, to_toml
+from leglab.model import kinematics
+from leglab.model.defaults import STANCES
+from leglab.model.params import Params, default_params, to_toml
+from leglab.outputs import staged_output, write_json
+from leglab.stance import eq10
 from leglab.stance.planner import Stance, plan_stance
+from validate.engines import engine_record, replays
 from validate.judge import diagnose
 from validate.judge.cases import FORMULATIONS, REPLAYS, Case
 from validate.judge.compare import fill_metrics
 from validate.judge.contact import judge_case
-from validate.engines import engine_record
 from validate.judge.tolerances import EXPECTED_TO_AGREE, TOE_SLIP_LIMIT
+from validate.judge.verdict import short
+from validate.mujoco.model import save_xml
+from validate.mujoco.replay import forward_replay, inverse_replay, sim_times
+from validate.output.figures import write_figures
+from validate.output.record import write_recording
+from validate.output.report import render
 
 PLAN_POINTS = ("toe", "ankle", "knee", "hip", "T", "H")
 # The run compares every formulation and ground by design; a setting of these would be dropped.
@@ -41,8 +49,6 @@ EXTRAS = ("track_phi1", "track_phi2", "loop_closure", "crank_error", "toe_dx", "
 
 def time_grid(p: Params) -> np.ndarray:
     """The MuJoCo step times over the stance [s]: the one time base of every comparison."""
-    from validate.mujoco.replay import sim_times
-
     return sim_times(p)
 
 
@@ -61,7 +67,7 @@ def _inverse_case(p: Params, stance: Stance, replay: Callable[..., dict]) -> Cas
     case = Case(p.plan.formulation, "inverse", "pinned", stance.t, plan=_plan_signals(stance),
                 mujoco={k: np.asarray(v) for k, v in sim.items() if k not in ("t",)})
     case.ankle_residual_max = float(np.max(np.abs(sim["ankle_residual"])))
-    case.plan_constraints = constraints.evaluate_stance(stance, p.plan.mu_s)
+    case.plan_constraints = eq10.evaluate_stance(stance, p.plan.mu_s)
     if p.plan.formulation == "printed":
         case.diagnosis = diagnose.diagnose_torques(p, stance, sim)
     return _judge(fill_metrics(case, p))
@@ -74,8 +80,8 @@ def _forward_case(p: Params, stance: Stance, ground: str, replay: Callable[..., 
     case = Case(p.plan.formulation, "forward", ground, stance.t, plan=_plan_signals(stance), mujoco=mujoco,
                 points_plan=plan_points(p, stance), points_mujoco=points,
                 extras={k: mujoco[k] for k in EXTRAS if k in mujoco})
-    case.plan_constraints = constraints.evaluate_stance(stance, p.plan.mu_s)
-    case.constraints = constraints.evaluate(stance.t, mujoco["dx"], mujoco["z"], mujoco["Ff"], mujoco["Fn"], p.plan.mu_s)
+    case.plan_constraints = eq10.evaluate_stance(stance, p.plan.mu_s)
+    case.constraints = eq10.evaluate(stance.t, mujoco["dx"], mujoco["z"], mujoco["Ff"], mujoco["Fn"], p.plan.mu_s)
     if ground == "contact":
         drift = np.abs(mujoco["toe_drift"])
         case.constraints["toe_slip"] = {"rule": f"max toe displacement < {TOE_SLIP_LIMIT} m", "value": float(drift.max()),
@@ -133,11 +139,8 @@ def _drake_contact(p: Params, stance: Stance, case: Case) -> dict[str, np.ndarra
     if "error" in rec:  # the run beside MuJoCo already diverged: the same replay would again
         case.diagnosis.setdefault("notes", []).append(f"Drake on frictional ground: {rec['error']}")
         return None
-    from leglab.errors import SimulationError
-    from validate.drake.replay import forward_replay
-
     try:
-        return forward_replay(p, stance, ground="contact")
+        return replays("drake").forward(p, stance, ground="contact")  # Drake imported on first use (pydrake)
     except SimulationError as exc:
         case.diagnosis.setdefault("notes", []).append(f"Drake on frictional ground: {exc}")
         return None
@@ -177,9 +180,6 @@ def planned_stances(p: Params) -> list[tuple[str, Params]]:
     """The plans a run replays: each formulation's plan of ``p``, then the named stance ``feasible``
     (leglab.model.defaults.STANCES: consistent, from the design search) with p's other sections. A named
     stance was found for the Table I leg: it is replayed only when p's leg and spring are the defaults'."""
-    from leglab.model.defaults import STANCES
-    from leglab.model.params import default_params
-
     plans = [(f, p.replace(plan={"formulation": f})) for f in FORMULATIONS]
     d = default_params()
     if dict(p.leg) != dict(d.leg) or dict(p.spring) != dict(d.spring):
@@ -189,8 +189,6 @@ def planned_stances(p: Params) -> list[tuple[str, Params]]:
 
 def run_cases(p: Params, progress: bool = True) -> tuple[list[Case], dict[str, Stance]]:
     """Plan every stance of :func:`planned_stances` and replay each plan; every case with its metrics."""
-    from validate.mujoco.replay import forward_replay, inverse_replay
-
     cases: list[Case] = []
     stances: dict[str, Stance] = {}
     plans = planned_stances(p)
@@ -219,19 +217,17 @@ def run_cases(p: Params, progress: bool = True) -> tuple[list[Case], dict[str, S
 
 def headline(cases: list[Case]) -> list[str]:
     """One line per case: what is expected, the verdict, the worst normalized error."""
-    from validate.judge.verdict import short
-
     lines = []
     for c in cases:
         if c.diverged:
             lines.append(f"`{c.id}`: FAIL, MuJoCo diverged: {c.diverged['message']}")
             continue
         worst = max(c.signals.items(), key=lambda kv: kv[1]["max_rel_err"])
-        eq10 = ""
+        eq10_text = ""
         if c.constraints:
             broken = [k for k, r in c.constraints.items() if not r["pass"]]
             also = [k for k in broken if k in c.plan_constraints and not c.plan_constraints[k]["pass"]]
-            eq10 = "; Eq. 10 in MuJoCo: met" if not broken else (
+            eq10_text = "; Eq. 10 in MuJoCo: met" if not broken else (
                 f"; Eq. 10 in MuJoCo: broken ({', '.join(broken)}; the plan itself breaks {', '.join(also) or 'none of them'})")
         detail = ""
         if c.contact:
@@ -241,7 +237,7 @@ def headline(cases: list[Case]) -> list[str]:
             expl = ", ".join(f"{row} {100 * v:.0f} %" for row, v in c.diagnosis["explained"].items())
             detail = f" (the printed terms explain {expl} of MuJoCo - plan)"
         lines.append(f"`{c.id}` (expected: {c.expectation}): **{short(c)}**{detail}; worst {worst[0]} at "
-                     f"{100 * worst[1]['max_rel_err']:.3g}% of scale{eq10}{_engines_line(c)}")
+                     f"{100 * worst[1]['max_rel_err']:.3g}% of scale{eq10_text}{_engines_line(c)}")
     return lines
 
 
@@ -284,8 +280,6 @@ def case_record(c: Case) -> dict[str, Any]:
 
 def mujoco_settings(p: Params) -> dict[str, Any]:
     """The MuJoCo settings that produced the numbers (for report.md and metrics.json)."""
-    import mujoco
-
     s = dict(p.sim)
     s["mujoco_version"] = mujoco.__version__
     return s
@@ -293,18 +287,11 @@ def mujoco_settings(p: Params) -> dict[str, Any]:
 
 def drake_settings(p: Params) -> dict[str, Any]:
     """The Drake settings beside MuJoCo's (metrics.json ``drake``)."""
-    from importlib.metadata import version
-
     return {**dict(p.drake), "drake_version": version("drake")}
 
 
 def write_outputs(out: Path, p: Params, cases: list[Case], elapsed: float) -> dict[str, Any]:
     """Everything the run writes, into ``out`` (a staging folder)."""
-    from validate.output.figures import write_figures
-    from validate.mujoco.model import save_xml
-    from validate.output.record import write_recording
-    from validate.output.report import render
-
     settings = mujoco_settings(p)
     metrics = {"schema": 1, "parameters": p.to_dict(), "mujoco": settings, "drake": drake_settings(p),
                "cases": [case_record(c) for c in cases], "elapsed_s": elapsed,

@@ -15,8 +15,8 @@ from typing import Any, Callable
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from leglab.model import freetoe
 from leglab.errors import PlanError
+from leglab.model import freetoe
 from leglab.model.params import Params
 
 STICK, SLIDE_FWD, SLIDE_BACK, FLIGHT, JAM = 0, 1, -1, 2, 3

@@ -34,15 +34,24 @@ from typing import Any
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from leglab.model import consistent as dynamics
-
-from leglab.model import kinematics
-
-from leglab.stance import planner
-from leglab.contact.modes import (FLIGHT, JAM, METHOD, MODES, SLIDE_BACK, SLIDE_FWD, STICK, Hybrid,  # noqa: F401
-                           Run, impact, integrate, solve_mode)
+from leglab.contact.modes import (  # noqa: F401
+    FLIGHT,
+    JAM,
+    METHOD,
+    MODES,
+    SLIDE_BACK,
+    SLIDE_FWD,
+    STICK,
+    Hybrid,
+    Run,
+    impact,
+    integrate,
+    solve_mode,
+)
 from leglab.errors import PlanError
+from leglab.model import consistent, kinematics
 from leglab.model.params import Params
+from leglab.stance import planner
 
 EXTRA_COLUMNS = ("toe_x", "toe_z", "toe_dx", "toe_dz", "mode")
 
@@ -128,7 +137,7 @@ class _Drive:
         q = np.array([a[0], a[1], a[0] + phi[0]])
         qd = np.array([ad[0], ad[1], ad[0] + phi[1]])
         qdd = np.array([add[0], add[1], add[0] + phi[2]])
-        return dynamics.generalized_forces(self.p, q, qd, qdd, k)
+        return consistent.generalized_forces(self.p, q, qd, qdd, k)
 
     def deflection0(self) -> tuple[float, float]:
         """The plan's touch-down deflection phi(0) [rad] and rate phi'(0) [rad/s]."""
@@ -162,7 +171,7 @@ def simulate(p: Params, stance: Any = None, t_eval=None, residual: bool = False,
     plan = p.plan
     if t_eval is None:
         t_eval = stance.t if stance is not None else None
-    t_out = planner._time_grid(p, t_eval)
+    t_out = planner.time_grid(p, t_eval)
     hy = Hybrid(p, _Drive(p, residual, servo))
     y = _initial_state(hy.drive)
     run = integrate(hy, 0.0, plan.te, y, hy.settle(0.0, y))

@@ -9,17 +9,29 @@ import time
 from pathlib import Path
 from typing import Any
 
+from leglab.design import search
+from leglab.design.report import (
+    compute_maps,
+    phi2_extrapolation,
+    render_md,
+    search_summary,
+    write_maps,
+    write_region_csv,
+)
+from leglab.design.space import AXES, parse_space
 from leglab.errors import ConfigError
+from leglab.model.params import load_params
+from leglab.outputs import check_out_dir, staged_output, write_json
+from leglab.paper.tables import TABLE3
+from leglab.stance import margins as mg
+from leglab.stance.planner import plan_stance
 
 
 def add_design_args(parser: argparse.ArgumentParser) -> None:
     """--space, --objective, --seed and the budget options."""
-    from leglab.design.search import OBJECTIVES
-    from leglab.design.space import AXES
-
     parser.add_argument("--space", action="append", default=[], metavar="SPEC",
                         help="axis section.key=LOW:HIGH (set or add) or section.key=VALUE (fix); axes: " + ", ".join(AXES))
-    parser.add_argument("--objective", default="margin", choices=OBJECTIVES, help="what to optimise (default: margin)")
+    parser.add_argument("--objective", default="margin", choices=search.OBJECTIVES, help="what to optimise (default: margin)")
     parser.add_argument("--seed", type=int, default=0, help="random seed (Sobol scramble, evolution); default 0")
     parser.add_argument("--sobol-log2", type=int, default=16, metavar="M", help="2^M Sobol points (default 16)")
     parser.add_argument("--de-popsize", type=int, default=64, metavar="N", help="evolution population per axis (default 64)")
@@ -30,10 +42,6 @@ def add_design_args(parser: argparse.ArgumentParser) -> None:
 def prepare(args: argparse.Namespace, command: str, out: str | Path):
     """A design command's inputs, all checked before any work: the base parameters, the search
     space, the budget, the output folder (checked, not created) and the progress printer."""
-    from leglab.outputs import check_out_dir
-    from leglab.model.params import load_params
-    from leglab.design.space import parse_space
-
     base = load_params(args.config, args.sets)
     space = parse_space(base, args.space)
     budget = budget_of(args)
@@ -44,26 +52,19 @@ def prepare(args: argparse.Namespace, command: str, out: str | Path):
 
 def budget_of(args: argparse.Namespace):
     """The search budget from the command line, range-checked (ConfigError before any work)."""
-    from leglab.design.search import Budget
-
     for name, lo, hi in (("sobol_log2", 4, 22), ("de_popsize", 5, 10_000), ("de_maxiter", 1, 100_000),
                          ("local_maxfev", 1, 100_000)):
         v = getattr(args, name)
         if not lo <= v <= hi:
             raise ConfigError(f"--{name.replace('_', '-')} = {v}: out of range; allowed: an integer in [{lo}, {hi}]")
-    return Budget(sobol_log2=args.sobol_log2, de_popsize=args.de_popsize, de_maxiter=args.de_maxiter,
+    return search.Budget(sobol_log2=args.sobol_log2, de_popsize=args.de_popsize, de_maxiter=args.de_maxiter,
                   local_maxfev=args.local_maxfev)
 
 
 def plan_best(doc: dict[str, Any], result, config, base_sets: list[str]) -> None:
     """design.json's best (plan only): the --set list and the plan's margins at plan.n_samples."""
-    from leglab.model.params import load_params
-    from leglab.stance.planner import plan_stance
-
     sets = list(base_sets) + result.space.sets(result.best_x)
     p = load_params(config, sets)
-    from leglab.stance import margins as mg
-
     m = mg.stance_metrics(p, plan_stance(p), p.plan.mu_s)
     plan = {n: float(m[f"margin_{n}"]) for n in mg.PREDICATES}
     plan.update({"minimum": float(m["margin"]), "binding": str(m["binding"]), "binding_t": float(m["binding_t"]),
@@ -74,16 +75,11 @@ def plan_best(doc: dict[str, Any], result, config, base_sets: list[str]) -> None
 
 
 def run(args: argparse.Namespace) -> int:
-    from leglab.outputs import staged_output, write_json
-    from leglab.design.search import search
-    from leglab.design.report import (compute_maps, phi2_extrapolation, render_md, search_summary, write_maps,
-                                      write_region_csv)
-    from leglab.paper.tables import TABLE3
-
+    """``python -m leglab design``: search, maps and the best stance's plan margins into ``args.out``."""
     wall = time.perf_counter()
     base, space, budget, out, say = prepare(args, "leglab design", args.out)
     with staged_output(out, "leglab design", args.overwrite) as stage:
-        result = search(space, args.objective, args.seed, budget, progress=say)
+        result = search.search(space, args.objective, args.seed, budget, progress=say)
         maps = compute_maps(result, _in_process)
         doc = search_summary(result)
         doc.update({"config": args.config, "base_sets": list(args.sets)})

@@ -8,9 +8,9 @@ from typing import Any, Callable
 
 import numpy as np
 
+from leglab.design.search import METRICS, Evaluator, SearchResult, objective_values, slice_points
 from leglab.stance import margins as mg
-from leglab.design.search import METRICS, SearchResult, evaluate_job, objective_values, slice_points
-from leglab.outputs import write_json
+from leglab.stance.planner import phi2_trajectory
 
 # The paper's stances, in the default space's keys: Sec. 4.1's unified parameters (the default
 # plan) and the Table III rows (Td, te, s, phi10, dphi10 range) from leglab.paper.tables.
@@ -50,8 +50,6 @@ def map_pairs(result: SearchResult) -> list[tuple[int, int]]:
 
 def compute_maps(result: SearchResult, runner: Callable, n: int = 41) -> list[dict[str, Any]]:
     """Margin and binding on n x n slices through the best stance (evaluated points join the region)."""
-    from leglab.design.search import Evaluator
-
     ev = Evaluator(result.space, result.budget, runner)
     pairs = map_pairs(result)
     xs = [slice_points(result, ax, n) for ax in pairs]
@@ -71,7 +69,7 @@ def compute_maps(result: SearchResult, runner: Callable, n: int = 41) -> list[di
 
 def write_maps(out: Path, result: SearchResult, maps: list[dict[str, Any]], table3_rows) -> list[Path]:
     """One PNG per slice: the margin (0 contour) and the binding predicate, paper stances marked."""
-    import matplotlib
+    import matplotlib  # lazily: a heavy import only the map-writing needs
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -128,8 +126,6 @@ def _mark_table3(ax, kx: str, ky: str, rows) -> None:
 
 def phi2_extrapolation(best_values: dict[str, float], coeffs) -> dict[str, Any]:
     """How far the stance runs Eq. 11's cubic past the paper's 0.2 s, and what phi2 does there."""
-    from leglab.stance.planner import phi2_trajectory
-
     te = best_values.get("plan.te", 0.2)
     t = np.linspace(0.0, te, 401)
     p2 = np.rad2deg(phi2_trajectory(coeffs, t)[0])

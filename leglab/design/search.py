@@ -23,12 +23,11 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 from scipy.optimize import differential_evolution, minimize
-from scipy.stats import qmc
 
-from leglab.stance import margins as mg
+from leglab.design.space import Space, base_value
 from leglab.errors import ConfigError, PlanError
 from leglab.model.params import Params, default_params
-from leglab.design.space import Space
+from leglab.stance import margins as mg
 
 OBJECTIVES = ("margin", "peak_torque", "stiffness_range", "motor_work")
 METRICS = tuple(f"margin_{n}" for n in mg.PREDICATES) + (
@@ -75,8 +74,6 @@ def _space_of(job: EvalJob) -> tuple[Params, Callable[[str], Any]]:
             return cols[key]
         if key in job.fixed:
             return np.full(job.x.shape[0], job.fixed[key])
-        from leglab.design.space import base_value
-
         return np.full(job.x.shape[0], base_value(p, key))
 
     return p, value
@@ -254,6 +251,8 @@ def search(space: Space, objective: str = "margin", seed: int = 0, budget: Budge
     lo, hi = np.array(space.bounds).T
     d = len(space.axes)
     timings: dict[str, float] = {}
+
+    from scipy.stats import qmc  # lazily: scipy.stats costs ~1 s at import, and only the search needs it
 
     t0 = time.perf_counter()
     sob = qmc.scale(qmc.Sobol(d=d, scramble=True, seed=seed).random_base2(budget.sobol_log2), lo, hi)

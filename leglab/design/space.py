@@ -17,6 +17,7 @@ from typing import Any, Iterable
 import numpy as np
 
 from leglab.errors import ConfigError
+from leglab.model.defaults import DEFAULTS
 from leglab.model.params import Params, finite_number
 
 # The default space (bounds at least as wide as the stated design space): (key, low, high). The phi2 cubic of Eq. 11 is fitted over
@@ -110,8 +111,6 @@ def _parse_number(key: str, text: str, spec: str) -> float:
 
 
 def _check_key(key: str, spec: str, base: Params) -> None:
-    from leglab.model.defaults import DEFAULTS
-
     m = _COEFF.match(key)
     if m:
         n = len(base.plan.phi2_coeffs_deg)

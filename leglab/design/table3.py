@@ -17,7 +17,9 @@ from typing import Any, Callable
 import numpy as np
 
 from leglab.design.search import Evaluator, SearchResult
+from leglab.model import consistent
 from leglab.paper.tables import TABLE3
+from leglab.stance import eq10, planner
 
 PAPER_COMBOS = ({"plan.Td": 0.14, "plan.te": 0.2, "plan.s": 0.947, "plan.phi_m_deg": 20.0},
                 {"plan.Td": 0.15, "plan.te": 0.21, "plan.s": 0.924, "plan.phi_m_deg": 20.0})
@@ -33,7 +35,7 @@ def paper_ranges() -> dict[float, list[tuple[float, float, float, tuple[float, f
     return out
 
 
-def _runs(ok: np.ndarray) -> tuple[int, int]:
+def longest_run(ok: np.ndarray) -> tuple[int, int]:
     """(start, stop) of the longest run of True (stop exclusive); (0, 0) if none."""
     best, cur = (0, 0), None
     for i, v in enumerate(list(ok) + [False]):
@@ -54,23 +56,10 @@ def touchdown_ratio(p, phi10_deg, dphi10) -> np.ndarray:
     dphi0 only, whatever Td, te, s and phi_m; with phi0 != 0 it depends on Td and s through w0
     (docs/design.md sec. 8: look at t = 0 first).
     """
-    from leglab.stance import eq10 as constraints
-    from leglab.stance import deflection
-    from leglab.model import consistent as dynamics
-    from leglab.stance import planner
-
-    plan = p.plan
     phi10, dphi10 = np.broadcast_arrays(np.deg2rad(np.asarray(phi10_deg, float)), np.asarray(dphi10, float))
-    phi0 = np.deg2rad(plan.phi0_deg)
-    p2, p2d, p2dd = planner.phi2_trajectory(plan.phi2_coeffs_deg, 0.0)
-    p1dd = planner._phi1_acceleration(p, 0.0, phi10, dphi10, 0.0, None, plan.dphi0)
-    ddphi = deflection.deflection(0.0, np.deg2rad(plan.phi_m_deg), plan.Td, plan.s, order=2, phi0=phi0, dphi0=plan.dphi0)
-    one = np.ones_like(phi10)
-    q = np.stack([phi10, p2 * one, phi10 + phi0])
-    qd = np.stack([dphi10, p2d * one, dphi10 + plan.dphi0])
-    qdd = np.stack([p1dd, p2dd * one, p1dd + ddphi])
-    ff, fn = dynamics.grf(p, q, qd, qdd)
-    return constraints.friction_ratio(ff, fn)
+    state = planner.stance_state(p, 0.0, phi10, dphi10, with_k=False)
+    ff, fn = consistent.grf(p, state.q, state.qd, state.qdd)
+    return eq10.friction_ratio(ff, fn)
 
 
 def _closed_at_touchdown(result: SearchResult, rows: list[float]) -> dict[float, float]:
@@ -150,7 +139,7 @@ def analyse(result: SearchResult, runner: Callable, rows: list[float] | None = N
         for ci, c in enumerate(row_combos[r]):
             g = slice(pos + ci * grid.size, pos + (ci + 1) * grid.size)
             ok = m["margin"][g] > 0
-            a, b = _runs(ok)
+            a, b = longest_run(ok)
             if b > a and (best is None or b - a > best["n"]):
                 best = {"combo": c, "n": b - a, "lo_i": a, "hi_i": b - 1}
         rec: dict[str, Any] = {"phi10_deg": r, "combos_tried": len(row_combos[r]), "points": n}

@@ -4,14 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from leglab.model import consistent as dynamics
-
-from leglab.model import printed
-from leglab.model.defaults import FORMULATIONS
 from leglab.errors import ConfigError
+from leglab.model import consistent, printed
+from leglab.model.defaults import FORMULATIONS
 from leglab.model.params import Params
 
-_MODULES = {"consistent": dynamics, "printed": printed}
+_MODULES = {"consistent": consistent, "printed": printed}
 
 
 def _module(name: str):

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from leglab.model import consistent as dynamics
+from leglab.model import consistent
 from leglab.model import kinematics as kin
 from leglab.model.params import Params
 
@@ -49,7 +49,7 @@ def equations(p: Params, q: np.ndarray, qd: np.ndarray, moments=None) -> tuple[n
     """
     mt, mc, c2 = mass_moments(p) if moments is None else moments
     s, c = np.sin(q), np.cos(q)
-    sign = kin._SIGN
+    sign = kin.SIGN
     d = np.array([sign * c, -s])  # de_i/dphi_i, columns
     e = np.array([sign * s, c])  # e_i, columns
     m = np.zeros((N_DOF, N_DOF))
@@ -79,7 +79,7 @@ def bias(p: Params, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
 def spring(p: Params, q: np.ndarray, k: float) -> np.ndarray:
     """s = dVs/dQ (5,) [N m]: the ankle spring (either law) does not touch the toe rows."""
     out = np.zeros(N_DOF)
-    out[2:] = dynamics.spring(p, q, k)
+    out[2:] = consistent.spring(p, q, k)
     return out
 
 
@@ -87,7 +87,7 @@ def damping(p: Params, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
     """d = dR/dQ' (5,) [N m]: the ankle damper (Rayleigh, :func:`leglab.model.consistent.damping`); zero without one."""
     out = np.zeros(N_DOF)
     if p.spring.damping:
-        out[2:] = dynamics.damping(p, q, qd)
+        out[2:] = consistent.damping(p, q, qd)
     return out
 
 
@@ -97,4 +97,4 @@ def energy(p: Params, q, qd, toe_z: float, toe_v: np.ndarray, k: float) -> float
     kinetic = 0.5 * qv @ mass_matrix(p, q) @ qv
     coeffs = kin.coefficients(p)
     height = sum(m * (toe_z + kin.point(coeffs[name], q)[0][1]) for name, m in kin.segment_masses(p).items())
-    return float(kinetic + p.leg.g * height + dynamics.spring_energy(p, q, k))
+    return float(kinetic + p.leg.g * height + consistent.spring_energy(p, q, k))

@@ -19,7 +19,7 @@ import numpy as np
 from leglab.model.params import Params
 
 # Sign of sin in e_i: thigh and foot lean one way, the shank the other.
-_SIGN = np.array([-1.0, 1.0, -1.0])
+SIGN = np.array([-1.0, 1.0, -1.0])
 
 POINT_NAMES = ("toe", "ankle", "knee", "hip", "com1", "com2", "com3", "T", "H")
 
@@ -46,12 +46,12 @@ def coefficients(p: Params) -> dict[str, np.ndarray]:
 def unit_vectors(q: np.ndarray) -> np.ndarray:
     """e_i(phi_i), shape (3, 2, ...): segment i's unit vector (x, z)."""
     q = np.asarray(q)
-    return np.stack([np.stack([_SIGN[i] * np.sin(q[i]), np.cos(q[i])]) for i in range(3)])
+    return np.stack([np.stack([SIGN[i] * np.sin(q[i]), np.cos(q[i])]) for i in range(3)])
 
 
 def _derivs(q: np.ndarray):
     """de_i/dphi_i and d2e_i/dphi_i^2, each shape (3, 2, ...)."""
-    d1 = np.stack([np.stack([_SIGN[i] * np.cos(q[i]), -np.sin(q[i])]) for i in range(3)])
+    d1 = np.stack([np.stack([SIGN[i] * np.cos(q[i]), -np.sin(q[i])]) for i in range(3)])
     d2 = -unit_vectors(q)
     return d1, d2
 
@@ -63,7 +63,7 @@ def point(c: np.ndarray, q: np.ndarray, qd: np.ndarray | None = None, qdd: np.nd
     (sin and cos once per angle, zero coefficients skipped): the planner calls it over grids.
     """
     q = np.asarray(q)
-    terms = [(i, float(c[i]) * _SIGN[i], float(c[i]), np.sin(q[i]), np.cos(q[i])) for i in range(3) if c[i] != 0]
+    terms = [(i, float(c[i]) * SIGN[i], float(c[i]), np.sin(q[i]), np.cos(q[i])) for i in range(3) if c[i] != 0]
     zero = np.zeros_like(q[0])
     pos = np.array([sum((cs * s for _, cs, _, s, _ in terms), zero), sum((ci * co for _, _, ci, _, co in terms), zero)])
     if qd is None:

@@ -14,8 +14,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
-from leglab.model.defaults import DEFAULTS, RULES, Rule
 from leglab.errors import ConfigError
+from leglab.model.defaults import DEFAULTS, RULES, Rule
 
 MIN_STEPS_PER_STANCE = 20  # a MuJoCo replay needs at least this many steps over [0, te]
 MAX_STEPS_PER_STANCE = 200_000  # more MuJoCo steps per replay run for minutes per case and fill memory in a sweep

@@ -26,9 +26,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from leglab.model import consistent as dynamics
-
-from leglab.model import kinematics
+from leglab.model import consistent, kinematics
 from leglab.model.params import Params
 
 
@@ -84,10 +82,10 @@ def terms(p: Params, q, qd, qdd, k) -> dict[str, np.ndarray]:
     """Each printed term of Eq. 1 moved to the torque side, shape (3, ...) [N m]."""
     q, qd, qdd = np.asarray(q), np.asarray(qd), np.asarray(qdd)
     return {
-        "inertia": np.einsum("ij...,j...->i...", dynamics.mass_matrix(p, q), qdd),
-        "centrifugal": dynamics.centrifugal(p, q, qd),
+        "inertia": np.einsum("ij...,j...->i...", consistent.mass_matrix(p, q), qdd),
+        "centrifugal": consistent.centrifugal(p, q, qd),
         "gravity": gravity(p, q),
-        "grf": grf_term(p, q, dynamics.grf(p, q, qd, qdd)),
+        "grf": grf_term(p, q, consistent.grf(p, q, qd, qdd)),
         "spring": spring(p, q, k),
         "damping": damping(p, q, qd),
     }
@@ -96,14 +94,14 @@ def terms(p: Params, q, qd, qdd, k) -> dict[str, np.ndarray]:
 def consistent_terms(p: Params, q, qd, qdd, k) -> dict[str, np.ndarray]:
     """The consistent counterpart of each printed term, same keys and shapes [N m]."""
     q, qd, qdd = np.asarray(q), np.asarray(qd), np.asarray(qdd)
-    inertia = np.einsum("ij...,j...->i...", dynamics.mass_matrix(p, q), qdd)
+    inertia = np.einsum("ij...,j...->i...", consistent.mass_matrix(p, q), qdd)
     return {
         "inertia": inertia,
-        "centrifugal": dynamics.centrifugal(p, q, qd),
-        "gravity": dynamics.gravity(p, q),
+        "centrifugal": consistent.centrifugal(p, q, qd),
+        "gravity": consistent.gravity(p, q),
         "grf": np.zeros_like(inertia),
-        "spring": dynamics.spring(p, q, k),
-        "damping": dynamics.damping(p, q, qd),
+        "spring": consistent.spring(p, q, k),
+        "damping": consistent.damping(p, q, qd),
     }
 
 
@@ -130,7 +128,7 @@ def row3(p: Params, q, qd, qdd, k) -> np.ndarray:
     -l3 [b1 (sin(phi1 - phi3) phi1'^2 - cos(phi1 - phi3) phi1'') + b2 (cos(phi2 + phi3) phi2''
     - sin(phi2 + phi3) phi2'^2) - b3 phi3'' + M_tot g sin phi3].
     """
-    a = dynamics.inertia_constants(p)
+    a = consistent.inertia_constants(p)
     leg = p.leg
     c13, s13 = np.cos(q[0] - q[2]), np.sin(q[0] - q[2])
     c23, s23 = np.cos(q[1] + q[2]), np.sin(q[1] + q[2])

@@ -20,18 +20,11 @@ from __future__ import annotations
 from typing import Any, Callable
 
 import numpy as np
+from scipy.optimize import brentq, minimize_scalar
 
-from leglab.stance import eq10 as constraints
-
-from leglab.stance import deflection
-
-from leglab.model import consistent as dynamics
-
-from leglab.model import kinematics
-
-from leglab.stance import planner
-from leglab.errors import PlanError
+from leglab.model import consistent, kinematics
 from leglab.model.params import Params
+from leglab.stance import deflection, eq10, planner
 
 # --- the paper's numbers, typed in from the paper --------------------------------------------
 TABLE2_TD = np.round(np.arange(0.14, 0.2801, 0.01), 3)  # s
@@ -143,46 +136,16 @@ def table2(mv_values: dict[str, float], phi_m_deg: float) -> dict[str, Any]:
 
 
 # --- batched planning on grids of initial states ----------------------------------------------
-def solve_batch(p: Params, phi10, dphi10, t, chunk: int = 4000):
-    """phi1, phi1' (G, N) for many initial states; failing sub-batches are split, then NaN."""
-    phi10, dphi10 = np.broadcast_arrays(np.asarray(phi10, float).ravel(), np.asarray(dphi10, float).ravel())
-    n = phi10.size
-    p1 = np.full((n, t.size), np.nan)
-    p1d = np.full((n, t.size), np.nan)
-
-    def run(idx):
-        try:
-            a, b, _ = planner.integrate_phi1(p, phi10[idx], dphi10[idx], t)
-            p1[idx], p1d[idx] = a, b
-        except PlanError:
-            if idx.size > 1:
-                run(idx[: idx.size // 2])
-                run(idx[idx.size // 2:])
-
-    for start in range(0, n, chunk):
-        run(np.arange(start, min(start + chunk, n)))
-    return p1, p1d
-
-
 def eq10_fields(p: Params, t, p1, p1d) -> dict[str, np.ndarray]:
     """Hip velocity/height and GRF of the plans phi1(t) (..., N): the inputs of Eq. 10.
 
-    The same computation as :func:`leglab.stance.planner.assemble` without k and the torques
-    (which Eq. 10 does not need), so grids stay cheap; checked against it in reproduce.
+    The state of :func:`leglab.stance.planner.stance_state` without k and the torques (which Eq. 10
+    does not need), so grids stay cheap; checked against the planner in reproduce.
     """
-    plan = p.plan
-    vib = planner._vibration(p)
-    p2, p2d, p2dd = planner.phi2_trajectory(plan.phi2_coeffs_deg, t)
-    forcing = vib["F0"] * np.sin(vib["omega"] * t)
     with np.errstate(all="ignore"):
-        p1dd = planner._phi1_acceleration(p, t, p1, p1d, forcing)
-        q, qd, qdd = planner._zero_deflection_state(p1, p1d, p1dd, p2, p2d, p2dd)
-        q, qd, qdd = q.copy(), qd.copy(), qdd.copy()
-        for arr, order in ((q, 0), (qd, 1), (qdd, 2)):
-            arr[2] += deflection.deflection(t, vib["phi_m"], plan.Td, plan.s, order=order,
-                                            phi0=np.deg2rad(plan.phi0_deg), dphi0=plan.dphi0)
-        pos, vel, _ = kinematics.point(kinematics.coefficients(p)["hip"], q, qd)
-        ff, fn = dynamics.grf(p, q, qd, qdd)
+        state = planner.stance_state(p, t, p1, p1d, with_k=False)
+        pos, vel, _ = kinematics.point(kinematics.coefficients(p)["hip"], state.q, state.qd)
+        ff, fn = consistent.grf(p, state.q, state.qd, state.qdd)
     return {"dx": vel[0], "z": pos[1], "Ff": ff, "Fn": fn}
 
 
@@ -193,18 +156,21 @@ def feasibility(p: Params, phi10, dphi10, n_t: int, mu_list) -> dict[str, Any]:
     (friction ratio both as |Ff|/Fn, the design's reading, and signed Ff/Fn, Eq. 10 literally).
     """
     t = np.linspace(0.0, p.plan.te, n_t)
-    p1, p1d = solve_batch(p, phi10, dphi10, t)
+    phi10, dphi10 = np.broadcast_arrays(np.asarray(phi10, float).ravel(), np.asarray(dphi10, float).ravel())
+    # Each point takes its own RK45 steps, so a failing point leaves the others as they are alone.
+    p1, p1d, sol = planner.integrate_phi1(p, phi10, dphi10, t, raise_on_failure=False)
+    p1[sol.failed != ""] = p1d[sol.failed != ""] = np.nan  # a failed plan is no plan at any sample
     f = eq10_fields(p, t, p1, p1d)
     finite = np.all(np.isfinite(p1), axis=-1)
     out = {"t": t, "finite": finite, "by_mu": {}}
     for mu in mu_list:
         with np.errstate(all="ignore"):
-            r = constraints.evaluate_arrays(t, f["dx"], f["z"], f["Ff"], f["Fn"], mu)
-            ok = constraints.all_pass(r) & finite
+            r = eq10.evaluate_arrays(t, f["dx"], f["z"], f["Ff"], f["Fn"], mu)
+            ok = eq10.all_pass(r) & finite
             signed = np.where(f["Fn"] > 0, f["Ff"] / np.where(f["Fn"] > 0, f["Fn"], 1.0), np.inf).max(axis=-1)
             others = r["forward_velocity"]["pass"] & r["height_return"]["pass"] & r["normal_force"]["pass"]
             ok_signed = others & (signed < mu) & finite
-        out["by_mu"][mu] = {"pass": ok, "pass_signed": ok_signed, "binding": constraints.binding(r),
+        out["by_mu"][mu] = {"pass": ok, "pass_signed": ok_signed, "binding": eq10.binding(r),
                             "values": {k: v["value"] for k, v in r.items()}, "signed_ratio": signed}
     return out
 
@@ -353,8 +319,6 @@ def zero_return_td(fit: dict[str, Any] | None = None) -> dict[str, Any]:
     Returns ``td_per_column`` [s] (NaN at t1 = 0, where s = 1/2 for every Td), ``best_td`` [s] and
     ``best_max_rel_err`` [-].
     """
-    from scipy.optimize import brentq, minimize_scalar
-
     fit = fit or table2_fit()
     tds = []
     for t1, s in zip(TABLE2_T1, fit["s_column"]):

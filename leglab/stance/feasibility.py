@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from leglab.model import kinematics
 from leglab.errors import PlanError
+from leglab.model import kinematics
 from leglab.model.params import Params
 
 JOINTS = ("ankle", "knee", "hip")  # the toe is the origin

@@ -11,27 +11,9 @@ from typing import Any
 
 import numpy as np
 
-from leglab.stance import eq10 as constraints
-
-from leglab.stance import feasibility
 from leglab.model.params import Params
-from leglab.stance.planner import Stance, assemble, integrate_phi1
-
-# Points per assemble() slice: the stacked ODE wants many points (its per-step overhead is
-# shared), assemble's (points x samples) temporaries want to stay in cache (measured: 64
-# points x 801 samples is ~1.5x faster per point than 256).
-ASSEMBLE_SLICE = 64
-
-
-def _concat(parts: list[Stance]) -> Stance:
-    """Join stances along the grid axis (the one before time)."""
-    first = parts[0]
-    fields = {}
-    for name in ("q", "qd", "qdd"):
-        fields[name] = np.concatenate([getattr(s, name) for s in parts], axis=-2)
-    for name in ("phi", "k", "x", "z", "dx", "dz", "Ff", "Fn", "tau1", "tau2", "ankle_residual"):
-        fields[name] = np.concatenate([getattr(s, name) for s in parts], axis=0)
-    return Stance(t=first.t, meta=dict(first.meta), **fields)
+from leglab.stance import eq10, feasibility
+from leglab.stance.planner import ASSEMBLE_SLICE, Stance, assemble, concat, integrate_phi1
 
 
 def plan_batch(p: Params, phi10, dphi10, t_eval: np.ndarray) -> Stance:
@@ -40,7 +22,7 @@ def plan_batch(p: Params, phi10, dphi10, t_eval: np.ndarray) -> Stance:
     t = np.asarray(t_eval, float)
     parts = [assemble(p, t, p1[i:i + ASSEMBLE_SLICE], p1d[i:i + ASSEMBLE_SLICE], diagnostics=False)
              for i in range(0, p1.shape[0], ASSEMBLE_SLICE)]
-    stance = _concat(parts)
+    stance = concat(parts)
     stance.meta["solver"] = {"method": "RK45", "rtol": p.plan.rtol, "atol": p.plan.atol, "nfev": int(sol.nfev.sum()), "failed": sol.failed,
                              "stacked_points": int(np.size(phi10))}
     return stance
@@ -48,15 +30,15 @@ def plan_batch(p: Params, phi10, dphi10, t_eval: np.ndarray) -> Stance:
 
 def verdicts(p: Params, stance: Stance) -> dict[str, Any]:
     """Eq. 10 per grid point: each predicate's value and pass, all_pass, binding, k range."""
-    res = constraints.evaluate_arrays(stance.t, stance.dx, stance.z, stance.Ff, stance.Fn, p.plan.mu_s)
+    res = eq10.evaluate_arrays(stance.t, stance.dx, stance.z, stance.Ff, stance.Fn, p.plan.mu_s)
     out: dict[str, Any] = {f"{name}_value": r["value"] for name, r in res.items()}
     out.update({f"{name}_pass": np.asarray(r["pass"]) for name, r in res.items()})
     # A plan whose stiffness is not positive and finite is not realizable by any spring.
     out["k_positive"] = np.all(np.isfinite(stance.k) & (stance.k > 0), axis=-1)
     # A plan with non-finite outputs or a joint below the ground is no stance (leglab.stance.feasibility).
     out["problem"] = feasibility.problems(p, stance)
-    out["all_pass"] = constraints.all_pass(res) & out["k_positive"] & (out["problem"] == "")
-    out["binding"] = constraints.binding(res)
+    out["all_pass"] = eq10.all_pass(res) & out["k_positive"] & (out["problem"] == "")
+    out["binding"] = eq10.binding(res)
     out["k_min"] = stance.k.min(axis=-1)
     out["k_max"] = stance.k.max(axis=-1)
     return out

@@ -26,15 +26,9 @@ from typing import Any
 
 import numpy as np
 
-from leglab.stance import eq10 as constraints
-
-from leglab.stance import deflection
-
-from leglab.stance import ode
-
-from leglab.stance import planner
 from leglab.errors import PlanError
 from leglab.model.params import Params
+from leglab.stance import eq10, ode, planner
 from leglab.stance.planner import Stance
 
 PREDICATES = ("friction", "height_return", "normal_force", "forward_velocity")
@@ -45,7 +39,6 @@ MARGIN_FLOOR = -10.0
 # N/m: Sec. 4.3's stiffness ranges (27.24-30.24 and 27.47-30.65 kN/m), their union: the VSA
 # the paper discusses (objective stiffness_range).
 VSA_RANGE = (27.24e3, 30.65e3)
-ASSEMBLE_SLICE = 64
 
 
 def margins_arrays(t, dx, z, Ff, Fn, mu_s, weight: float) -> dict[str, np.ndarray]:
@@ -53,11 +46,11 @@ def margins_arrays(t, dx, z, Ff, Fn, mu_s, weight: float) -> dict[str, np.ndarra
     predicate is tightest [s] (t (N,) or (..., N)); mu_s a scalar or (...,)."""
     dx, z, Fn = (np.asarray(a, float) for a in (dx, z, Fn))
     t = np.broadcast_to(np.asarray(t, float), dx.shape)
-    ratio = constraints.friction_ratio(Ff, Fn)
+    ratio = eq10.friction_ratio(Ff, Fn)
     with np.errstate(invalid="ignore"):
         out = {
             "friction": np.asarray(mu_s, float) - ratio.max(axis=-1),
-            "height_return": (constraints.HEIGHT_LIMIT - np.abs(z[..., -1] - z[..., 0])) / constraints.HEIGHT_LIMIT,
+            "height_return": (eq10.HEIGHT_LIMIT - np.abs(z[..., -1] - z[..., 0])) / eq10.HEIGHT_LIMIT,
             "normal_force": Fn.min(axis=-1) / weight,
             "forward_velocity": dx.min(axis=-1) / DX_SCALE,
         }
@@ -111,19 +104,16 @@ def _vector_values(values: dict[str, Any]) -> dict[str, Any]:
 def _integrate(p: Params, phi10, dphi10, v: dict[str, Any], tau: np.ndarray, rtol: float, atol: float):
     """phi1, phi1' (G, N) at t = tau te: Eq. 8's phi1 ODE for G stances, in normalised time, each
     stance with its own RK45 steps (:mod:`leglab.stance.ode`: its result does not depend on the batch)."""
-    vib = planner._vibration(p, {k: np.asarray(x, float) for k, x in v.items()})
-    vib = {k: np.broadcast_to(np.asarray(x, float), phi10.shape) if np.ndim(x) <= 1 else x for k, x in vib.items()}
+    vib = planner.vibration(p, {k: np.asarray(x, float) for k, x in v.items()})
+    vib = {k: np.broadcast_to(np.asarray(vib[k], float), phi10.shape) for k in ("F0", "omega", "phi_m")}
     te, coeffs = np.asarray(v["te"], float), np.asarray(v["coeffs_deg"], float)
     per = {k: np.broadcast_to(np.asarray(v[k], float), phi10.shape) for k in ("Td", "s", "phi0", "dphi0")}
-    damped = bool(p.spring.damping)
 
     def rhs(s: np.ndarray, y: np.ndarray, i: np.ndarray) -> np.ndarray:
-        t = s * te[i]
-        # With an ankle damper the forcing also covers Dv phi' (as planner.integrate_phi1).
-        dphi = (deflection.deflection(t, vib["phi_m"][i], per["Td"][i], per["s"][i], order=1, phi0=per["phi0"][i],
-                                      dphi0=per["dphi0"][i]) if damped else 0.0)
-        acc = planner._phi1_acceleration(p, t, y[0], y[1], vib["F0"][i] * np.sin(vib["omega"][i] * t), coeffs[:, i], dphi)
-        return np.stack([te[i] * y[1], te[i] * acc])
+        """d(phi1, phi1')/dtau = te (phi1', phi1'') for the active stances i, each at its own t = tau te."""
+        vi = {k: x[i] for k, x in per.items()}
+        vi["coeffs_deg"] = coeffs[:, i]
+        return te[i] * planner.phi1_rhs(p, s * te[i], y, {k: x[i] for k, x in vib.items()}, vi)
 
     with np.errstate(all="ignore"):
         res = ode.solve(rhs, 1.0, np.stack([phi10, dphi10]), tau, rtol, atol, planner.MAX_RHS_CALLS, indexed=True)
@@ -146,18 +136,10 @@ def plan_many(p: Params, values: dict[str, Any], n_t: int, rtol: float = 1e-9, a
     plan_keys = {k: values[k] for k in ("Td", "te", "s", "phi_m", "phi0", "dphi0", "coeffs_deg")}
     p1, p1d = _integrate(p, phi10, dphi10, plan_keys, tau, rtol, atol)
     parts = []
-    for i in range(0, phi10.size, ASSEMBLE_SLICE):
-        sl = slice(i, i + ASSEMBLE_SLICE)
+    for i in range(0, phi10.size, planner.ASSEMBLE_SLICE):
+        sl = slice(i, i + planner.ASSEMBLE_SLICE)
         v = _vector_values({k: (x[:, sl] if k == "coeffs_deg" else np.asarray(x)[sl]) for k, x in plan_keys.items()})
         with np.errstate(all="ignore"):
             parts.append(planner.assemble(p, v["te"] * tau, p1[sl], p1d[sl], diagnostics=False, values=v))
-    return _concat(parts)
-
-
-def _concat(parts: list[Stance]) -> Stance:
-    fields: dict[str, Any] = {"t": np.concatenate([s.t for s in parts], axis=0)}
-    for name in ("q", "qd", "qdd"):
-        fields[name] = np.concatenate([getattr(s, name) for s in parts], axis=-2)
-    for name in ("phi", "k", "x", "z", "dx", "dz", "Ff", "Fn", "tau1", "tau2", "ankle_residual"):
-        fields[name] = np.concatenate([getattr(s, name) for s in parts], axis=0)
-    return Stance(meta={"formulation": parts[0].meta["formulation"]}, **fields)
+    t = np.concatenate([s.t for s in parts], axis=0)  # each stance its own times
+    return planner.concat(parts, t=t, meta={"formulation": parts[0].meta["formulation"]})

@@ -9,15 +9,15 @@ from typing import Any
 import numpy as np
 import scipy
 
-from leglab.stance import eq10 as constraints
-from leglab.outputs import write_csv, write_json
 from leglab.model.params import Params, sources
+from leglab.outputs import write_csv, write_json
+from leglab.stance import eq10
 from leglab.stance.planner import CSV_COLUMNS, CSV_UNITS, Stance
 
 
 def plan_summary(p: Params, stance: Stance) -> dict[str, Any]:
     """Everything plan.json holds: resolved parameters, solver, Mv, Kv, Eq. 10, k range."""
-    result = constraints.evaluate_stance(stance, p.plan.mu_s)
+    result = eq10.evaluate_stance(stance, p.plan.mu_s)
     return {
         "schema": 1,
         "parameters": p.to_dict(),

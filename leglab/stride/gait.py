@@ -29,6 +29,7 @@ from scipy.optimize import brentq, least_squares
 
 from leglab.errors import LeglabError
 from leglab.model.params import Params
+from leglab.stride.screen import screen
 from leglab.stride.stride import Reference, StrideRecord, stride, stride_map
 
 NAMES = ("phi0_deg", "dphi0_radps", "swing_s")
@@ -288,7 +289,6 @@ def find_gait(p: Params, search: bool = False, candidates: int = 3, designs: int
             return best
     starts_note = (f"the parameter set's stance from {len(starts)} other touch-down states (phi0 in {START_PHI0_DEG} deg, "
                    f"phi0' in {START_DPHI0} rad/s): {rooted} have a swing time landing at the period end, none a fixed point")
-    from leglab.stride.screen import screen
 
     sc = screen(p, designs)
     counts = sc.counts()

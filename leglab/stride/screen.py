@@ -27,12 +27,10 @@ import numpy as np
 from scipy.stats import qmc
 
 from leglab.design import search as design
-
-from leglab.model import kinematics
-
-from leglab.stance import margins
-from leglab.model.params import Params
 from leglab.design.space import DEFAULT_SPACE, base_value
+from leglab.model import kinematics
+from leglab.model.params import Params
+from leglab.stance import margins
 from leglab.stride.stride import KNEE_RANGE_DEG
 
 # The stance axes screened: the design search's default space without te (which becomes t*).

@@ -23,16 +23,12 @@ from typing import Any
 import numpy as np
 from scipy.interpolate import CubicHermiteSpline
 
-from leglab.model import consistent as dynamics
-
-from leglab.stride import flight
-
 from leglab.contact import modes as hybrid
-
-from leglab.model import kinematics
 from leglab.errors import ConfigError, NoFlightError
+from leglab.model import consistent, kinematics
 from leglab.model.params import Params
 from leglab.stance.planner import Stance, plan_stance
+from leglab.stride import flight
 
 REFERENCE_SAMPLES = 2001  # samples of the planned stance the reference splines interpolate
 # solve_ivp's (rtol, atol) for a stride: the default stride's lift-off, touch-down, apex and speed are
@@ -160,7 +156,7 @@ class _ReferenceDrive:
         self.ref, self.servo = ref, servo
         st = ref.stance
         # the consistent inverse dynamics of the planned stance (whatever formulation planned it)
-        self._t, self._tau = np.asarray(st.t, float), dynamics.generalized_forces(p, st.q, st.qd, st.qdd, st.k)[:2]
+        self._t, self._tau = np.asarray(st.t, float), consistent.generalized_forces(p, st.q, st.qd, st.qdd, st.k)[:2]
 
     def __call__(self, t: float):
         q12, qd12, qdd12, k = self.ref(t)

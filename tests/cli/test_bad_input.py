@@ -4,8 +4,8 @@ allowed, before any work or file (expected texts typed from the rules in leglab/
 import numpy as np
 import pytest
 
-from leglab.model.defaults import RULES
 from leglab.errors import ConfigError, PlanError
+from leglab.model.defaults import RULES
 from leglab.model.params import default_params, load_params
 from leglab.stance.planner import plan_stance
 from validate.__main__ import main as validate_main

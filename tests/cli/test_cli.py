@@ -13,21 +13,20 @@ import sys
 from pathlib import Path
 
 import numpy as np
-
-from leglab.outputs import MANIFEST
 import pytest
 
-import leglab.stance.planner
 import leglab.stance.plan_io
+import leglab.stance.planner
 from leglab.__main__ import main
 from leglab.errors import PlanError
 from leglab.model.params import load_params
+from leglab.outputs import MANIFEST
 from leglab.stance.planner import plan_stance
+from tests import REPO
 
 HEADER = ("t,phi1,phi2,phi3,phi,dphi1,dphi2,dphi3,ddphi1,ddphi2,ddphi3,k,x,z,dx,dz,Ff,Fn,tau1,tau2,"
           "ankle_residual")
 JSON_KEYS = {"parameters", "solver", "Mv", "Kv", "constraints", "all_pass", "k_range"}
-from tests import REPO
 
 
 def _files(folder: Path) -> list[str]:

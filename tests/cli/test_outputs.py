@@ -3,15 +3,11 @@
 from __future__ import annotations
 
 import errno
-import fcntl
-import os
 import subprocess
 import sys
 from pathlib import Path
 
-import pytest
-
-from leglab import outputs as artifacts
+from leglab import outputs
 from leglab.__main__ import main as leglab_main
 from leglab.outputs import MANIFEST
 from validate.__main__ import main as validate_main
@@ -59,13 +55,13 @@ def test_impossible_geometry_exits_3(tmp_path: Path, capsys) -> None:
 
 
 def test_full_disk_names_the_file_and_writes_nothing(tmp_path: Path, capsys, monkeypatch) -> None:
-    real = artifacts.write_csv
+    real = outputs.write_csv
 
     def full(path, columns):
         real(path, columns)  # a partial file exists in the stage when the disk fills
         raise OSError(errno.ENOSPC, "No space left on device")
 
-    monkeypatch.setattr(artifacts, "write_csv", full)
+    monkeypatch.setattr(outputs, "write_csv", full)
     import leglab.stance.plan_io as plan_io
 
     monkeypatch.setattr(plan_io, "write_csv", full, raising=False)
@@ -93,12 +89,12 @@ def test_only_stale_staging_folders_are_removed(tmp_path: Path) -> None:
     (dead / "plan.csv").write_text("partial")
     holder = _hold_lock(live)  # a run still writing
     try:
-        assert artifacts.clean_stale_stages(out) == [dead]
+        assert outputs.clean_stale_stages(out) == [dead]
         assert live.is_dir() and not dead.exists()
     finally:
         holder.kill()
         holder.wait()
-    assert artifacts.clean_stale_stages(out) == [live]  # its owner died: stale now
+    assert outputs.clean_stale_stages(out) == [live]  # its owner died: stale now
 
 
 def test_validate_refuses_settings_it_would_ignore(tmp_path: Path, capsys) -> None:
@@ -137,13 +133,14 @@ def test_a_diverged_case_is_recorded_and_the_run_goes_on(monkeypatch) -> None:
 
 
 def test_bench_prints_its_figures_before_a_full_disk(tmp_path: Path, capsys, monkeypatch) -> None:
-    from validate import bench
+    from validate.bench import __main__ as bench
+    from validate.bench import design, feedforward, planner, replay, stride, sweep_memory
 
     stub = {"ratio": 1.0, "verdicts_agree": 1, "cases": 1, "feedforward_ms_per_plan": 1.0,
             "replay_ms_per_plan_and_ground": 1.0, "points_per_s": 2.0, "peak_tree_rss_mb": 3.0, "default_wall_s": 4.0,
             "default_n_evaluated": 5, "stride_s": 6.0}
-    for name in ("bench_planner", "bench_replay", "bench_feedforward", "bench_sweep_memory", "bench_design", "bench_stride"):
-        monkeypatch.setattr(bench, name, lambda: dict(stub))
+    for module in (planner, replay, feedforward, sweep_memory, design, stride):
+        monkeypatch.setattr(module, "measure", lambda: dict(stub))
 
     def full(path, data):
         raise OSError(errno.ENOSPC, "No space left on device")

@@ -14,6 +14,7 @@ from pathlib import Path
 import pytest
 
 from tests import REPO as ROOT
+
 ENV = {**os.environ, "PYTHONPATH": str(ROOT)}
 
 # A parent running slow jobs on 2 pool workers; prints the worker pids, records each kept job.

@@ -1,1 +1,1 @@
-"""validate/bench."""
+"""python -m validate.bench: the speed figures, measured in one run."""

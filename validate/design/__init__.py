@@ -1,1 +1,1 @@
-"""validate/design."""
+"""python -m validate design: the design search, its candidates verified in MuJoCo and Drake."""

@@ -17,15 +17,28 @@ from typing import Any, Callable
 
 import numpy as np
 
+from leglab.design.cli import add_design_args, prepare
+from leglab.design.report import (
+    compute_maps,
+    phi2_extrapolation,
+    render_md,
+    search_summary,
+    write_maps,
+    write_region_csv,
+)
+from leglab.design.search import search
+from leglab.design.table3 import analyse, longest_run, render_table3
 from leglab.outputs import staged_output, write_json
-from leglab.errors import ConfigError
+from leglab.paper.tables import TABLE3
+from validate.design.verify import VerifyJob, row_job, verify_job
+from validate.executors import run_jobs
+from validate.out_dirs import default_out
 
 N_BEST = 20
 N_BOUNDARY = 20
 
 
 def build_parser(add_config_args: Callable[[argparse.ArgumentParser], None]) -> argparse.ArgumentParser:
-    from leglab.design.cli import add_design_args
 
     parser = argparse.ArgumentParser(prog="python -m validate design", description=__doc__.split("\n\n")[0])
     add_config_args(parser)
@@ -39,7 +52,6 @@ def build_parser(add_config_args: Callable[[argparse.ArgumentParser], None]) -> 
 
 def executor_runner(workers: int | None, scheduler: str | None, timings: dict[str, float]):
     """A ``runner(fn, jobs) -> results`` (in order) on validate.executors.run_jobs."""
-    from validate.executors import run_jobs
 
     def runner(fn, jobs):
         t0 = time.perf_counter()
@@ -65,7 +77,6 @@ class _Indexed:
 
 
 def _verify(result, args, base_sets: list[str], runner) -> list[dict[str, Any]]:
-    from validate.design.verify import VerifyJob, verify_job
 
     best = result.ranked(N_BEST)
     edge = [i for i in result.boundary(N_BOUNDARY, result.seed) if i not in best]
@@ -81,7 +92,6 @@ def _verify(result, args, base_sets: list[str], runner) -> list[dict[str, Any]]:
 
 def _table3_mujoco(rows, result, args, base_sets, runner) -> None:
     """Replay each open row's widest combination over its feasible dphi10 values on frictional ground."""
-    from validate.design.verify import row_job
 
     jobs, owners = [], []
     for o in rows:
@@ -99,22 +109,14 @@ def _table3_mujoco(rows, result, args, base_sets, runner) -> None:
         o["mujoco_pass"] = ok.tolist()
         o["mujoco_binding"] = [b for b, k in zip(r["binding"], ok) if not k]
         o["max_slip_mm"] = float(np.nanmax(r["max_slip_mm"])) if np.isfinite(r["max_slip_mm"]).any() else None
-        from leglab.design.table3 import _runs
-
-        a, b = _runs(ok)
+        a, b = longest_run(ok)
         o["mujoco_range"] = [float(r["dphi10"][a]), float(r["dphi10"][b - 1])] if b > a else None
 
 
 def main(args: argparse.Namespace) -> int:
-    from leglab.design.search import search
-    from leglab.design.report import (compute_maps, phi2_extrapolation, render_md, search_summary, write_maps,
-                                      write_region_csv)
-    from leglab.design.cli import prepare
-    from leglab.design.table3 import analyse, render_table3
-    from leglab.paper.tables import TABLE3
 
     wall0 = time.perf_counter()
-    base, space, budget, out, say = prepare(args, "validate design", args.out or _default_out())
+    base, space, budget, out, say = prepare(args, "validate design", args.out if args.out is not None else default_out("design"))
     timings: dict[str, Any] = {}
     runner = executor_runner(args.workers, args.scheduler, timings)
     with staged_output(out, "validate design", args.overwrite) as stage:
@@ -178,12 +180,6 @@ def _best_doc(result, rec: dict[str, Any] | None, base) -> dict[str, Any]:
     if "error" in rec:
         d["error"] = rec["error"]
     return d
-
-
-def _default_out() -> Path:
-    from datetime import datetime, timezone
-
-    return Path("artifacts") / f"design-{datetime.now(timezone.utc).strftime('%Y%m%dT%H%M%SZ')}"
 
 
 def _print_summary(doc: dict[str, Any], out: Path) -> None:

@@ -19,10 +19,14 @@ from typing import Any
 
 import numpy as np
 
-from leglab.stance import margins as mg
 from leglab.errors import LeglabError, SimulationError
 from leglab.model.params import Params, load_params
+from leglab.stance import margins as mg
+from leglab.stance.grid import plan_batch
+from leglab.stance.planner import plan_stance
 from validate.judge.tolerances import CONTACT_SETTLE_TIME, TOE_SLIP_LIMIT
+from validate.mujoco.batch_replay import BatchReplay, judge
+from validate.mujoco.replay import sim_times
 
 GROUNDS = ("pinned", "contact")
 
@@ -77,9 +81,6 @@ def grf_agreement(p: Params, stance, out: dict[str, np.ndarray]) -> dict[str, fl
 
 def verify_job(job: VerifyJob) -> dict[str, Any]:
     """Plan one candidate and replay it (MuJoCo pinned and contact; Drake contact if asked)."""
-    from leglab.stance.planner import plan_stance
-    from validate.mujoco.batch_replay import BatchReplay
-    from validate.mujoco.replay import sim_times
 
     t0 = time.perf_counter()
     res: dict[str, Any] = {"label": job.label, "sets": job.sets}
@@ -121,9 +122,6 @@ def drake_available() -> bool:
 def row_job(args: tuple[str | None, list[str], list[float], float]) -> dict[str, Any]:
     """Table III row check: one (Td, te, s, phi_m) combination (in ``sets``), phi10 [deg] and a list
     of dphi10 values planned (:func:`leglab.stance.grid.plan_batch`) and replayed on frictional ground."""
-    from leglab.stance.grid import plan_batch
-    from validate.mujoco.batch_replay import BatchReplay, judge
-    from validate.mujoco.replay import sim_times
 
     config, sets, dphi, phi10 = args
     p = load_params(config, sets)

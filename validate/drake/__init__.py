@@ -1,1 +1,1 @@
-"""validate/drake."""
+"""Drake: the leg as a MultibodyPlant and its replays, behind the same contract as MuJoCo's."""

@@ -46,10 +46,21 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.geometry import AddContactMaterial, Box, ProximityProperties, SceneGraph, Sphere
 from pydrake.math import RigidTransform, RotationMatrix
-from pydrake.multibody.plant import (AddMultibodyPlantSceneGraph, CoulombFriction, DiscreteContactApproximation,
-                                     MultibodyPlant)
-from pydrake.multibody.tree import (FixedOffsetFrame, JacobianWrtVariable, PlanarJoint, RevoluteJoint,
-                                    RotationalInertia, SpatialInertia, WeldJoint)
+from pydrake.multibody.plant import (
+    AddMultibodyPlantSceneGraph,
+    CoulombFriction,
+    DiscreteContactApproximation,
+    MultibodyPlant,
+)
+from pydrake.multibody.tree import (
+    FixedOffsetFrame,
+    JacobianWrtVariable,
+    PlanarJoint,
+    RevoluteJoint,
+    RotationalInertia,
+    SpatialInertia,
+    WeldJoint,
+)
 from pydrake.systems.framework import Context, Diagram, DiagramBuilder
 
 from leglab.errors import ConfigError

@@ -11,14 +11,12 @@ spring k(t) as applied forces) gives the generalized force the whole system need
 entries are the GRF on the leg (only the GRF translates the whole leg), its projection A^T onto
 q = (phi1, phi2, phi3) is (tau1, tau2, ankle residual).
 
-Forward replay. The servo law of the MuJoCo replay: each motor gives kp (phi_ref - phi) +
-kv (dphi_ref - dphi) + tau_ff (gains from p.sim, tau_ff Drake's inverse replay of the plan),
-the spring k(t) acts on Drake's own state, the ankle is free. The plant is stepped in Python
-(``EvalUniquePeriodicDiscreteUpdate``), the forces fixed at the start of each step. Drake's
-step is symplectic Euler (v first, then q with the new v), so, as in the MuJoCo replay, v lives
-at half steps: v starts at t = -h/2, the damping gets the velocity reference at t_i - h/2, and
-the reported velocity is the mean of the two half-step values. Signals are sampled on
-:func:`validate.mujoco.replay.sim_times` (linear interpolation where Drake's steps fall between).
+Forward replay. The servo law of the MuJoCo replay (:mod:`validate.drake.servo`): each motor
+gives kp (phi_ref - phi) + kv (dphi_ref - dphi) + tau_ff (gains from p.sim, tau_ff Drake's
+inverse replay of the plan), the spring k(t) acts on Drake's own state, the ankle is free; v
+lives at half steps as in the MuJoCo replay, and the reported velocity is the mean of the two
+half-step values. Signals are sampled on :func:`validate.mujoco.replay.sim_times` (linear
+interpolation where Drake's steps fall between).
 """
 
 from __future__ import annotations
@@ -32,10 +30,10 @@ from pydrake.multibody.tree import JacobianWrtVariable, MultibodyForces
 from leglab.errors import ConfigError, SimulationError
 from leglab.model.params import Params
 from validate.drake import model as dm
+from validate.drake import servo
 from validate.mujoco.replay import resample, sim_times
 
 INVERSE_COLUMNS = ("t", "tau1", "tau2", "Ff", "Fn", "ankle_residual")
-_VEL_LIMIT = 1e3  # [rad/s or m/s] a state beyond this has diverged (as the MuJoCo replay)
 
 
 def drake_times(p: Params) -> np.ndarray:
@@ -77,25 +75,7 @@ def inverse_replay(p: Params, stance: Any) -> dict[str, np.ndarray]:
     return dict(zip(INVERSE_COLUMNS, (t, out[0], out[1], out[3], out[4], out[2])))
 
 
-def _check_state(leg: dm.DrakeLeg, pos: np.ndarray, vel: np.ndarray, t: float) -> None:
-    for arr, what in ((pos, "q"), (vel, "v")):
-        bad = ~np.isfinite(arr) | (np.abs(arr) > _VEL_LIMIT)
-        if bad.any():
-            j = int(np.argmax(bad))
-            raise SimulationError(f"t = {t:.6f} s: Drake diverged, {what}[{j}] = {arr[j]:.6g} "
-                                  f"(coordinate {_coordinate(leg, what, j)}); try a smaller drake.time_step")
-
-
-def _coordinate(leg: dm.DrakeLeg, what: str, j: int) -> str:
-    names = ["toe", "ankle", "knee"]
-    hinge = leg.hinge_q if what == "q" else leg.hinge_v
-    slide = leg.slide_q if what == "q" else leg.slide_v
-    if j in hinge:
-        return names[list(hinge).index(j)]
-    return ("toe_x", "toe_z")[list(slide).index(j)] if j in slide else str(j)
-
-
-def _grf(leg: dm.DrakeLeg, pc) -> tuple[np.ndarray, float, float]:
+def grf(leg: dm.DrakeLeg, pc) -> tuple[np.ndarray, float, float]:
     """(Ff, Fn) on the leg at the toe [N] for the step from this state, 1 if the toe pushes, and
     Drake's slip speed at the contact point [m/s] (0 without contact)."""
     plant = leg.plant
@@ -147,37 +127,27 @@ def forward_replay(p: Params, stance: Any, ground: str | None = None, feedforwar
         ff = inv[:2]
     plant = leg.plant
     ctx, pc = leg.context()
-    kp, kv = p.sim.kp, p.sim.kv
-    v0 = ref.qd[:, 0] - 0.5 * h * ref.qdd[:, 0]
     slides = (0.0, 0.0)
     if ground == "contact":  # start at the quasi-static penetration of Drake's own Fn(0)
         slides = (0.0, -max(inv[4, 0], 0.0) / p.drake.stiffness)
-    leg.set_state(pc, ref.q[:, 0], v0, slides)
-    vref = ref.qd[:2] - 0.5 * h * ref.qdd[:2]
-    port = plant.get_applied_generalized_force_input_port()
+    leg.set_state(pc, ref.q[:, 0], servo.start_velocity(p, ref.qd[:, 0], ref.qdd[:, 0]), slides)
 
     nq, nv = plant.num_positions(), plant.num_velocities()
-    pos, vel, vel_next = np.zeros((n, nq)), np.zeros((n, nv)), np.zeros((n, nv))
-    tau, grf, contact, length, slip = np.zeros((n, 2)), np.zeros((n, 2)), np.zeros(n), np.zeros(n), np.zeros(n)
+    pos, vel = np.zeros((n, nq)), np.zeros((n, nv))
+    tau, toe_force, contact, length, slip = np.zeros((n, 2)), np.zeros((n, 2)), np.zeros(n), np.zeros(n), np.zeros(n)
     pts = np.zeros((n, len(dm.POINTS), 3))
     hip_jac = np.zeros((n, 3, nv))
     world, rack = plant.world_frame(), plant.GetBodyByName("rack").body_frame()
-    for i in range(n):
+    for i, tau_i, length_i in servo.steps(leg, ctx, pc, p, ref, ff, td):
+        tau[i], length[i] = tau_i, length_i
         pos[i], vel[i] = plant.GetPositions(pc), plant.GetVelocities(pc)
-        _check_state(leg, pos[i], vel[i], td[i])
-        q, qd = leg.q_of(pos[i]), leg.qd_of(vel[i])
-        tau[i] = kp * (ref.q[:2, i] - q[:2]) + kv * (vref[:, i] - qd[:2]) + ff[:, i]
-        spring, length[i] = leg.spring_force(pc, p, float(ref.k[i]))
-        port.FixValue(pc, leg.generalized(np.array([tau[i, 0], tau[i, 1], 0.0])) + spring)
-        grf[i], contact[i], slip[i] = _grf(leg, pc)
+        toe_force[i], contact[i], slip[i] = grf(leg, pc)
         x = leg.world_points(pc)
         pts[i] = [x[name] for name in dm.POINTS]
         hip_jac[i] = plant.CalcJacobianTranslationalVelocity(
             pc, JacobianWrtVariable.kV, rack, np.zeros((3, 1)), world, world)
-        pc.SetDiscreteState(plant.EvalUniquePeriodicDiscreteUpdate(pc).get_vector().value())
-        ctx.SetTime(td[i] + h)
-        vel_next[i] = plant.GetVelocities(pc)
-        _check_state(leg, plant.GetPositions(pc), vel_next[i], td[i] + h)
+    # the velocity after step i is the next sample's; after the last step, the context's
+    vel_next = np.concatenate([vel[1:], plant.GetVelocities(pc)[None]])
 
     v_mid = 0.5 * (vel + vel_next)  # velocity at t_i (the staggered half steps' mean)
     q, qd, qdd = leg.q_of(pos), leg.qd_of(v_mid), leg.qd_of((vel_next - vel) / h)
@@ -190,7 +160,7 @@ def forward_replay(p: Params, stance: Any, ground: str | None = None, feedforwar
         "phi1": q[0], "phi2": q[1], "phi3": q[2], "phi": q[2] - q[0],
         "dphi1": qd[0], "dphi2": qd[1], "dphi3": qd[2], "ddphi1": qdd[0], "ddphi2": qdd[1], "ddphi3": qdd[2],
         "k": np.asarray(ref.k, float), "x": hip[:, 0], "z": hip[:, 2], "dx": hip_vel[:, 0], "dz": hip_vel[:, 2],
-        "Ff": grf[:, 0], "Fn": grf[:, 1], "tau1": tau[:, 0], "tau2": tau[:, 1], "ankle_residual": np.zeros(n),
+        "Ff": toe_force[:, 0], "Fn": toe_force[:, 1], "tau1": tau[:, 0], "tau2": tau[:, 1], "ankle_residual": np.zeros(n),
         "track_phi1": q[0] - ref.q[0], "track_phi2": q[1] - ref.q[1],
         "toe_dx": toe[:, 0], "toe_dz": toe[:, 2], "toe_drift": np.linalg.norm(toe, axis=1),
         "toe_vx": toe_v[:, 0], "toe_vz": toe_v[:, 1], "slip_speed": slip,

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Iterable
 
 import numpy as np
 
@@ -68,3 +68,11 @@ class Case:
     @property
     def compared(self) -> tuple[str, ...]:
         return SIGNALS[self.replay]
+
+
+def compared_signals(cases: Iterable[Case]) -> list[str]:
+    """Signals compared by at least one case (present in its plan and engine data), in a fixed order."""
+    cases = list(cases)
+    order = list(dict.fromkeys([*SIGNALS["forward"], *SIGNALS["inverse"]]))
+    found = {s for c in cases for s in c.compared if s in c.plan and s in c.mujoco}
+    return [s for s in order if s in found] + sorted(found - set(order))

@@ -1,4 +1,5 @@
-"""Per-signal agreement of a plan with what MuJoCo produced."""
+"""Per-signal agreement of a plan with what an engine produced (frictional ground against the contact
+reference: :mod:`validate.judge.contact`)."""
 
 from __future__ import annotations
 
@@ -8,7 +9,7 @@ import numpy as np
 
 from leglab.model.params import Params
 from validate.judge.cases import Case
-from validate.judge.tolerances import CONTACT_REFERENCE_SETTLE, CONTACT_SETTLE_TIME, CONTACT_SIGNALS, STICKING_PLANS, tolerance
+from validate.judge.tolerances import CONTACT_SETTLE_TIME, STICKING_PLANS, tolerance
 
 
 def scale_for(signal: str, plan: np.ndarray, p: Params) -> float:
@@ -61,35 +62,15 @@ def fill_metrics(case: Case, p: Params) -> Case:
     return case
 
 
-def reference_signal_metrics(t: np.ndarray, engine: dict[str, np.ndarray], reference: dict[str, np.ndarray],
-                             p: Params, end: float | None = None) -> dict[str, dict[str, Any]]:
-    """An engine's frictional-ground signals against the analytic contact reference over
-    [settle time, ``end``] (the earlier lift-off: after it the flight and a new touch-down are
-    another stance): RMS and max error, each relative to the signal's scale, with their limits
-    (:data:`validate.judge.tolerances.CONTACT_SIGNALS`)."""
-    t = np.asarray(t)
-    mask = (t >= CONTACT_REFERENCE_SETTLE) & (t <= (t[-1] if end is None else end))
-    out: dict[str, dict[str, Any]] = {}
-    for name, (rms_rel, max_tol) in CONTACT_SIGNALS.items():
-        if name not in engine or name not in reference:
-            continue
-        ref = np.asarray(reference[name])
-        if not mask.any():  # lift-off before the settle time: the events are the whole comparison
-            nan = float("nan")  # null in metrics.json, "nan" in the report
-            out[name] = {"max_abs_err": nan, "rms_err": nan, "scale": nan, "max_rel_err": nan, "rms_rel_err": nan,
-                         "tol_rms_rel": rms_rel, "tol_abs": nan, "tol_rel": 0.0, "n_samples": 0, "pass": True,
-                         "note": f"no samples between the settle time ({CONTACT_REFERENCE_SETTLE} s) and the lift-off "
-                                 f"at {end} s: judged by the contact events alone"}
-            continue
-        err = (np.asarray(engine[name]) - ref)[mask]
-        finite = bool(np.all(np.isfinite(err)))
-        max_abs = float(np.max(np.abs(err))) if finite else float("inf")
-        rms = float(np.sqrt(np.mean(err**2))) if finite else float("inf")
-        scale = scale_for(name, ref, p) if rms_rel is not None else 1.0
-        max_limit = max_tol * scale
-        ok = finite and max_abs <= max_limit and (rms_rel is None or rms <= rms_rel * scale)
-        # tol_abs / tol_rel: the max bound in the pinned cases' form (tol_abs + tol_rel x scale)
-        out[name] = {"max_abs_err": max_abs, "rms_err": rms, "scale": scale, "max_rel_err": max_abs / scale,
-                     "rms_rel_err": rms / scale, "tol_rms_rel": rms_rel, "tol_abs": max_limit, "tol_rel": 0.0,
-                     "n_samples": int(mask.sum()), "pass": bool(ok)}
-    return out
+
+def allowed_error(case: Case, signal: str) -> float | None:
+    """The largest |engine - plan| that passes, in SI: ``tol_abs + tol_rel * scale``.
+
+    The rule of :mod:`validate.judge.tolerances` (numpy.isclose style); None when the case carries no
+    tolerances for the signal (e.g. before :func:`fill_metrics` filled ``case.signals``).
+    """
+    s = case.signals.get(signal) or {}
+    try:
+        return float(s.get("tol_abs") or 0.0) + float(s.get("tol_rel") or 0.0) * float(s.get("scale") or 0.0)
+    except (TypeError, ValueError):
+        return None

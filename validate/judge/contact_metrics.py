@@ -9,9 +9,11 @@ Definitions (SI units; the toe's displacement is along the ground, from where it
 - ``slip_final_m``: the toe's displacement at lift-off, or at te when it does not lift off;
 - ``liftoff_s``: the reference's Fn reaching 0; for an engine, the start of the first spell of at
   least LIFT_SPELL (5 ms) with the toe off the floor; null when none;
-- ``max_Fn_N``, ``max_abs_Ff_N``: over [SETTLE (5 ms), lift-off or te];
-- engines only, ``steps_off_floor``: steps before lift-off with the toe off the floor while the
-  reference's Fn exceeds OFF_FLOOR_FN (5 %) of body weight.
+- ``max_Fn_N``, ``max_abs_Ff_N``: over [CONTACT_REFERENCE_SETTLE (5 ms), lift-off or te];
+- engines only, ``steps_off_floor`` (:func:`steps_off_floor`): steps before lift-off with the toe off the floor
+  while the reference's Fn exceeds OFF_FLOOR_FN (5 %) of body weight (without a reference: after the settle time).
+
+How an engine's figures are judged against the reference's: :mod:`validate.judge.contact`.
 """
 
 from __future__ import annotations
@@ -20,12 +22,11 @@ from typing import Any
 
 import numpy as np
 
-from validate.judge.tolerances import TOE_SLIP_LIMIT
+from validate.judge.tolerances import CONTACT_REFERENCE_SETTLE, TOE_SLIP_LIMIT
 
 STOP_SPEED = 1e-3  # m/s: a toe slower than this has stopped sliding
 STOP_HOLD = 0.010  # s: ... when it stays so for this long
 LIFT_SPELL = 0.005  # s: an engine's lift-off is a spell off the floor at least this long
-SETTLE = 0.005  # s: maxima are taken after the first 5 ms (touch-down transient)
 OFF_FLOOR_FN = 0.05  # of body weight: the reference presses at least this hard
 KEYS = ("slip_onset_s", "slip_end_s", "slip_final_m", "liftoff_s", "max_Fn_N", "max_abs_Ff_N")
 
@@ -39,7 +40,7 @@ def _at(t: np.ndarray, x: np.ndarray, when: float) -> float:
 
 
 def _maxima(t, Ff, Fn, end: float) -> tuple[float, float]:
-    w = (t >= SETTLE) & (t <= end)
+    w = (t >= CONTACT_REFERENCE_SETTLE) & (t <= end)
     if not w.any():
         return float("nan"), float("nan")
     return float(np.max(Fn[w])), float(np.max(np.abs(Ff[w])))
@@ -106,18 +107,15 @@ def engine_metrics(t, toe_x, on_floor, Ff, Fn, te: float, ref: Any = None, body_
     if ref is not None:
         ref_fn = np.interp(t, np.asarray(ref.t), np.asarray(ref.Fn))
         pressing = ref_fn > OFF_FLOOR_FN * body_weight
-        out["steps_off_floor"] = int(np.sum(off & pressing & (t < end)))
+        out["steps_off_floor"] = steps_off_floor(t, off, end, pressing)
     return out
 
 
-def agreement(ref: dict[str, Any], eng: dict[str, Any], tol: dict[str, tuple[float, float]]) -> dict[str, Any]:
-    """Per-metric |engine - reference| within max(tol_abs, tol_rel |reference|); null agrees only with null."""
-    out = {}
-    for key, (tol_abs, tol_rel) in tol.items():
-        a, b = ref.get(key), eng.get(key)
-        if a is None or b is None:
-            out[key] = {"reference": a, "engine": b, "pass": a is None and b is None}
-            continue
-        err, limit = abs(b - a), max(tol_abs, tol_rel * abs(a))
-        out[key] = {"reference": a, "engine": b, "abs_err": err, "limit": limit, "pass": bool(err <= limit)}
-    return out
+def steps_off_floor(t: np.ndarray, off: np.ndarray, end: float, pressing: np.ndarray | None = None) -> int:
+    """Steps before ``end`` [s] (lift-off or te) with the toe off the floor (``off``) where it should press:
+    where ``pressing`` (the reference's Fn > OFF_FLOOR_FN body weight) or, without a reference, after
+    CONTACT_REFERENCE_SETTLE."""
+    t = np.asarray(t, float)
+    should_press = (t >= CONTACT_REFERENCE_SETTLE) if pressing is None else pressing
+    return int(np.sum(off & should_press & (t < end)))
+

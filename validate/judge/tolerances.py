@@ -32,7 +32,13 @@ TOLERANCES: dict[tuple[str, str], dict[str, tuple[float, float]]] = {
     },
 }
 
-CONTACT_SETTLE_TIME = 0.01  # s: contact cases are compared after the first 10 ms (touch-down transient)
+# The settle times: the first instants after touch-down that a frictional-ground comparison leaves out
+# (the soft contact's touch-down transient). Two, for two comparisons:
+# - CONTACT_SETTLE_TIME: an engine against its plan (the pinned tolerances' form, the design verification,
+#   the timestep study): the toe's sinking into the soft floor settles in 10 ms;
+# - CONTACT_REFERENCE_SETTLE (below): an engine against the analytic contact reference: the first 5 ms
+#   (its signals, the maxima of the contact figures, the steps off the floor).
+CONTACT_SETTLE_TIME = 0.01  # s: an engine vs its plan on frictional ground, after the first 10 ms
 TOE_SLIP_LIMIT = 5e-4  # m: a toe that moves more than 0.5 mm has slipped (Eq. 10's stance: a toe that stays put)
 EXPECTED_TO_AGREE = ("consistent", "feasible")  # plans whose cases --check enforces
 # Plans whose toe sticks (the design search's named stance meets Eq. 10 with margin): on
@@ -50,7 +56,7 @@ def tolerance(replay: str, ground: str, signal: str) -> tuple[float, float]:
 # their peak, phi 0.2 deg, the hip x, z 1 mm (the pinned-toe forward replay's 1 mm, doubled
 # nowhere: the toe itself is judged by slip_final_m). signal -> (rms_rel, max_rel) of the scale
 # of validate.judge.compare.scale_for, or (None, max_abs) for an absolute bound [SI].
-CONTACT_REFERENCE_SETTLE = 0.005  # s: the first 5 ms (touch-down transient of a soft contact) are left out
+CONTACT_REFERENCE_SETTLE = 0.005  # s: an engine vs the contact reference, after the first 5 ms (touch-down transient)
 CONTACT_SIGNALS: dict[str, tuple[float | None, float]] = {
     "Ff": (0.03, 0.10), "Fn": (0.03, 0.10), "tau1": (0.03, 0.10), "tau2": (0.03, 0.10),
     "phi": (None, math.radians(0.2)), "x": (None, 1e-3), "z": (None, 1e-3), "toe_x": (None, 2e-4),

@@ -8,37 +8,16 @@ prepares the initial states (qpos = Jq q as :func:`validate.mujoco.model.set_sta
 ``mjSTATE_FULLPHYSICS``) and the per-step controls, and reads back what rollout returns: the
 state and the sensordata, nothing else.
 
-Sensors, added with MjSpec to a copy of :func:`validate.mujoco.model.build_spec`'s spec:
-
-- ``framelinacc`` of every moving body at its COM (acceleration-stage sensors: MuJoCo's body
-  accelerations after the constraint solve, gravity included as -g): the GRF on the leg is the
-  momentum balance F = sum_b m_b (a_b + g) = M_tot (a_com + g), the only external forces being
-  the GRF and gravity. It equals forward_replay's constraint-force GRF to ~1e-12 N pinned and
-  within 0.015 N on contact ground (tests/test_batch_replay.py). The finite difference of the
-  root's ``subtreelinvel`` over one step (F = M_tot dv_com/dt + M_tot g) was measured too: it
-  is only first order in dt (0.7 % of body weight at dt = 2.5e-4 s, 1.4 % at 5e-4 s, in the
-  first milliseconds), so it is not used. Armature is joint-space inertia: it does not enter.
-- ``framepos`` of the hip and toe sites in the ground site's frame: x, z of Eq. 10 and the
-  toe's displacement (slip: > :data:`validate.judge.tolerances.TOE_SLIP_LIMIT`).
-- ``framelinvel`` of the hip site (the rack's point mass, "the body mass" of Eq. 10): with
-  Euler, qvel lives at t_i - dt/2, so dx at t_i is the central difference of the hip's
-  ``framepos`` (forward_replay's mean of the two half-step velocities to ~1e-6 m/s); the
-  velocity sensor closes the first sample (:func:`_velocity_at_steps`).
-- (contact ground, slides model: the default) a ``jointlimitfrc`` sensor on toe_z: Fn, lift-off
-  when it is 0. The friction bound mu Fn changes every step (:mod:`validate.mujoco.slides_ground`), so this
-  ground steps through ``mujoco.batch`` (the same states and sensordata as a rollout, the bound
-  rewritten between steps: :func:`validate.mujoco.slides_ground.rollout_lagged`).
-- (contact ground, stock ``geom`` model) a ``contact`` sensor toe/floor (found, force): lift-off
-  when the toe has no contact or no compressive normal force.
-
-Sensordata row i is computed in step i's ``mj_forward``, i.e. at the state of time t_i, so
-the outputs are on :func:`validate.mujoco.replay.sim_times` exactly like forward_replay's; one extra
-step (control held) gives the hip position at t_N + dt for the last velocity sample.
+Sensors (:mod:`validate.mujoco.batch_sensors`): the GRF by momentum balance from every moving
+body's acceleration, the hip and toe positions and the hip's velocity, and the toe's contact;
+sensordata row i is computed in step i's ``mj_forward``, i.e. at t_i, so the outputs are on
+:func:`validate.mujoco.replay.sim_times` exactly like forward_replay's.
 
 Feed-forward. Without it (``feedforward=False``, the sweep's ``--no-feedforward``) the servos
 run PD-only (ctrl = phi_ref + kv dphi_ref / kp): the stiff servos (kp = 2e4 N m/rad) track
 within tau / kp, after a start-up transient of a few milliseconds (at t = 0 the servo error,
-hence the torque, is zero). ``feedforward=True`` (the sweep's default) adds MuJoCo's own
+hence the torque, is zero). The servo law and the starting velocity are forward_replay's
+(:mod:`validate.mujoco.servo`). ``feedforward=True`` (the sweep's default) adds MuJoCo's own
 inverse dynamics of the plan (:meth:`BatchReplay.feedforward`, ``mj_inverse``
 per step in Python, as :func:`validate.mujoco.replay.inverse_replay`); its cost and how the verdicts
 differ are measured by ``python -m validate.bench`` (README "Speed").
@@ -61,59 +40,17 @@ import numpy as np
 from mujoco import batch as mj_batch
 from mujoco import rollout as mj_rollout
 
-from leglab.stance import eq10 as constraints
 from leglab.errors import ConfigError, SimulationError
 from leglab.model.params import Params
+from leglab.stance import eq10
+from validate.judge.tolerances import TOE_SLIP_LIMIT
+from validate.mujoco import batch_sensors, servo, slides_ground
+from validate.mujoco import log as mjlog
 from validate.mujoco import model as mm
 from validate.mujoco import preload as preload_mod
-from validate.mujoco import slides_ground as toe_ground
 from validate.mujoco.replay import sim_times
-from validate.judge.tolerances import TOE_SLIP_LIMIT
 
 STATE_SPEC = mujoco.mjtState.mjSTATE_FULLPHYSICS
-_VEL_LIMIT = 1e3  # [rad/s or m/s] as validate.mujoco.replay: a state beyond this has diverged
-# Sensor name -> (type, objtype, objname, reftype, refname); dims from the compiled model.
-_SENSORS = (
-    ("hip_pos", mujoco.mjtSensor.mjSENS_FRAMEPOS, mujoco.mjtObj.mjOBJ_SITE, "hip", mujoco.mjtObj.mjOBJ_SITE, "ground"),
-    ("toe_pos", mujoco.mjtSensor.mjSENS_FRAMEPOS, mujoco.mjtObj.mjOBJ_SITE, "toe", mujoco.mjtObj.mjOBJ_SITE, "ground"),
-    ("hip_vel", mujoco.mjtSensor.mjSENS_FRAMELINVEL, mujoco.mjtObj.mjOBJ_SITE, "hip", None, None),
-)
-# The contact sensor's intprm (data = found | force, reduce = mindist, num = 1), as MuJoCo's
-# own MJCF parser sets it for <contact geom1 geom2 num="1" data="found force" reduce="mindist">.
-_CONTACT_XML = """<mujoco><worldbody><geom name="a" type="plane" size="1 1 1"/><body><freejoint/>
-<geom name="b" type="sphere" size="0.1"/></body></worldbody><sensor><contact name="c" geom1="b" geom2="a"
-num="1" data="found force" reduce="mindist"/></sensor></mujoco>"""
-
-
-def _contact_intprm() -> list[int]:
-    spec = mujoco.MjSpec.from_string(_CONTACT_XML)
-    return [int(v) for v in spec.sensors[0].intprm]
-
-
-def moving_bodies(model: mujoco.MjModel) -> list[str]:
-    """Every body with mass below the world: together they are the whole moving system."""
-    return [model.body(i).name for i in range(1, model.nbody) if model.body_mass[i] > 0]
-
-
-def sensor_spec(p: Params, ground: str) -> mujoco.MjSpec:
-    """build_spec(p, ground) with the replay's sensors added (see module docstring)."""
-    spec = mm.build_spec(p, ground)
-    for body in moving_bodies(spec.compile()):
-        spec.add_sensor(name=f"acc_{body}", type=mujoco.mjtSensor.mjSENS_FRAMELINACC,
-                        objtype=mujoco.mjtObj.mjOBJ_BODY, objname=body)  # mjOBJ_BODY: at the body's COM
-    for name, typ, objtype, objname, reftype, refname in _SENSORS:
-        kw: dict[str, Any] = {"name": name, "type": typ, "objtype": objtype, "objname": objname}
-        if reftype is not None:
-            kw.update(reftype=reftype, refname=refname)
-        spec.add_sensor(**kw)
-    if toe_ground.uses_slides(p, ground):  # the toe_z limit's force is Fn; lift-off when it is 0
-        spec.add_sensor(name="toe_fn", type=mujoco.mjtSensor.mjSENS_JOINTLIMITFRC, objtype=mujoco.mjtObj.mjOBJ_JOINT,
-                        objname="toe_z")
-    elif ground == "contact":
-        s = spec.add_sensor(name="toe_contact", type=mujoco.mjtSensor.mjSENS_CONTACT, objtype=mujoco.mjtObj.mjOBJ_GEOM,
-                            objname="toe", reftype=mujoco.mjtObj.mjOBJ_GEOM, refname="floor")
-        s.intprm[:3] = _contact_intprm()
-    return spec
 
 
 class BatchReplay:
@@ -132,18 +69,16 @@ class BatchReplay:
         if threads < 0:
             raise ConfigError(f"threads = {threads}: allowed: an integer >= 0")
         self.p, self.ground, self.threads = p, ground, int(threads)
-        from validate.mujoco import log as mjlog
-
         mjlog.install()  # a diverging point's warning to stderr, not MUJOCO_LOG.TXT
-        self.model = sensor_spec(p, ground).compile()
+        self.model = batch_sensors.sensor_spec(p, ground).compile()
         self.idx = mm.Index.of(self.model)
         self.datas = [mujoco.MjData(self.model) for _ in range(max(1, self.threads))]
         self._pool = mj_rollout.Rollout(nthread=self.threads if self.threads > 1 else 0)
         m = self.model
         self._adr = {}
-        self.bodies = moving_bodies(m)
-        self.slides = toe_ground.uses_slides(p, ground)
-        names = [f"acc_{b}" for b in self.bodies] + [s[0] for s in _SENSORS]
+        self.bodies = batch_sensors.moving_bodies(m)
+        self.slides = slides_ground.uses_slides(p, ground)
+        names = [f"acc_{b}" for b in self.bodies] + [s[0] for s in batch_sensors.SENSORS]
         if ground == "contact":
             names.append("toe_fn" if self.slides else "toe_contact")
         for name in names:
@@ -165,28 +100,12 @@ class BatchReplay:
 
     # --- inputs ---------------------------------------------------------------------------
     def half_step(self) -> float:
-        """Where qvel lives relative to t_i, as in forward_replay: t_i - dt/2 (Euler, implicit:
-        qvel is updated first, then qpos with the new qvel), 0 for RK4."""
-        return 0.0 if self.p.sim.integrator == "RK4" else 0.5 * self.p.sim.timestep
+        """Where qvel lives relative to t_i [s], as in forward_replay (:func:`validate.mujoco.servo.half_step`)."""
+        return servo.half_step(self.p)
 
     def controls(self, q, qd, qdd, k, ff=None) -> np.ndarray:
-        """(G, N, nu) controls: motors ctrl = phi_ref + (kv dphi_ref + tau_ff) / kp, spring ctrl = k.
-
-        As forward_replay: the damping's velocity reference is taken where it acts, t_i - dt/2
-        (Euler) or t_i + dt/2 (implicit integrators: the end-of-step velocity).
-        """
-        p, idx = self.p, self.idx
-        kp, kv = p.sim.kp, p.sim.kv
-        half = self.half_step()
-        implicit = p.sim.integrator in ("implicit", "implicitfast")
-        vref = qd[:2] + (half if implicit else -half) * qdd[:2]
-        g, n = q.shape[1], q.shape[2]
-        ctrl = np.zeros((g, n, self.model.nu))
-        ff = np.zeros((2, g, n)) if ff is None else ff
-        ctrl[:, :, idx.motor1] = q[0] + (kv * vref[0] + ff[0]) / kp
-        ctrl[:, :, idx.motor2] = q[1] + (kv * vref[1] + ff[1]) / kp
-        ctrl[:, :, idx.spring] = k
-        return ctrl
+        """(G, N, nu) controls of the servo law (:func:`validate.mujoco.servo.controls`), as forward_replay's."""
+        return servo.controls(self.p, self.idx, self.model.nu, q, qd, qdd, k, ff)
 
     def initial_states(self, q0: np.ndarray, qd0: np.ndarray, ctrl0: np.ndarray, preload: bool = True) -> np.ndarray:
         """(G, nstate) FULLPHYSICS states: toe at rest on the ground point, constraints preloaded.
@@ -202,7 +121,7 @@ class BatchReplay:
         b.bind("ctrl")[:] = ctrl0
         if preload:
             preload_mod.preload(m, b)
-        return np.ascontiguousarray(b.state[:, toe_ground.state_columns(m, STATE_SPEC)])
+        return np.ascontiguousarray(b.state[:, slides_ground.state_columns(m, STATE_SPEC)])
 
     def feedforward(self, q, qd, qdd, k) -> np.ndarray:
         """(2, G, N) motor torques [N m] from MuJoCo's mj_inverse of each plan.
@@ -269,13 +188,13 @@ class BatchReplay:
             self.timing["feedforward_s"] += time.perf_counter() - t0
         ctrl = self.controls(q, qd, qdd, k, ff)
         t0 = time.perf_counter()
-        qd0 = qd[:, :, 0] - self.half_step() * qdd[:, :, 0]  # the velocity at t_0 - dt/2
+        qd0 = servo.start_velocity(p, qd[:, :, 0], qdd[:, :, 0])  # the velocity at t_0 - dt/2
         state0 = self.initial_states(q[:, :, 0], qd0, ctrl[:, 0], preload)
         t1 = time.perf_counter()
         # One extra step (control held) gives the hip position at t_N for the last velocity sample.
         ctrl = np.concatenate([ctrl, ctrl[:, -1:]], axis=1)
         if self.slides:
-            state, sens = toe_ground.rollout_lagged(m, self.p, state0, ctrl, self._adr["toe_fn"].start, STATE_SPEC,
+            state, sens = slides_ground.rollout_lagged(m, self.p, state0, ctrl, self._adr["toe_fn"].start, STATE_SPEC,
                                                     self.threads)
         else:
             state, sens = self._pool.rollout(m, self.datas, state0, ctrl, control_spec=mujoco.mjtState.mjSTATE_CTRL)
@@ -296,8 +215,8 @@ class BatchReplay:
         for body, mass in zip(self.bodies, self.body_mass):
             force += np.multiply(mass, sens[:, :n, a[f"acc_{body}"]], out=term)
         hip = sens[:, :n, a["hip_pos"]]
-        dx = _velocity_at_steps(sens[:, :, a["hip_pos"]][..., 0], sens[:, :, a["hip_vel"]][..., 0], p.sim.timestep,
-                                self.half_step() > 0)
+        dx = batch_sensors.velocity_at_steps(sens[:, :, a["hip_pos"]][..., 0], sens[:, :, a["hip_vel"]][..., 0],
+                                             p.sim.timestep, self.half_step() > 0)
         toe = sens[:, :n, a["toe_pos"]]
         # qpos at t_0 .. t_{N-1}: the initial state, then the post-step states.
         qpos_adr = slice(1, 1 + m.nq)  # FULLPHYSICS: time, qpos, qvel, ...
@@ -330,8 +249,8 @@ class BatchReplay:
         # rollout skips every step after one that raised a warning: time stalls from the next row
         stalled = np.abs(state[:, :, 0] - expect) > 0.5 * dt
         qpos, qvel = state[:, :, 1:1 + m.nq], state[:, :, 1 + m.nq:1 + m.nq + m.nv]
-        bad_q = ~(np.abs(qpos) <= _VEL_LIMIT)  # NaN compares False: non-finite or huge, in one pass
-        bad_v = ~(np.abs(qvel) <= _VEL_LIMIT)
+        bad_q = ~(np.abs(qpos) <= servo.VEL_LIMIT)  # NaN compares False: non-finite or huge, in one pass
+        bad_v = ~(np.abs(qvel) <= servo.VEL_LIMIT)
         # Row i (the state at t_{i+1}) is used by the outputs for i < N (the extra step's end
         # state, row N, is not); it is bad if non-finite or huge, or if the step that produced
         # it warned (row i+1 stalls). A warning in the extra step itself affects no output.
@@ -372,22 +291,6 @@ class BatchReplay:
         return "MuJoCo warning (rollout stopped: time stopped increasing)"
 
 
-def _velocity_at_steps(x: np.ndarray, v: np.ndarray, dt: float, staggered: bool) -> np.ndarray:
-    """Velocity at t_0 .. t_{N-1} from positions x (G, N+1) and the velocity sensor v (G, N+1).
-
-    With Euler, qvel lives at t_i - dt/2 and a velocity sensor reads J(q_i) qvel_i; forward_replay
-    reports J(q_i) (qvel_i + qvel_{i+1}) / 2, the velocity at t_i. The central difference
-    (x_{i+1} - x_{i-1}) / (2 dt) equals that to O(dt^2) (1e-6 m/s measured); at t_0,
-    J(q_0) qvel_1 is the trapezoid 2 (x_1 - x_0) / dt - J(q_1) qvel_1.
-    """
-    if not staggered:  # RK4: the state's velocity is at t_i, as forward_replay reports it
-        return v[:, :-1]
-    out = np.empty((x.shape[0], x.shape[1] - 1))
-    out[:, 1:] = (x[:, 2:] - x[:, :-2]) / (2 * dt)
-    out[:, 0] = 0.5 * (v[:, 0] + 2 * (x[:, 1] - x[:, 0]) / dt - v[:, 1])
-    return out
-
-
 def _first_time(t: np.ndarray, bad: np.ndarray) -> np.ndarray:
     """Time of the first True along the last axis, NaN where there is none."""
     return np.where(bad.any(axis=-1), t[np.argmax(bad, axis=-1)], np.nan)
@@ -400,7 +303,7 @@ def judge(p: Params, out: dict[str, np.ndarray], ground: str) -> dict[str, Any]:
     plus ``all_pass`` and ``binding`` (the predicate violated first in time, '' if none).
     """
     t = out["t"]
-    res = constraints.evaluate_arrays(t, out["dx"], out["z"], out["Ff"], out["Fn"], p.plan.mu_s)
+    res = eq10.evaluate_arrays(t, out["dx"], out["z"], out["Ff"], out["Fn"], p.plan.mu_s)
     if ground == "contact":
         drift = out["toe_drift"]
         slipped = drift >= TOE_SLIP_LIMIT
@@ -412,8 +315,8 @@ def judge(p: Params, out: dict[str, np.ndarray], ground: str) -> dict[str, Any]:
                               "first_violation_t": _first_time(t, lifted),
                               "rule": "the toe presses on the floor throughout"}
     out_res: dict[str, Any] = {name: r for name, r in res.items()}
-    out_res["all_pass"] = constraints.all_pass(res)
-    out_res["binding"] = constraints.binding(res)
+    out_res["all_pass"] = eq10.all_pass(res)
+    out_res["binding"] = eq10.binding(res)
     return out_res
 
 

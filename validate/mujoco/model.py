@@ -32,7 +32,8 @@ import numpy as np
 
 from leglab.errors import ConfigError
 from leglab.model.params import Params
-from validate.mujoco import slides_ground as toe_ground
+from validate.mujoco import log as mjlog
+from validate.mujoco import slides_ground
 
 MODEL_DIR = Path(__file__).resolve().parents[2] / "models"
 SCENE_XML = MODEL_DIR / "scene.xml"
@@ -142,8 +143,8 @@ def build_spec(p: Params, ground: str | None = None) -> mujoco.MjSpec:
         spec.equality(name).solimp = _solimp(sim.eq_solimp)
     # The toe geom is the only one that collides, and only with the 'geom' contact model.
     toe.contype = 1 if ground == "contact" and sim.contact_model == "geom" else 0
-    if toe_ground.uses_slides(p, ground):
-        toe_ground.apply(spec, p)
+    if slides_ground.uses_slides(p, ground):
+        slides_ground.apply(spec, p)
     if ground != "pinned":
         spec.delete(spec.equality("pin_x"))
         spec.delete(spec.equality("pin_z"))
@@ -208,8 +209,6 @@ def _stance_key(spec: mujoco.MjSpec, p: Params) -> None:
 
 def build_model(p: Params, ground: str | None = None) -> mujoco.MjModel:
     """The compiled model of :func:`build_spec` (MuJoCo's warnings then go to stderr, not MUJOCO_LOG.TXT)."""
-    from validate.mujoco import log as mjlog
-
     mjlog.install()
     return build_spec(p, ground).compile()
 
@@ -311,34 +310,6 @@ def actuator_moment(model: mujoco.MjModel, data: mujoco.MjData, act_id: int) -> 
 def actuator_qfrc(model: mujoco.MjModel, data: mujoco.MjData, act_id: int) -> np.ndarray:
     """Generalized force (nv,) of one actuator: its moment row times data.actuator_force."""
     return actuator_moment(model, data, act_id) * data.actuator_force[act_id]
-
-
-def _stiffness(solref: np.ndarray, solimp: np.ndarray, timestep: float) -> float:
-    """MuJoCo's reference stiffness times impedance, k imp [1/s^2], for a residual near zero."""
-    tc = max(solref[0], 2 * timestep)  # refsafe
-    return solimp[0] / (solimp[1] ** 2 * tc**2 * solref[1] ** 2)
-
-
-def preload_constraints(model: mujoco.MjModel, data: mujoco.MjData, n_iter: int = 6) -> np.ndarray:
-    """Start the soft constraints at their quasi-static deflection; returns the residuals.
-
-    :func:`validate.mujoco.preload.preload` (MuJoCo's soft constraints ring from r = 0 until
-    k imp r = J qacc) on this one state, through a batch of one so that it is the very
-    computation the batch replay runs per point. Moves the toe slides, the knee and coupler and
-    the toe hinge by micrometres and microradians (ctrl must be set), velocities kept; leaves
-    ``data`` forwarded. Residuals: pin x, z [m]; level [rad]; loop x, z [m]; contact: the toe's
-    height change [m].
-    """
-    from mujoco import batch as mj_batch
-
-    from validate.mujoco import preload
-
-    b = mj_batch.Batch(model, 1, nthread=1)
-    mujoco.mj_getState(model, data, b.state[0], mujoco.mjtState.mjSTATE_INTEGRATION)
-    residual = preload.preload(model, b, n_iter)[0]
-    mujoco.mj_setState(model, data, b.state[0], mujoco.mjtState.mjSTATE_INTEGRATION)
-    mujoco.mj_forward(model, data)
-    return residual
 
 
 def fixed_tendon_row(model: mujoco.MjModel, tendon: int) -> np.ndarray:

@@ -7,8 +7,8 @@ r = 0 they ring for a few time constants, and the servos with them, until k imp 
 toe hinge (level) by that r (micrometres and microradians; velocities kept): a fixed-point
 iteration r <- J qacc / (k imp), solved for the free coordinates by least squares (minimum norm)
 each time. Every point is its own simulation of the batch and its own small system, so a point's
-result does not depend on the others (:func:`validate.mujoco.model.preload_constraints`, for one
-MjData, runs this on a batch of one).
+result does not depend on the others (:func:`preload_constraints`, for one MjData, runs this on a
+batch of one).
 """
 
 from __future__ import annotations
@@ -19,6 +19,12 @@ from mujoco import batch as mj_batch
 
 from leglab.errors import SimulationError
 from validate.mujoco import model as mm
+
+
+def _stiffness(solref: np.ndarray, solimp: np.ndarray, timestep: float) -> float:
+    """MuJoCo's reference stiffness times impedance, k imp [1/s^2], for a residual near zero."""
+    tc = max(solref[0], 2 * timestep)  # refsafe
+    return solimp[0] / (solimp[1] ** 2 * tc**2 * solref[1] ** 2)
 
 
 def _jacobian_rows(model: mujoco.MjModel, idx: mm.Index, name: str) -> np.ndarray:
@@ -51,17 +57,17 @@ def preload(model: mujoco.MjModel, b: mj_batch.Batch, n_iter: int = 6) -> np.nda
     ten_length = b.bind("ten_length") if model.ntendon else None
     touching_count = b.bind("nl" if slides else "ncon") if contact else None
     const = {name: (_jacobian_rows(model, idx, name),
-                    mm._stiffness(model.eq_solref[eq[name]], model.eq_solimp[eq[name]], model.opt.timestep))
+                    _stiffness(model.eq_solref[eq[name]], model.eq_solimp[eq[name]], model.opt.timestep))
              for name in ("pin_x", "pin_z", "level") if name in eq}
     if "loop" in eq:
         e = eq["loop"]
-        k_loop = mm._stiffness(model.eq_solref[e], model.eq_solimp[e], model.opt.timestep)
+        k_loop = _stiffness(model.eq_solref[e], model.eq_solimp[e], model.opt.timestep)
         loop_sites = (int(model.eq_obj1id[e]), int(model.eq_obj2id[e]))
     if contact:
         if slides:
-            k_contact = mm._stiffness(model.jnt_solref[toe_z], model.jnt_solimp[toe_z], model.opt.timestep)
+            k_contact = _stiffness(model.jnt_solref[toe_z], model.jnt_solimp[toe_z], model.opt.timestep)
         else:
-            k_contact = mm._stiffness(model.geom_solref[toe_geom], model.geom_solimp[toe_geom], model.opt.timestep)
+            k_contact = _stiffness(model.geom_solref[toe_geom], model.geom_solimp[toe_geom], model.opt.timestep)
         jr_contact = np.zeros((1, model.nv))
         jr_contact[0, idx.dof["toe_z"]] = 1.0
     n = b.nsim
@@ -101,3 +107,20 @@ def preload(model: mujoco.MjModel, b: mj_batch.Batch, n_iter: int = 6) -> np.nda
         qpos[:, free_qpos] += dq
     b.forward()
     return np.concatenate(residual, axis=1) if residual else np.zeros((n, 0))
+
+
+def preload_constraints(model: mujoco.MjModel, data: mujoco.MjData, n_iter: int = 6) -> np.ndarray:
+    """Start the soft constraints of one MjData at their quasi-static deflection; returns the residuals.
+
+    :func:`preload` on this one state, through a batch of one so that it is the very computation
+    the batch replay runs per point. Moves the toe slides, the knee and coupler and the toe hinge
+    by micrometres and microradians (ctrl must be set), velocities kept; leaves ``data``
+    forwarded. Residuals: pin x, z [m]; level [rad]; loop x, z [m]; contact: the toe's height
+    change [m].
+    """
+    b = mj_batch.Batch(model, 1, nthread=1)
+    mujoco.mj_getState(model, data, b.state[0], mujoco.mjtState.mjSTATE_INTEGRATION)
+    residual = preload(model, b, n_iter)[0]
+    mujoco.mj_setState(model, data, b.state[0], mujoco.mjtState.mjSTATE_INTEGRATION)
+    mujoco.mj_forward(model, data)
+    return residual

@@ -11,12 +11,12 @@ its projection Jq^T (qfrc_inverse - spring) onto q = (phi1, phi2, phi3) is (tau1
 residual): the motors act on phi1 and (through the crank) phi2, the residual is what the
 passive ankle would additionally need.
 
-Forward replay. Each motor is one position actuator (kp, kv) with
-``ctrl = phi_ref + (kv dphi_ref + tau_ff) / kp``, i.e. a force kp (phi_ref - phi) +
-kv (dphi_ref - dphi) + tau_ff, where tau_ff is MuJoCo's own inverse replay of the plan (never
-leglab's dynamics); the spring's control is k(t); the ankle is free. Python steps the model
-once per plan sample (the plan must be given on :func:`sim_times`, otherwise it is resampled
-by Hermite interpolation), with autoreset off and every MuJoCo warning raised.
+Forward replay. The servos of :mod:`validate.mujoco.servo` (one position actuator per motor,
+``ctrl = phi_ref + (kv dphi_ref + tau_ff) / kp``), where tau_ff is MuJoCo's own inverse replay
+of the plan (never leglab's dynamics); the spring's control is k(t); the ankle is free. Python
+steps the model once per plan sample (:func:`validate.mujoco.servo.steps`; the plan must be
+given on :func:`sim_times`, otherwise it is resampled by Hermite interpolation), with autoreset
+off and every MuJoCo warning raised.
 """
 
 from __future__ import annotations
@@ -31,11 +31,10 @@ from scipy.interpolate import CubicHermiteSpline
 from leglab.errors import ConfigError, SimulationError
 from leglab.model.params import Params
 from validate.mujoco import model as mm
-from validate.mujoco import slides_ground as toe_ground
+from validate.mujoco import servo, slides_ground
 
 INVERSE_COLUMNS = ("t", "tau1", "tau2", "Ff", "Fn", "ankle_residual")
 POINTS = ("toe", "ankle", "knee", "hip", "T", "H", "crank", "coupler")
-_VEL_LIMIT = 1e3  # [rad/s or m/s] a state beyond this has diverged
 
 
 def sim_times(p: Params) -> np.ndarray:
@@ -89,25 +88,8 @@ def _check_finite(arr: np.ndarray, t: np.ndarray, what: str) -> None:
         raise SimulationError(f"{what}: non-finite result at t = {t[np.argmax(bad)]:.6f} s")
 
 
-def check_warnings(model: mujoco.MjModel, data: mujoco.MjData, t: float) -> None:
-    """Raise SimulationError on any MuJoCo warning or a diverged state, naming time and quantity."""
-    for w in range(int(mujoco.mjtWarning.mjNWARNING)):
-        if data.warning[w].number > 0:
-            name = mujoco.mjtWarning(w).name
-            raise SimulationError(
-                f"t = {t:.6f} s: MuJoCo warning {name} (info {data.warning[w].lastinfo}); "
-                f"try a smaller sim.timestep or softer sim.eq_solref")
-    for arr, what in ((data.qpos, "qpos"), (data.qvel, "qvel")):
-        bad = ~np.isfinite(arr) | (np.abs(arr) > _VEL_LIMIT)
-        if bad.any():
-            j = int(np.argmax(bad))
-            jname = next(model.joint(n).name for n in range(model.njnt)
-                         if model.jnt_dofadr[n] == j or model.jnt_qposadr[n] == j)
-            raise SimulationError(f"t = {t:.6f} s: diverged, {what}[{jname}] = {arr[j]:.6g}")
-
-
-def _grf(model: mujoco.MjModel, data: mujoco.MjData, idx: mm.Index, toe_geom: int,
-         slides: toe_ground.LaggedFriction | None = None) -> tuple[np.ndarray, bool]:
+def grf(model: mujoco.MjModel, data: mujoco.MjData, idx: mm.Index, toe_geom: int,
+         slides: slides_ground.LaggedFriction | None = None) -> tuple[np.ndarray, bool]:
     """(Ff, Fn) on the leg at the toe [N] from the pin's efc_force, the toe-slide ground's
     limit and frictionloss forces, or the toe contacts."""
     if "pin_x" in idx.equality:  # joint equalities on the toe slides: their force is the GRF
@@ -141,7 +123,7 @@ def forward_replay(
         ground: "pinned" or "contact" (default p.sim.ground).
         feedforward: add MuJoCo's inverse-replay torques of the plan to the servos.
         preload: start the soft constraints (pin, level, loop, contact) at their quasi-static
-            deflection (:func:`validate.mujoco.model.preload_constraints`); else at zero residual.
+            deflection (:func:`validate.mujoco.preload.preload_constraints`); else at zero residual.
 
     Returns:
         The plan.csv columns (t, phi1..ddphi3, k, x, z, dx, dz [hip relative to the ground
@@ -169,51 +151,33 @@ def forward_replay(
     idx = mm.Index.of(model)
     toe_geom = model.geom("toe").id
     # Slides ground: Coulomb's bound mu Fn of each step is written in from the step before.
-    slides = toe_ground.LaggedFriction(model, p) if toe_ground.uses_slides(p, ground) else None
-    kp, kv = p.sim.kp, p.sim.kv
-    implicit = p.sim.integrator in ("implicit", "implicitfast")
-    # Euler and the implicit integrators update qvel, then qpos with the new qvel: qvel lives at
-    # the half steps, t_i - dt/2 (with qpos second-order at t_i). Start it there, and give the
-    # damping the velocity reference where it acts: t_i - dt/2 (Euler, explicit), t_i + dt/2
-    # (implicit: the end-of-step velocity). RK4 is not staggered.
-    half = 0.0 if p.sim.integrator == "RK4" else 0.5 * dt
-    mm.set_state(model, data, ref.q[:, 0], ref.qd[:, 0] - half * ref.qdd[:, 0])
-    vref = ref.qd[:2] + (half if implicit else -half) * ref.qdd[:2]
-    ctrl = np.zeros((n, model.nu))
-    ctrl[:, idx.motor1] = ref.q[0] + (kv * vref[0] + ff[0]) / kp
-    ctrl[:, idx.motor2] = ref.q[1] + (kv * vref[1] + ff[1]) / kp
-    ctrl[:, idx.spring] = ref.k
+    slides = slides_ground.LaggedFriction(model, p) if slides_ground.uses_slides(p, ground) else None
+    kv = p.sim.kv
+    implicit = p.sim.integrator in servo.IMPLICIT
+    half = servo.half_step(p)
+    mm.set_state(model, data, ref.q[:, 0], servo.start_velocity(p, ref.qd[:, 0], ref.qdd[:, 0]))
+    ctrl = servo.controls(p, idx, model.nu, ref.q, ref.qd, ref.qdd, ref.k, ff)
 
-    qpos, qvel, qvel_next = np.zeros((n, model.nq)), np.zeros((n, model.nv)), np.zeros((n, model.nv))
+    qpos, qvel = np.zeros((n, model.nq)), np.zeros((n, model.nv))
     hip_jac, jac = np.zeros((n, 2, model.nv)), np.zeros((3, model.nv))
     force, moment = np.zeros((n, model.nu)), np.zeros((n, 2, model.nv))
-    grf, contact, sites = np.zeros((n, 2)), np.zeros(n), np.zeros((n, len(POINTS) + 3, 3))
+    toe_force, contact, sites = np.zeros((n, 2)), np.zeros(n), np.zeros((n, len(POINTS) + 3, 3))
     site_ids = [idx.site[s] for s in ("toe", "ankle", "knee", "hip", "T", "H")]
     crank_body = model.body("coupler").id if idx.fourbar else -1
     extra = [idx.site["ground"], idx.site.get("C", idx.site["toe"]), idx.site.get("D", idx.site["toe"])]
-    for i in range(n):
-        data.ctrl[:] = ctrl[i]
-        if i == 0 and preload:
-            mm.preload_constraints(model, data)
-        if i == 0 and slides is not None:  # the first bound from the starting state's Fn
-            slides.start(model, data)
-        mujoco.mj_forward(model, data)  # everything at t_i, whatever the integrator
-        check_warnings(model, data, t[i])
+    for i in servo.steps(model, data, ctrl, t, preload, slides):
         qpos[i], qvel[i], force[i] = data.qpos, data.qvel, data.actuator_force
         for j, act in enumerate((idx.motor1, idx.motor2)):
             moment[i, j] = mm.actuator_moment(model, data, act)
-        grf[i], contact[i] = _grf(model, data, idx, toe_geom, slides)
+        toe_force[i], contact[i] = grf(model, data, idx, toe_geom, slides)
         mujoco.mj_jacSite(model, data, jac, None, idx.site["hip"])
         hip_jac[i] = jac[[0, 2]]
         sites[i, :6] = data.site_xpos[site_ids]
         sites[i, 6] = data.xpos[crank_body] if idx.fourbar else np.nan
         sites[i, 7] = data.site_xpos[idx.site["C"]] if idx.fourbar else np.nan
         sites[i, 8:] = data.site_xpos[extra]
-        mujoco.mj_step(model, data)
-        check_warnings(model, data, t[i] + dt)
-        qvel_next[i] = data.qvel
-        if slides is not None:
-            slides.update(model, data)
+    # the velocity after step i is the next sample's; after the last step, data's
+    qvel_next = np.concatenate([qvel[1:], data.qvel[None]])
 
     q = mm.q_of_qpos(model, qpos)
     # qvel at t_i -+ dt/2 (staggered): their mean is the velocity at t_i, their difference the
@@ -235,7 +199,7 @@ def forward_replay(
         "dphi1": qd[0], "dphi2": qd[1], "dphi3": qd[2], "ddphi1": qdd[0], "ddphi2": qdd[1], "ddphi3": qdd[2],
         "k": ctrl[:, idx.spring].copy(), "x": hip[:, 0], "z": hip[:, 2],
         "dx": hip_vel[:, 0], "dz": hip_vel[:, 1],
-        "Ff": grf[:, 0], "Fn": grf[:, 1], "tau1": tau[0], "tau2": tau[1], "ankle_residual": np.zeros(n),
+        "Ff": toe_force[:, 0], "Fn": toe_force[:, 1], "tau1": tau[0], "tau2": tau[1], "ankle_residual": np.zeros(n),
         "track_phi1": q[0] - ref.q[0], "track_phi2": q[1] - ref.q[1],
         "loop_closure": np.linalg.norm(sites[:, 9] - sites[:, 10], axis=1) if idx.fourbar else np.zeros(n),
         "crank_error": qpos[:, idx.qpos["crank"]] - q[1] if idx.fourbar else np.zeros(n),

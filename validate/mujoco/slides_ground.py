@@ -27,7 +27,9 @@ from __future__ import annotations
 
 import mujoco
 import numpy as np
+from mujoco import batch as mj_batch
 
+from leglab.errors import SimulationError
 from leglab.model.params import Params
 
 LIFT_RANGE = 1.0  # [m] the toe_z slide's upper limit: never reached by a stance
@@ -152,8 +154,6 @@ def rollout_lagged(model: mujoco.MjModel, p: Params, state0: np.ndarray, ctrl: n
     rollout's: row i is the state after step i and the sensors of step i's mj_forward. A point
     whose MuJoCo warning counters rise stops there and repeats its last state, as in rollout.
     """
-    from mujoco import batch as mj_batch
-
     g, n = ctrl.shape[0], ctrl.shape[1]
     fric = LaggedFriction(model, p)
     dof_x, every = fric.dof_x, fric.every
@@ -205,10 +205,6 @@ def rollout_lagged(model: mujoco.MjModel, p: Params, state0: np.ndarray, ctrl: n
 
 def _call(fn, ids=None) -> None:
     """A batch call; MuJoCo's errors in a simulation become SimulationError naming them."""
-    from mujoco import batch as mj_batch
-
-    from leglab.errors import SimulationError
-
     try:
         fn(ids)
     except mj_batch.SimulationError as exc:

@@ -1,1 +1,1 @@
-"""validate/output."""
+"""What a validation run writes: report.md, figures, the rerun recording and its style."""

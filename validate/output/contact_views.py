@@ -11,39 +11,40 @@ from pathlib import Path
 from typing import Sequence
 
 import numpy as np
+from matplotlib.figure import Figure
 
 from validate.judge.cases import Case
 from validate.judge.contact import CONTACT_SERIES
+from validate.judge.contact_metrics import KEYS
+from validate.judge.tolerances import CONTACT_REFERENCE_SETTLE
+from validate.output.figure_style import mpl_rgb, new_figure, save
+from validate.output.markdown import table
+from validate.output.record_style import CONTACT_FIGURE_DISPLAY, contact_route_label, contact_route_rgb
 
-ROUTE_RGB = {"reference": (0, 0, 0), "mujoco": (255, 127, 14), "drake": (148, 103, 189)}
-ROUTE_LABEL = {"reference": "analytic reference", "mujoco": "MuJoCo", "drake": "Drake"}
 FIGURE = "contact.png"
-_DISPLAY = {"toe_x": (1e3, "mm"), "toe_v": (1e3, "mm/s")}  # figures only; SI in the recording
 
 
 def contact_cases(cases: Sequence[Case]) -> list[Case]:
     return [c for c in cases if c.contact_series]
 
 
-def contact_figure(cases: Sequence[Case]):
+def contact_figure(cases: Sequence[Case]) -> Figure | None:
     """Columns: the frictional-ground cases; rows: Ff, Fn, toe x, toe velocity, mode. None if none."""
-    from validate.output.figures import _new_figure, _rgb
-
     mine = contact_cases(cases)
     if not mine:
         return None
     rows = list(CONTACT_SERIES)
-    fig = _new_figure(5.6 * len(mine) + 0.6, 2.0 * len(rows) + 1.0)
+    fig = new_figure(5.6 * len(mine) + 0.6, 2.0 * len(rows) + 1.0)
     grid = fig.add_gridspec(len(rows), len(mine))
     for j, c in enumerate(mine):
         top = None
         for i, key in enumerate(rows):
             ax = fig.add_subplot(grid[i, j], sharex=top)
             top = top or ax
-            k, unit = _DISPLAY.get(key, (1.0, CONTACT_SERIES[key]))
+            k, unit = CONTACT_FIGURE_DISPLAY.get(key, (1.0, CONTACT_SERIES[key]))
             for route, values in c.contact_series[key].items():
-                ax.plot(c.t, k * np.asarray(values), color=_rgb(ROUTE_RGB.get(route, (127, 127, 127))),
-                        lw=2.2 if route == "reference" else 1.2, label=ROUTE_LABEL.get(route, route),
+                ax.plot(c.t, k * np.asarray(values), color=mpl_rgb(contact_route_rgb(route)),
+                        lw=2.2 if route == "reference" else 1.2, label=contact_route_label(route),
                         drawstyle="steps-post" if key == "mode" else "default")
             ax.set_ylabel(f"{key} [{unit}]")
             ax.grid(True, alpha=0.3)
@@ -59,30 +60,29 @@ def contact_figure(cases: Sequence[Case]):
 
 
 def write_contact_figure(cases: Sequence[Case], fig_dir: Path) -> list[Path]:
-    from validate.output.figures import _save
-
+    """``fig_dir/contact.png`` when a case is on frictional ground: [its path], else []."""
     fig = contact_figure(cases)
-    return [] if fig is None else [_save(fig, Path(fig_dir) / FIGURE)]
+    return [] if fig is None else [save(fig, Path(fig_dir) / FIGURE)]
 
 
 def log_contact(rec, cases: Sequence[Case]) -> None:
     """``/contact/{quantity}/{case_id}/{route}`` series [SI] for every frictional-ground case."""
-    import rerun as rr
+    import rerun as rr  # lazy: seconds of start-up, paid only when recording
 
     for c in contact_cases(cases):
         t = [rr.TimeColumn("time", duration=np.asarray(c.t, float))]
         for key, routes in c.contact_series.items():
             for route, values in routes.items():
                 entity = f"/contact/{key}/{c.id}/{route}"
-                rec.log(entity, rr.SeriesLines(names=f"{ROUTE_LABEL.get(route, route)} ({c.formulation})",
-                                               colors=[ROUTE_RGB.get(route, (127, 127, 127))],
+                rec.log(entity, rr.SeriesLines(names=f"{contact_route_label(route)} ({c.formulation})",
+                                               colors=[contact_route_rgb(route)],
                                                widths=2.5 if route == "reference" else 1.5), static=True)
                 rec.send_columns(entity, indexes=t, columns=rr.Scalars.columns(scalars=np.asarray(values, float)))
 
 
 def contact_tab(cases: Sequence[Case]):
     """A blueprint tab: one time-series view per quantity and case (None without contact cases)."""
-    import rerun.blueprint as rrb
+    import rerun.blueprint as rrb  # lazy: seconds of start-up, paid only when recording
 
     mine = contact_cases(cases)
     if not mine:
@@ -94,25 +94,21 @@ def contact_tab(cases: Sequence[Case]):
 
 def report_lines(cases: Sequence[Case]) -> list[str]:
     """report.md's frictional-ground section: the contact figures per route, each engine's checks."""
-    from validate.output.report import _table
-
     mine = [c for c in cases if c.contact]
     if not mine:
         return []
-    from validate.judge.contact_metrics import KEYS
-
     out = ["## Frictional ground vs the analytic contact reference", "",
            "Each frictional-ground case is judged against `leglab.contact.reference` run on the same plan with the engines' "
            "servo law (kp, kv, the plan's inverse-dynamics feed-forward): Coulomb friction, the toe sticking, "
            "sliding or lifting as the constraint forces say. Figures (SI): slip onset = toe moved > 0.5 mm; "
            "slip end = reference's last slide -> stick, an engine's speed < 1 mm/s for 10 ms; slip final = toe "
            "displacement at lift-off or te; lift-off = reference's Fn = 0, an engine's first 5 ms off the floor; "
-           "maxima over [5 ms, lift-off or te]; steps off floor = engine steps off the floor while the reference "
+           f"maxima over [{1000 * CONTACT_REFERENCE_SETTLE:.0f} ms, lift-off or te]; steps off floor = engine steps off the floor while the reference "
            "presses with more than 5 % of body weight.", ""]
     for c in mine:
         out += [f"### `{c.id}`: {'pass' if c.passed else 'FAIL'}", ""]
         rows = [[route] + [fig.get(k) for k in KEYS] + [fig.get("steps_off_floor")] for route, fig in c.contact.items()]
-        out += _table(["route", *KEYS, "steps_off_floor"], rows) + [""]
+        out += table(["route", *KEYS, "steps_off_floor"], rows) + [""]
         rows = []
         for engine, chk in c.contact_checks.items():
             for name, s in chk["signals"].items():
@@ -120,6 +116,6 @@ def report_lines(cases: Sequence[Case]) -> list[str]:
                              s["max_abs_err"], s["tol_abs"], s["pass"]])
             for name, e in chk["events"].items():
                 rows.append([engine, name, None, None, e.get("abs_err"), e.get("limit"), e["pass"]])
-        out += _table(["engine", "signal / figure", "RMS err / scale", "allowed", "max abs err (SI)", "allowed (SI)",
-                       "status"], rows) + [""]
+        out += table(["engine", "signal / figure", "RMS err / scale", "allowed", "max abs err (SI)", "allowed (SI)",
+                      "status"], rows) + [""]
     return out

@@ -41,12 +41,12 @@ from pathlib import Path
 import numpy as np
 
 from leglab.errors import LeglabError
-from validate.output import record_leg
 from validate.judge import verdict
+from validate.judge.cases import Case, compared_signals
+from validate.judge.compare import allowed_error
+from validate.output import record_leg
 from validate.output.contact_views import contact_tab, log_contact
-from validate.judge.cases import Case
-from validate.output.figures import allowed_error, compared_signals, replay_rank
-from validate.output.record_style import LOG_ERROR_FLOOR, display, rgb, route
+from validate.output.record_style import LOG_ERROR_FLOOR, display, replay_rank, rgb, route
 
 APPLICATION_ID = "leglab"
 TIMELINE = record_leg.TIMELINE
@@ -69,7 +69,7 @@ def write_recording(path: Path, cases: Sequence[Case], report_md: str, recording
         LeglabError: a case's arrays do not match its time base, the folder does not exist, a
             figure is missing, or rerun logging is disabled (``RERUN=off``). Nothing is written then.
     """
-    import rerun as rr
+    import rerun as rr  # lazy: seconds of start-up, paid only when recording
 
     cases = list(cases)
     for c in cases:
@@ -165,13 +165,13 @@ def _formulations(cases: Sequence[Case]) -> list[str]:
 
 
 def _time(c: Case):
-    import rerun as rr
+    import rerun as rr  # lazy: seconds of start-up, paid only when recording
 
     return [rr.TimeColumn(TIMELINE, duration=np.asarray(c.t, float))]
 
 
 def _log_series(rec, entity: str, values: np.ndarray, c: Case, name: str, colour, width: float) -> None:
-    import rerun as rr
+    import rerun as rr  # lazy: seconds of start-up, paid only when recording
 
     rec.log(entity, rr.SeriesLines(names=name, colors=[colour], widths=width), static=True)
     rec.send_columns(entity, indexes=_time(c), columns=rr.Scalars.columns(scalars=np.asarray(values, float)))
@@ -244,7 +244,7 @@ def _finite_range(arrays: Sequence[np.ndarray]) -> tuple[float, float]:
 
 def _plot(origin: str, name: str, contents: list[str], arrays: Sequence[np.ndarray], room: float = LEGEND_ROOM):
     """A time series view whose y range leaves the top for the legend (top left corner)."""
-    import rerun.blueprint as rrb
+    import rerun.blueprint as rrb  # lazy: seconds of start-up, paid only when recording
 
     lo, hi = _finite_range(arrays)
     span = hi - lo
@@ -255,7 +255,7 @@ def _plot(origin: str, name: str, contents: list[str], arrays: Sequence[np.ndarr
 
 def build_blueprint(cases: Sequence[Case], figure_names: Sequence[str] = ()):
     """Default layout: every leg (grid) over report and figures (tabs) | a tab per signal."""
-    import rerun.blueprint as rrb
+    import rerun.blueprint as rrb  # lazy: seconds of start-up, paid only when recording
 
     cases = list(cases)
     legs = []

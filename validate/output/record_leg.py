@@ -14,16 +14,25 @@ from collections.abc import Mapping
 import numpy as np
 
 from validate.judge.cases import Case
-from validate.output.figures import LEG_CHAINS, leg_polylines
-from validate.output.record_style import (FOURBAR_RGB, GRF_M_PER_N, GRF_RGB, GROUND_RGB, MUJOCO_LEG_RGB, PLAN_LEG_RGB,
-                                   SPRING_RGB, grf_scale_text)
+from validate.output.record_style import (
+    FOURBAR_RGB,
+    GRF_M_PER_N,
+    GRF_RGB,
+    GROUND_RGB,
+    LEG_CHAINS,
+    MUJOCO_LEG_RGB,
+    PLAN_LEG_RGB,
+    SPRING_RGB,
+    grf_scale_text,
+    leg_polylines,
+)
 
 TIMELINE = "time"
 PLAN_FRONT = -1e-3  # m along y: the plan is drawn just in front of the MuJoCo leg (camera at -y)
 
 
 def _time(c: Case):
-    import rerun as rr
+    import rerun as rr  # lazy: seconds of start-up, paid only when recording
 
     return [rr.TimeColumn(TIMELINE, duration=np.asarray(c.t, float))]
 
@@ -60,7 +69,7 @@ def key_items() -> list[tuple[str, tuple[int, int, int], float]]:
 
 def log_leg(rec, c: Case) -> None:
     """Log the case's leg (time series of strips, points, GRF), the ground and the key."""
-    import rerun as rr
+    import rerun as rr  # lazy: seconds of start-up, paid only when recording
 
     root = f"/leg/{c.id}"
     rec.log(root, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
@@ -98,7 +107,7 @@ KEY_ENTITY = "/leg_key"
 def log_key(rec) -> None:
     """The legend of every leg view, drawn once in its own small view: a sample line per item
     with its label under it (2D, y down, the view's own units)."""
-    import rerun as rr
+    import rerun as rr  # lazy: seconds of start-up, paid only when recording
 
     items = key_items() + [("ground z=0", GROUND_RGB, 1.0)]
     for i, (label, colour, width) in enumerate(items):
@@ -126,7 +135,7 @@ def eye(c: Case, fov_y_deg: float = 55.0) -> dict[str, list[float]]:
 
 def _send_strips(rec, entity: str, c: Case, pts: Mapping[str, np.ndarray], runs: list[list[str]]) -> None:
     """One row per sample holding the chain's polylines; a row with a non-finite point holds none."""
-    import rerun as rr
+    import rerun as rr  # lazy: seconds of start-up, paid only when recording
 
     arrays = [np.stack([pts[name] for name in run], axis=1) for run in runs]  # each (n, len(run), 3)
     oks = [np.isfinite(a).all(axis=(1, 2)) for a in arrays]
@@ -139,7 +148,7 @@ def _send_strips(rec, entity: str, c: Case, pts: Mapping[str, np.ndarray], runs:
 
 def _send_points(rec, entity: str, c: Case, pts: Mapping[str, np.ndarray], colour, radius: float) -> None:
     """Every named point, labelled (names on hover); non-finite points are left out of their row."""
-    import rerun as rr
+    import rerun as rr  # lazy: seconds of start-up, paid only when recording
 
     names = list(pts)
     xyz = np.stack([pts[k] for k in names], axis=1)  # (n, k, 3)

@@ -5,32 +5,15 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any, Sequence
 
-import numpy as np
-
 from leglab.model.params import Params, sources
 from validate.judge.cases import Case
 from validate.judge.tolerances import CONTACT_SETTLE_TIME
 from validate.judge.verdict import EXPECTATION_TEXT, row_status, short
+from validate.output.contact_views import report_lines
+from validate.output.markdown import table
+from validate.output.record_style import display
 
 REPRODUCTION = "../reproduce/reproduce.md"  # python -m leglab reproduce's default output, beside artifacts/validate-*
-
-
-def _fmt(v: Any) -> str:
-    if isinstance(v, (bool, np.bool_)):
-        return "pass" if v else "FAIL"
-    if isinstance(v, (float, np.floating)):
-        if not np.isfinite(v):
-            return str(v)
-        return f"{v:.4g}"
-    if v is None:
-        return "-"
-    return str(v).replace("|", "\\|")  # a literal pipe would split the markdown cell
-
-
-def _table(header: Sequence[str], rows: Sequence[Sequence[Any]]) -> list[str]:
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    lines += ["| " + " | ".join(_fmt(c) for c in row) + " |" for row in rows]
-    return lines
 
 
 def agreement_table(cases: Sequence[Case]) -> list[str]:
@@ -39,16 +22,14 @@ def agreement_table(cases: Sequence[Case]) -> list[str]:
     Status: pass/FAIL where the case is expected to agree (with the plan or the contact reference); within/off where it is not (a
     formulation that differs from physics), so no row contradicts its case's verdict.
     """
-    from validate.output.record_style import display
-
     rows = []
     for c in cases:
         for name, s in c.signals.items():
             unit, f = display(name)  # angles in degrees, as everywhere a user reads them
             rows.append([f"`{c.id}`", c.expectation, name, unit, f * s["max_abs_err"], f * s["rms_err"], f * s["scale"],
                          s["max_rel_err"], f * s["tol_abs"], s["tol_rel"], row_status(c, bool(s["pass"]))])
-    return _table(["case", "expected", "signal", "unit", "max abs err", "RMS err", "scale", "max rel err", "tol abs",
-                   "tol rel", "status"], rows)
+    return table(["case", "expected", "signal", "unit", "max abs err", "RMS err", "scale", "max rel err", "tol abs",
+                  "tol rel", "status"], rows)
 
 
 def plan_constraints_table(cases: Sequence[Case]) -> list[str]:
@@ -61,7 +42,7 @@ def plan_constraints_table(cases: Sequence[Case]) -> list[str]:
         for name, r in c.plan_constraints.items():
             rows.append([c.formulation, name, r.get("rule"), r.get("value"), "meets" if r.get("pass") else "BREAKS",
                          r.get("first_violation_t")])
-    return _table(["plan", "predicate", "rule", "value", "the plan", "first violation [s]"], rows)
+    return table(["plan", "predicate", "rule", "value", "the plan", "first violation [s]"], rows)
 
 
 def constraints_table(cases: Sequence[Case]) -> list[str]:
@@ -78,8 +59,8 @@ def constraints_table(cases: Sequence[Case]) -> list[str]:
                 same = "same verdict" if bool(pr["pass"]) == bool(r["pass"]) else "DISAGREES"
             rows.append([f"`{c.id}`", name, r["rule"], None if pr is None else ("meets" if pr["pass"] else "breaks"),
                          r["value"], "meets" if r["pass"] else "breaks", same, r["first_violation_t"]])
-    return _table(["case", "predicate", "rule", "plan", "MuJoCo value", "MuJoCo", "MuJoCo vs plan",
-                   "first violation in MuJoCo [s]"], rows)
+    return table(["case", "predicate", "rule", "plan", "MuJoCo value", "MuJoCo", "MuJoCo vs plan",
+                  "first violation in MuJoCo [s]"], rows)
 
 
 def parameters_table(p: Params) -> list[str]:
@@ -88,7 +69,7 @@ def parameters_table(p: Params) -> list[str]:
     for sec, values in p.to_dict().items():
         for key, val in values.items():
             rows.append([f"{sec}.{key}", val, src[sec][key]])
-    return _table(["key", "value (SI)", "source"], rows)
+    return table(["key", "value (SI)", "source"], rows)
 
 
 def _diagnosis_lines(c: Case) -> list[str]:
@@ -104,7 +85,7 @@ def _diagnosis_lines(c: Case) -> list[str]:
         rows = []
         for name, rowd in d["terms"].items():
             rows.append([name] + [f"{rowd[r]['max_abs_diff']:.4g} ({100 * rowd[r]['share']:.0f}%)" for r in ("tau1", "tau2", "ankle")])
-        lines += _table(["term", "tau1 row", "tau2 row", "ankle row"], rows)
+        lines += table(["term", "tau1 row", "tau2 row", "ankle row"], rows)
         lines.append("")
         expl = ", ".join(f"{row}: {100 * v:.1f}%" for row, v in d["explained"].items())
         lines.append(f"Fraction of MuJoCo-minus-plan explained by these terms (inverse replay): {expl}.")
@@ -149,9 +130,7 @@ def render(p: Params, cases: Sequence[Case], settings: dict[str, Any], figures: 
         out += ["### Passive-ankle residual (inverse replay)", "",
                 "The torque [N m] the ankle would need, beyond what the spring gives, for MuJoCo to follow "
                 "the planned motion exactly: how far each plan is from being physically realizable.", ""]
-        out += _table(["case", "max |residual| [N m]"], res_rows) + [""]
-    from validate.output.contact_views import report_lines
-
+        out += table(["case", "max |residual| [N m]"], res_rows) + [""]
     out += report_lines(cases)
     out += ["## Eq. 10: does the plan break it?", "",
             "leglab's Eq. 10 on each formulation's plan (Ff, Fn from the plan's own dynamics).", ""]
@@ -163,7 +142,7 @@ def render(p: Params, cases: Sequence[Case], settings: dict[str, Any], figures: 
     for c in cases:
         out += _diagnosis_lines(c)
     out += ["## MuJoCo settings", ""]
-    out += _table(["setting", "value"], [[k, v] for k, v in settings.items()]) + [""]
+    out += table(["setting", "value"], [[k, v] for k, v in settings.items()]) + [""]
     out += ["## Parameters", ""]
     out += parameters_table(p) + [""]
     if figures:

@@ -21,9 +21,10 @@ from typing import Any
 import numpy as np
 
 from leglab.stride.stride import MIN_CLEARANCE
+from validate.judge.tolerances import CONTACT_REFERENCE_SETTLE
 
 LANDING_WINDOW_S = 1e-3  # [s] after a landing: the ground's momentum counted as the landing's (an engine's spike lasts a few steps)
-IMPACT_S = 0.005  # [s] after a landing: the impact, left out of max_Fn_N (as the contact comparison's settle time)
+IMPACT_S = CONTACT_REFERENCE_SETTLE  # [s] after a landing: the impact transient, left out of max_Fn_N
 KEYS = ("apex_z_m", "apex_dx_mps", "liftoff_s", "touchdown_s", "max_Fn_N", "slip_m")
 
 

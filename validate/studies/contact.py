@@ -3,7 +3,7 @@
 Every row replays one plan forward in MuJoCo on frictional ground (ground = "contact") with one
 setting changed from the defaults, and compares it with :func:`leglab.contact.reference.simulate` (the
 plan's stick/slide/lift-off physics, ideal servos) on the same samples, by the metrics of
-:mod:`validate.judge.contact_metrics` and the targets of :mod:`validate.judge.contact_targets` (after the first 5 ms). Settings: the contact model
+the contact judge :mod:`validate.judge.contact` (the validation run's; after the first 5 ms). Settings: the contact model
 (``slides``: the toe's root slides, the default; ``geom``: MuJoCo's toe-sphere/floor contact),
 and for each its cone, impratio, noslip iterations, solref / damping ratio, solimp, toe geometry
 and radius, timestep, solver iterations and tolerance, servo gains. A diverged run is a row too.
@@ -18,20 +18,22 @@ from __future__ import annotations
 import argparse
 import sys
 import time
-from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from leglab.outputs import staged_output, write_json
 from leglab.cli import guarded
+from leglab.contact import reference as contact
 from leglab.errors import SimulationError
-from leglab.model.params import load_params
+from leglab.model.params import Params, load_params
+from leglab.outputs import staged_output, write_json
 from leglab.stance.planner import plan_stance
-from validate.judge import contact_metrics
-from validate.judge import contact_targets as cm
-from validate.mujoco import replay
+from validate.judge.contact import bounds_met, floor_ok, judge_engine
+from validate.judge.contact_metrics import reference_metrics
+from validate.judge.tolerances import CONTACT_EVENTS, CONTACT_REFERENCE_SETTLE, CONTACT_SIGNALS, MAX_STEPS_OFF_FLOOR
+from validate.mujoco import replay, slides_ground
+from validate.out_dirs import default_out
 
 # name -> (what it shows, --set overrides of the plan)
 PLANS: dict[str, tuple[str, list[str]]] = {
@@ -74,6 +76,11 @@ QUICK_SETTINGS = ("slides (default)", "slides, dt 1e-4", "slides, Fn lagged (no 
 TRANSITION_WINDOW = 3e-3  # [s] the "max away from transitions" column leaves out +-3 ms around each
 METRICS = ("slip_onset_s", "slip_end_s", "slip_final_m", "liftoff_s", "Ff_rms_bw", "Ff_max_bw", "Fn_rms_bw",
            "Fn_max_bw", "steps_off_floor")
+# The judge's bounds as contact_study.json lists them (the numbers live in validate/judge/tolerances.py).
+TARGETS = {"slip_onset_s": CONTACT_EVENTS["slip_onset_s"][0], "slip_end_s": CONTACT_EVENTS["slip_end_s"][0],
+           "slip_final_rel": CONTACT_EVENTS["slip_final_m"][1], "slip_final_abs_m": CONTACT_EVENTS["slip_final_m"][0],
+           "liftoff_s": CONTACT_EVENTS["liftoff_s"][0], "rms_bw": CONTACT_SIGNALS["Fn"][0],
+           "max_bw": CONTACT_SIGNALS["Fn"][1], "steps_off_floor": MAX_STEPS_OFF_FLOOR}
 
 
 _CACHE: dict[tuple, tuple] = {}
@@ -84,8 +91,6 @@ _SERVO_KEYS = ("sim.timestep", "sim.kp", "sim.kv")
 def _servo_reference(p, plan_sets: list[str], stance):
     """The reference with the engines' servo law instead of ideal servos (PD kp, kv plus the
     plan's inverse-dynamics feed-forward: ``leglab.contact.reference.simulate(..., servo=(kp, kv))``)."""
-    from leglab.contact import reference as contact
-
     key = (tuple(plan_sets), p.sim.timestep, p.sim.kp, p.sim.kv)
     if key not in _SERVO_CACHE:
         _SERVO_CACHE[key] = contact.simulate(p, stance, t_eval=replay.sim_times(p), servo=(p.sim.kp, p.sim.kv))
@@ -95,8 +100,6 @@ def _servo_reference(p, plan_sets: list[str], stance):
 def _plan_and_reference(p, plan_sets: list[str]):
     """The plan on the replay's samples and its analytic contact reference (cached: settings
     other than the timestep change neither)."""
-    from leglab.contact import reference as contact  # the analytic reference (numpy/scipy)
-
     key = (tuple(plan_sets), p.sim.timestep)
     if key not in _CACHE:
         t = replay.sim_times(p)
@@ -110,36 +113,62 @@ def _away_from_transitions(ref, out, bw: float) -> float:
     transitions left out: what is left when the GRF's jumps (ideal servos) are not counted."""
     t = np.asarray(out["t"])
     lift = [tt for tt, a, b in ref.transitions if b == "flight"]
-    w = (t >= cm.SETTLE) & (t <= (lift[0] if lift else t[-1]))
+    w = (t >= CONTACT_REFERENCE_SETTLE) & (t <= (lift[0] if lift else t[-1]))
     for tt, _, _ in ref.transitions:
         w &= np.abs(t - tt) > TRANSITION_WINDOW
     err = np.abs(np.asarray(out["Fn"]) - ref.Fn)[w] / bw
     return float(err.max()) if err.size else 0.0
 
 
-def run_one(plan_sets: list[str], setting: list[str]) -> dict[str, Any]:
-    """One plan x setting: the comparison of :func:`validate.judge.contact_metrics.compare` (or the error)."""
-    from validate.mujoco import slides_ground as toe_ground
+def targets(p: Params, ref: contact.ContactResult, out: dict[str, np.ndarray]) -> dict[str, Any]:
+    """One MuJoCo run (forward_replay's outputs on the reference's samples) judged against ``ref`` by
+    :func:`validate.judge.contact.judge_engine`, as the study's columns: each entry {"value", "pass"} (slip
+    onset, end, lift-off and final slip: |MuJoCo - reference|; Ff, Fn: RMS and max error in body weights,
+    "-" when no sample is left to compare; steps off the floor), ``all_pass`` over them, and the two
+    figure sets ``reference``, ``engine``. The stance ends at the last sample."""
+    t = np.asarray(out["t"])
+    te = float(t[-1])
+    ref_figures = reference_metrics(ref, te)
+    verdict = judge_engine(p, t, ref, ref_figures, out, te)
+    res: dict[str, Any] = {"reference": ref_figures, "engine": verdict["contact"]}
+    for key in ("slip_onset_s", "slip_end_s", "liftoff_s", "slip_final_m"):
+        event = verdict["events"][key]
+        res[key] = {"value": event.get("abs_err"), "pass": event["pass"]}
+    for name in ("Ff", "Fn"):
+        s = verdict["signals"][name]
+        if not s["n_samples"]:  # the toe left the floor before the settle time: the events judge alone
+            res[f"{name}_rms_bw"] = res[f"{name}_max_bw"] = {"value": None, "pass": s["pass"]}
+            continue
+        met = bounds_met(s["max_abs_err"], s["rms_err"], s["scale"], s["tol_rms_rel"], s["tol_abs"])
+        res[f"{name}_rms_bw"] = {"value": s["rms_rel_err"], "pass": met["rms"]}
+        res[f"{name}_max_bw"] = {"value": s["max_rel_err"], "pass": met["max"]}
+    res["steps_off_floor"] = {"value": verdict["contact"]["steps_off_floor"], "pass": floor_ok(verdict["contact"])}
+    res["all_pass"] = all(v["pass"] for v in res.values() if isinstance(v, dict) and "pass" in v)
+    return res
 
+
+def run_one(plan_sets: list[str], setting: list[str]) -> dict[str, Any]:
+    """One plan x setting: :func:`targets` against the ideal-servo reference (and, with the default
+    servos, against the PD-servo reference too), or the error."""
     flags = [s for s in setting if s.startswith("@")]
     p = load_params(sets=plan_sets + [s for s in setting if not s.startswith("@")])
     stance, ref = _plan_and_reference(p, plan_sets)
-    saved = toe_ground.PREDICT
-    toe_ground.PREDICT = "@no_prediction" not in flags
+    saved = slides_ground.PREDICT
+    slides_ground.PREDICT = "@no_prediction" not in flags
     t0 = time.perf_counter()
     try:
         out = replay.forward_replay(p, stance, "contact")
     except SimulationError as exc:
-        return {"status": f"diverged: {exc}"[:90], "reference": contact_metrics.reference_metrics(ref, p.plan.te)}
+        return {"status": f"diverged: {exc}"[:90], "reference": reference_metrics(ref, p.plan.te)}
     finally:
-        toe_ground.PREDICT = saved
+        slides_ground.PREDICT = saved
     bw = p.body_weight
-    res = cm.compare(ref, out, bw)
+    res = targets(p, ref, out)
     res["status"] = "ok"
     res["Fn_max_away_bw"] = _away_from_transitions(ref, out, bw)
     if not any(s.split("=")[0] in _SERVO_KEYS for s in setting):  # the default servos: vs their reference too
         sref = _servo_reference(p, plan_sets, stance)
-        res["vs_servo_reference"] = {k: v for k, v in cm.compare(sref, out, bw).items() if k not in ("reference", "engine")}
+        res["vs_servo_reference"] = {k: v for k, v in targets(p, sref, out).items() if k not in ("reference", "engine")}
     res["replay_s"] = time.perf_counter() - t0
     res["run"] = {k: out[k] for k in ("t", "Fn", "Ff", "toe_dx", "contact")}
     res["ref"] = {"t": ref.t, "Fn": ref.Fn, "Ff": ref.Ff, "toe_x": ref.toe_x}
@@ -179,7 +208,7 @@ def table(name: str, rows: dict[str, dict]) -> str:
 
 def figure(path: Path, rows: dict[str, dict]) -> None:
     """Fn(t) and toe x(t): the reference, the slides model and the stock contact (default plan)."""
-    import matplotlib
+    import matplotlib  # lazy: seconds of start-up, paid only when drawing
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -225,7 +254,7 @@ def _summary(res: dict[str, dict[str, dict]]) -> dict[str, Any]:
 
 
 def _run(args: argparse.Namespace) -> int:
-    out = args.out or f"artifacts/contact_study-{datetime.now(timezone.utc).strftime('%Y%m%dT%H%M%SZ')}"
+    out = args.out if args.out is not None else default_out("contact_study")
     plans = QUICK_PLANS if args.quick else tuple(PLANS)
     settings = QUICK_SETTINGS if args.quick else tuple(SETTINGS)
     load_params()  # fail early on a broken default set
@@ -241,7 +270,7 @@ def _run(args: argparse.Namespace) -> int:
     md += [table(name, rows) for name, rows in res.items()]
     with staged_output(out) as stage:
         (stage / "contact_study.md").write_text("\n".join(md) + "\n")
-        write_json(stage / "contact_study.json", {"command": cmd, "targets": cm.TARGETS, "plans": {
+        write_json(stage / "contact_study.json", {"command": cmd, "targets": TARGETS, "plans": {
             n: {"what": PLANS[n][0], "sets": PLANS[n][1]} for n in plans}, "settings": {s: SETTINGS[s] for s in settings},
             "results": _summary(res)})
         figure(stage / "contact_study.png", res.get("default", next(iter(res.values()))))

@@ -4,7 +4,7 @@ For each discrete contact approximation (TAMSI, Lagged, SAP, Similar) and a few 
 the default consistent plan replayed in Drake with the toe pinned (agreement with the plan: the
 pinned targets of validate/judge/tolerances.py) and on frictional ground (slip onset, final slip,
 whether the toe leaves the floor, max Fn; the GRF against the analytic contact reference,
-leglab/contact/reference.py, where present), with the run time; then the toe's stiffness and dissipation. Prints a markdown table (the numbers in the notes and README come from it).
+leglab/contact/reference.py), with the run time; then the toe's stiffness and dissipation. Prints a markdown table (the numbers in the notes and README come from it).
 """
 
 from __future__ import annotations
@@ -15,9 +15,13 @@ from typing import Any
 
 import numpy as np
 
+from leglab.contact import reference as contact
 from leglab.model.params import Params, load_params
-from validate.judge.contact_metrics import SETTLE
+from leglab.stance.planner import plan_stance
 from validate.engines import contact_summary
+from validate.judge.tolerances import CONTACT_REFERENCE_SETTLE
+from validate.mujoco.replay import sim_times
+
 
 def pinned_errors(p: Params, stance: Any, out: dict[str, np.ndarray]) -> dict[str, float]:
     """Max |replay - plan|: phi [deg], Ff, Fn [% body weight], tau1, tau2 [% of the planned peak]."""
@@ -34,7 +38,7 @@ def pinned_errors(p: Params, stance: Any, out: dict[str, np.ndarray]) -> dict[st
 def reference_errors(p: Params, ref: Any, out: dict[str, np.ndarray]) -> dict[str, float]:
     """RMS and max |Ff, Fn - reference| after the first 5 ms [% body weight]."""
     bw = p.body_weight
-    w = out["t"] >= SETTLE
+    w = out["t"] >= CONTACT_REFERENCE_SETTLE
     err = {}
     for name in ("Ff", "Fn"):
         e = (out[name] - np.interp(out["t"], ref.t, getattr(ref, name)))[w]
@@ -42,12 +46,8 @@ def reference_errors(p: Params, ref: Any, out: dict[str, np.ndarray]) -> dict[st
     return err
 
 
-def _reference(p: Params, stance: Any, t: np.ndarray) -> Any:
-    """The analytic contact reference of the plan, or None where leglab/contact/reference.py is not present."""
-    try:
-        from leglab.contact import reference as contact
-    except ImportError:
-        return None
+def _reference(p: Params, stance: Any, t: np.ndarray) -> contact.ContactResult:
+    """The analytic contact reference of the plan (ideal servos) on the samples ``t``."""
     return contact.simulate(p, stance, t_eval=t)
 
 
@@ -57,9 +57,7 @@ def _fmt(v: Any, scale: float = 1.0, digits: int = 3) -> str:
 
 def study(sets: list[str], approximations: list[str], steps: list[float], materials: list[tuple[float, float]]) -> str:
     """The markdown tables."""
-    from leglab.stance.planner import plan_stance
-    from validate.drake import replay as dr
-    from validate.mujoco.replay import sim_times
+    from validate.drake import replay as dr  # lazy: pydrake's start-up, paid only by the study's run
 
     base = load_params(sets=sets)
     stance = plan_stance(base, t_eval=sim_times(base))
@@ -86,11 +84,8 @@ def study(sets: list[str], approximations: list[str], steps: list[float], materi
             row += [_fmt(s["slip_onset_s"], 1e3), _fmt(s["slip_end_s"], 1e3), _fmt(s["slip_final_m"], 1e3),
                     _fmt(s["liftoff_s"], 1e3), f"{s['steps_off_floor']} / {s['off_floor_first_5ms']}",
                     f"{s['max_Fn_N']:.3g}", f"{s['max_abs_Ff_N']:.3g}"]
-            if ref is not None:
-                e = reference_errors(p, ref, con)
-                row += [f"{e['Ff_rms']:.2g} / {e['Ff_max']:.2g}", f"{e['Fn_rms']:.2g} / {e['Fn_max']:.2g}"]
-            else:
-                row += ["-", "-"]
+            e = reference_errors(p, ref, con)
+            row += [f"{e['Ff_rms']:.2g} / {e['Ff_max']:.2g}", f"{e['Fn_rms']:.2g} / {e['Fn_max']:.2g}"]
             times = f"{float(pin['elapsed_s']):.2f} / " if pin is not None else "- / "
             row.append(times + f"{float(con['elapsed_s']):.2f}")
         except Exception as exc:

@@ -20,9 +20,8 @@ import numpy as np
 from leglab.errors import SimulationError
 from leglab.model.params import Params, load_params
 from leglab.stance.planner import plan_stance
+from validate.judge.tolerances import CONTACT_SETTLE_TIME
 from validate.mujoco import replay
-
-SETTLE = 0.01  # [s] contact: compared after the first 10 ms
 
 
 def errors(p: Params, ground: str = "pinned", reference: dict[str, np.ndarray] | None = None,
@@ -131,14 +130,14 @@ def main(argv: list[str] | None = None) -> None:
     grid = {"sim.timestep": [2.5e-4, 1e-4], "sim.contact_solref": [5e-4, 2e-3], "sim.contact_solimp": [0.99, 0.9999]}
     out.append(table("Frictional contact, mu_s = 1 (plan inside the friction cone), vs the pinned run after 10 ms",
                      ["timestep [s]", "contact_solref [s]", "contact_solimp"],
-                     sweep(base + ["plan.mu_s=1.0"], grid, "contact", vs_pinned=True, after=SETTLE), "contact"))
+                     sweep(base + ["plan.mu_s=1.0"], grid, "contact", vs_pinned=True, after=CONTACT_SETTLE_TIME), "contact"))
     grid = {"sim.toe_radius": [2e-3, 1e-3, 5e-4, 2e-4]}
     out.append(table("Stock geom contact vs toe radius (the sphere rolls), mu_s = 1, vs pinned after 10 ms",
                      ["toe_radius [m]"], sweep(base + ["plan.mu_s=1.0", "sim.contact_model=geom"], grid, "contact", vs_pinned=True,
-                                               after=SETTLE), "contact"))
+                                               after=CONTACT_SETTLE_TIME), "contact"))
     grid = {"plan.mu_s": [0.6, 0.8, 1.0]}
     out.append(table("Frictional contact vs mu_s (default plan needs |Ff|/Fn up to 0.74), vs pinned after 10 ms",
-                     ["mu_s"], sweep(base, grid, "contact", vs_pinned=True, after=SETTLE), "contact"))
+                     ["mu_s"], sweep(base, grid, "contact", vs_pinned=True, after=CONTACT_SETTLE_TIME), "contact"))
     print(file=sys.stderr)
     print("\n".join(out))
 

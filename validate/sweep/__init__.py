@@ -1,1 +1,1 @@
-"""validate/sweep."""
+"""python -m validate sweep: Table III re-judged in physics over any grid, in resumable chunks."""

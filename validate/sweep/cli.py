@@ -24,20 +24,28 @@ import os
 import shutil
 import sys
 import time
-from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
 
-from leglab.outputs import check_out_dir, prepare_out_dir, staged_output
 from leglab.errors import ConfigError
 from leglab.model.params import Params, explicit_keys, load_params, refuse_ignored
-from validate.sweep.store import ChunkRejected, Job, chunk_key, load_chunk, lock_store, prepare_store, save_chunk
-from validate.executors import Interrupted, dask_client, run_jobs
-from validate.sweep.compute import (CONTACT_PREDICATES, FORMULATIONS, GROUNDS, PREDICATES, SOURCES,  # noqa: F401
-                                  GroupResult, run_chunk)
+from leglab.outputs import check_out_dir, prepare_out_dir, staged_output
+from validate.executors import Interrupted, cap_workers, dask_client, run_jobs
+from validate.out_dirs import default_out
+from validate.sweep.compute import (  # noqa: F401
+    CONTACT_PREDICATES,
+    FORMULATIONS,
+    GROUNDS,
+    PREDICATES,
+    SOURCES,
+    GroupResult,
+    run_chunk,
+)
+from validate.sweep.grid import DEFAULT_GRID_FIXES, default_blocks, make_block, parse_axis
 from validate.sweep.outputs import write_outputs
+from validate.sweep.store import ChunkRejected, Job, chunk_key, load_chunk, lock_store, prepare_store, save_chunk
 from validate.sweep.table3 import summary_lines
 
 DEFAULT_CHUNK = 256
@@ -69,7 +77,6 @@ def build_parser(add_config_args: Callable[[argparse.ArgumentParser], None]) -> 
 
 # --- the sweep --------------------------------------------------------------------------------
 def make_blocks(base: Params, specs: list[str]):
-    from validate.sweep.grid import default_blocks, make_block
 
     return [make_block("grid", base, specs)] if specs else default_blocks(base)
 
@@ -122,7 +129,6 @@ def _resume(jobs: list[Job], cache: Path, results: dict, say: Callable[[str], No
 
 def _refuse_ignored_settings(args) -> None:
     """An explicit setting the sweep would drop is refused, saying why (never silently ignored)."""
-    from validate.sweep.grid import DEFAULT_GRID_FIXES, parse_axis
 
     given = explicit_keys(args.config, args.sets)
     ignored = {"plan.formulation": "the sweep plans with both formulations (consistent and printed)",
@@ -145,7 +151,7 @@ def main(args: argparse.Namespace) -> int:
     base = load_params(args.config, args.sets)
     _refuse_ignored_settings(args)
     blocks = make_blocks(base, args.grid)  # every spec checked here, before any work or file
-    out = Path(args.out) if args.out is not None else Path("artifacts") / f"sweep-{datetime.now(timezone.utc):%Y%m%dT%H%M%SZ}"
+    out = Path(args.out) if args.out is not None else default_out("sweep")
     check_out_dir(out, "validate sweep", args.overwrite, keep=(".chunks",))
     groups, jobs = _jobs(blocks, args)
     if args.scheduler:  # reach the cluster before any folder exists
@@ -180,7 +186,6 @@ def _run(args, out: Path, cache: Path, blocks, groups: list[GroupResult], jobs: 
     results: dict[tuple[str, int, int], dict[str, np.ndarray]] = {}
     todo = _resume(jobs, cache, results, lambda msg: print(msg, file=sys.stderr)) if args.resume else list(jobs)
     resumed = len(jobs) - len(todo)
-    from validate.executors import cap_workers
 
     workers, cap_note = (None, "") if args.scheduler else cap_workers(args.workers, max(1, len(todo)))
     engine = f"Dask scheduler {args.scheduler}" if args.scheduler else (

@@ -17,6 +17,10 @@ import numpy as np
 
 from leglab.errors import PlanError, SimulationError
 from leglab.model.params import Params, default_params
+from leglab.stance import eq10, feasibility
+from leglab.stance.grid import plan_batch, verdicts
+from validate.mujoco.batch_replay import BatchReplay, judge
+from validate.mujoco.replay import sim_times
 from validate.sweep.store import Job
 
 FORMULATIONS = ("consistent", "printed")
@@ -44,7 +48,6 @@ _LOCAL = threading.local()  # per worker thread: compiled models and rollout poo
 
 
 def _replayer(p: Params, ground: str, threads: int):
-    from validate.mujoco.batch_replay import BatchReplay
 
     cache = getattr(_LOCAL, "cache", None)
     if cache is None:
@@ -59,8 +62,6 @@ def _replayer(p: Params, ground: str, threads: int):
 
 def _plan(p: Params, phi10: np.ndarray, dphi10: np.ndarray, t: np.ndarray):
     """plan_batch with failing sub-batches split: [(indices, stance, per-point problem or "")]."""
-    from leglab.stance import feasibility
-    from leglab.stance.grid import plan_batch
 
     try:
         stance = plan_batch(p, phi10, dphi10, t)
@@ -92,9 +93,6 @@ def _take(stance, sel: np.ndarray):
 
 def run_chunk(job: Job) -> dict[str, np.ndarray]:
     """Plan and replay one chunk: every Eq. 10 value and verdict per point, formulation and source."""
-    from leglab.stance import eq10 as constraints
-    from leglab.stance.grid import verdicts
-    from validate.mujoco.replay import sim_times
 
     t_start = time.perf_counter()
     base = default_params().replace(**job.params)
@@ -128,7 +126,7 @@ def run_chunk(job: Job) -> dict[str, np.ndarray]:
             out[f"{f}/plan/all_pass"][idx] = v["all_pass"] & ok
             out[f"{f}/plan/binding"][idx] = np.where(ok, v["binding"], "plan failed")
             out[f"{f}/plan/k_min"][idx], out[f"{f}/plan/k_max"][idx] = v["k_min"], v["k_max"]
-            res = constraints.evaluate_arrays(stance.t, stance.dx, stance.z, stance.Ff, stance.Fn, p.plan.mu_s)
+            res = eq10.evaluate_arrays(stance.t, stance.dx, stance.z, stance.Ff, stance.Fn, p.plan.mu_s)
             out[f"{f}/plan/binding_t"][idx] = _binding_time(res, v["binding"])
             stances.append((idx[ok], _take(stance, ok)))
             status[idx[ok]] = "ok"
@@ -172,7 +170,6 @@ def _replay(br, p: Params, st, ground: str, feedforward: bool):
     """Replay a sub-batch: [(indices, verdicts or None, message)]. Points whose rollout diverged
     (SimulationError) are reported with its message and count as MuJoCo failures ("diverged");
     the other points keep their results from the same rollout batch."""
-    from validate.mujoco.batch_replay import judge
 
     try:
         out = br.run(st, feedforward=feedforward, ff=getattr(st, "ff", None))

@@ -14,8 +14,8 @@ from typing import Sequence
 
 import numpy as np
 
-from leglab.model.defaults import DEFAULTS
 from leglab.errors import ConfigError
+from leglab.model.defaults import DEFAULTS
 from leglab.model.params import Params, finite_number
 
 # The initial state is batched inside one planner call; every other key makes a group.

@@ -8,8 +8,9 @@ from pathlib import Path
 
 import numpy as np
 
-from leglab.outputs import write_json
 from leglab.model.params import Params
+from leglab.outputs import write_json
+from validate.judge.tolerances import TOE_SLIP_LIMIT
 from validate.sweep.compute import CONTACT_PREDICATES, FORMULATIONS, GROUNDS, PREDICATES, SOURCES, GroupResult
 from validate.sweep.table3 import paper_rows, render_table3, survival
 
@@ -107,7 +108,6 @@ def _step(v: np.ndarray) -> float:
 def write_outputs(stage: Path, blocks, groups: list[GroupResult], base: Params, settings: dict, timings: dict) -> None:
     import mujoco
 
-    from validate.judge.tolerances import TOE_SLIP_LIMIT
 
     write_csv(stage / "sweep.csv", groups)
     (stage / "table3.md").write_text(render_table3(groups, settings))

@@ -8,12 +8,12 @@ from typing import Any
 import numpy as np
 
 from leglab.model.params import Params
+from leglab.paper.tables import TABLE3, intervals
 from validate.sweep.compute import FORMULATIONS, GROUNDS, SOURCES, GroupResult
 
 
 def paper_rows(p: Params) -> dict[float, tuple[float, float]]:
     """Table III's rows (phi10 -> paper's dphi10 range) for this group's (Td, te, s, mu_s), if any."""
-    from leglab.paper.tables import TABLE3
 
     plan = p.plan
     if not np.isclose(plan.mu_s, 0.6):
@@ -23,7 +23,6 @@ def paper_rows(p: Params) -> dict[float, tuple[float, float]]:
 
 
 def _ranges(dgrid: np.ndarray, ok: np.ndarray) -> str:
-    from leglab.paper.tables import intervals
 
     iv = intervals(dgrid, ok)
     return ", ".join(f"{dgrid[a]:.2f}..{dgrid[b]:.2f}" for a, b in iv) if iv else "none"

@@ -7,16 +7,10 @@ import pytest
 from scipy.integrate import simpson, solve_ivp
 
 from leglab.contact import reference as contact
-
-from leglab.model import consistent as dynamics
-
-from leglab.model import freetoe
-
-from leglab.model import kinematics
-
-from leglab.stance import planner
 from leglab.errors import ConfigError, PlanError
+from leglab.model import consistent, freetoe, kinematics
 from leglab.model.params import default_params
+from leglab.stance import planner
 
 RNG = np.random.default_rng(8)
 
@@ -90,10 +84,10 @@ def test_free_toe_reduces_to_pinned_chain():
     p = default_params()
     q, qd, qdd = RNG.uniform(-1, 1, 3), RNG.uniform(-5, 5, 3), RNG.uniform(-50, 50, 3)
     m5 = freetoe.mass_matrix(p, q)
-    np.testing.assert_allclose(m5[2:, 2:], dynamics.mass_matrix(p, q), atol=1e-15)
+    np.testing.assert_allclose(m5[2:, 2:], consistent.mass_matrix(p, q), atol=1e-15)
     h = freetoe.bias(p, q, qd)
-    np.testing.assert_allclose(h[2:], dynamics.centrifugal(p, q, qd) + dynamics.gravity(p, q), atol=1e-12)
-    np.testing.assert_allclose(m5[:2, 2:] @ qdd + h[:2], dynamics.grf(p, q, qd, qdd), atol=1e-12)
+    np.testing.assert_allclose(h[2:], consistent.centrifugal(p, q, qd) + consistent.gravity(p, q), atol=1e-12)
+    np.testing.assert_allclose(m5[:2, 2:] @ qdd + h[:2], consistent.grf(p, q, qd, qdd), atol=1e-12)
 
 
 # --- the hybrid simulation -------------------------------------------------------------------
@@ -103,17 +97,17 @@ def _pinned_route(p, stance, residual):
     """phi3(t) by integrating row 3 of the pinned consistent dynamics directly (an independent route)."""
     plan = p.plan
     sol = contact._Drive(p, False, None).sol  # phi1(t) as the servos get it
-    m33 = dynamics.inertia_constants(p)["M33"]
+    m33 = consistent.inertia_constants(p)["M33"]
 
     def rhs(t, y):
         p1, p1d = sol.sol(t)
         a, ad, add, k, phi = planner.drive(p, t, p1, p1d)
         q, qd = np.array([a[0], a[1], y[0]]), np.array([ad[0], ad[1], y[1]])
-        rest = dynamics.row3(p, q, qd, np.array([add[0], add[1], 0.0]), k)  # row 3 with phi3'' = 0
+        rest = consistent.row3(p, q, qd, np.array([add[0], add[1], 0.0]), k)  # row 3 with phi3'' = 0
         extra = 0.0
         if residual:  # the plan's own residual: row 3 at the planned phi3 = phi1 + phi
             plan_q = np.array([a[0], a[1], a[0] + phi[0]]), np.array([ad[0], ad[1], ad[0] + phi[1]])
-            extra = dynamics.row3(p, *plan_q, np.array([add[0], add[1], add[0] + phi[2]]), k)
+            extra = consistent.row3(p, *plan_q, np.array([add[0], add[1], add[0] + phi[2]]), k)
         return [y[1], (extra - rest) / m33]
 
     y0 = [stance.q[2, 0], stance.qd[2, 0]]
@@ -201,9 +195,9 @@ def test_work_energy_balance_while_sliding(spring):
         energy = [freetoe.energy(p, r.q[:, i], r.qd[:, i], r.toe_z[i], np.array([r.toe_dx[i], r.toe_dz[i]]), r.k[i])
                   for i in (0, -1)]
         dk = np.gradient(r.k, t, edge_order=2)
-        dvs_dk = dynamics.spring_energy(p, r.q, 1.0)  # Vs is linear in k
+        dvs_dk = consistent.spring_energy(p, r.q, 1.0)  # Vs is linear in k
         power = (r.tau1 * r.qd[0] + r.tau2 * r.qd[1] + r.Ff * r.toe_dx + r.Fn * r.toe_dz + dvs_dk * dk
-                 - dynamics.dissipation(p, r.q, r.qd))
+                 - consistent.dissipation(p, r.q, r.qd))
         total_work += simpson(power, x=t)
         total_change += energy[1] - energy[0]
         friction += simpson(r.Ff * r.toe_dx, x=t)
@@ -237,7 +231,7 @@ def test_printed_plan_runs_with_consistent_physics():
     np.testing.assert_allclose(r.q[:2], stance.q[:2], atol=1e-12)
     np.testing.assert_allclose(r.k, stance.k, rtol=1e-12)
     on = r.mode == contact.STICK
-    grf = dynamics.grf(p, r.q[:, on], r.qd[:, on], r.qdd[:, on])
+    grf = consistent.grf(p, r.q[:, on], r.qd[:, on], r.qdd[:, on])
     np.testing.assert_allclose(r.Ff[on], grf[0], atol=1e-9)
     np.testing.assert_allclose(r.Fn[on], grf[1], atol=1e-9)
     assert r.meta["physics"] == "consistent" and r.meta["plan_formulation"] == "printed"

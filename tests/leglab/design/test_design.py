@@ -10,14 +10,14 @@ import json
 import numpy as np
 import pytest
 
-from leglab.stance import margins as mg
 from leglab.__main__ import main as leglab_main
 from leglab.design.search import Budget, search
+from leglab.design.space import parse_space
 from leglab.design.table3 import touchdown_ratio
 from leglab.errors import ConfigError
 from leglab.model.params import default_params, load_params
+from leglab.stance import margins as mg
 from leglab.stance.planner import plan_stance
-from leglab.design.space import parse_space
 
 TINY = Budget(sobol_log2=7, de_popsize=5, de_maxiter=2, local_maxfev=5, n_t=101, chunk=64)
 TINY_ARGS = ["--sobol-log2", "7", "--de-popsize", "5", "--de-maxiter", "2", "--local-maxfev", "5"]

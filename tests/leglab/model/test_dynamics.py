@@ -16,9 +16,7 @@ import pytest
 import sympy as sp
 from scipy.integrate import solve_ivp
 
-from leglab.model import consistent as dynamics
-
-from leglab.model import printed
+from leglab.model import consistent, printed
 from leglab.model.params import default_params
 
 RTOL = 1e-10
@@ -127,19 +125,19 @@ def test_consistent_terms_match_sympy_lagrangian(lagrange, pset, law):
         cent = np.array(lagrange["c"](*a), float)
         grav = np.array(lagrange["g"](*a), float)
         spr = np.array(lagrange[f"s_{law}"](*a), float)
-        _close(dynamics.mass_matrix(p, q), mass)
-        _close(dynamics.centrifugal(p, q, qd), cent)
-        _close(dynamics.gravity(p, q), grav)
-        _close(dynamics.spring(p, q, k), spr)
-        _close(dynamics.generalized_forces(p, q, qd, qdd, k), mass @ qdd + cent + grav + spr)
-        _close(dynamics.energy(p, q, qd, k), float(lagrange[f"V_{law}"](*a)))
+        _close(consistent.mass_matrix(p, q), mass)
+        _close(consistent.centrifugal(p, q, qd), cent)
+        _close(consistent.gravity(p, q), grav)
+        _close(consistent.spring(p, q, k), spr)
+        _close(consistent.generalized_forces(p, q, qd, qdd, k), mass @ qdd + cent + grav + spr)
+        _close(consistent.energy(p, q, qd, k), float(lagrange[f"V_{law}"](*a)))
 
 
 def test_vectorized_calls_match_pointwise(lagrange):
     """Arrays of states (trailing axes) give the same numbers as one state at a time."""
     p = _param_set("random", "linear")
     q, qd, qdd, k = _states(np.random.default_rng(2), 6)
-    batch = dynamics.generalized_forces(p, q.T.reshape(3, 2, 3), qd.T.reshape(3, 2, 3), qdd.T.reshape(3, 2, 3),
+    batch = consistent.generalized_forces(p, q.T.reshape(3, 2, 3), qd.T.reshape(3, 2, 3), qdd.T.reshape(3, 2, 3),
                                         k.reshape(2, 3))
     for i in range(6):
         a = _args(p, q[i], qd[i], k[i])
@@ -187,15 +185,15 @@ def _paper_C(p, q):
 def test_printed_mass_and_centrifugal_blocks_equal_leglab(pset):
     p = _param_set(pset, "torsional")
     for q, qd, _, _ in zip(*_states(np.random.default_rng(3), 12)):
-        _close(dynamics.mass_matrix(p, q), _paper_M(p, q))
-        _close(dynamics.centrifugal(p, q, qd), _paper_C(p, q) @ qd**2)
+        _close(consistent.mass_matrix(p, q), _paper_M(p, q))
+        _close(consistent.centrifugal(p, q, qd), _paper_C(p, q) @ qd**2)
 
 
 @pytest.mark.parametrize("pset", ["table1", "random"])
 def test_mass_matrix_symmetric_positive_definite(pset):
     p = _param_set(pset, "torsional")
     for q, _, _, _ in zip(*_states(np.random.default_rng(4), 200)):
-        mass = dynamics.mass_matrix(p, q)
+        mass = consistent.mass_matrix(p, q)
         assert np.array_equal(mass, mass.T)
         assert np.linalg.eigvalsh(mass).min() > 0
 
@@ -204,7 +202,7 @@ def test_mass_matrix_positive_definite_without_segment_inertias():
     """With J_i = 0 the point masses alone still make M positive definite (all m_i > 0)."""
     p = default_params().replace(leg={"J1": 0.0, "J2": 0.0, "J3": 0.0})
     for q, _, _, _ in zip(*_states(np.random.default_rng(5), 200)):
-        assert np.linalg.eigvalsh(dynamics.mass_matrix(p, q)).min() > 0
+        assert np.linalg.eigvalsh(consistent.mass_matrix(p, q)).min() > 0
 
 
 # ---------------------------------------------------------------------------------------------
@@ -215,15 +213,15 @@ def test_mass_matrix_positive_definite_without_segment_inertias():
 def _free_motion(p, k, y0, t_end, drop_centrifugal=False):
     def rhs(_, y):
         q, qd = y[:3], y[3:]
-        c = 0.0 if drop_centrifugal else dynamics.centrifugal(p, q, qd)
-        rest = c + dynamics.gravity(p, q) + dynamics.spring(p, q, k)
-        return np.concatenate([qd, np.linalg.solve(dynamics.mass_matrix(p, q), -rest)])
+        c = 0.0 if drop_centrifugal else consistent.centrifugal(p, q, qd)
+        rest = c + consistent.gravity(p, q) + consistent.spring(p, q, k)
+        return np.concatenate([qd, np.linalg.solve(consistent.mass_matrix(p, q), -rest)])
 
     sol = solve_ivp(rhs, (0.0, t_end), y0, method="DOP853", rtol=1e-12, atol=1e-12, dense_output=True)
     assert sol.success, sol.message
     t = np.linspace(0.0, t_end, 301)
     y = sol.sol(t)
-    return dynamics.energy(p, y[:3], y[3:], k), y
+    return consistent.energy(p, y[:3], y[3:], k), y
 
 
 @pytest.mark.parametrize("law", ["torsional", "linear"])
@@ -237,9 +235,9 @@ def test_energy_conserved_unactuated(law):
     drift = np.max(np.abs(e - e[0])) / abs(e[0])
     assert drift < 1e-8
     # The run is not trivial: the leg falls and the spring works, so energy changes form.
-    kinetic = 0.5 * np.einsum("in,ijn,jn->n", y[3:], dynamics.mass_matrix(p, y[:3]), y[3:])
+    kinetic = 0.5 * np.einsum("in,ijn,jn->n", y[3:], consistent.mass_matrix(p, y[:3]), y[3:])
     assert np.ptp(kinetic) > 0.05 * abs(e[0])
-    assert np.ptp(dynamics.spring_energy(p, y[:3], k)) > 1e-4 * abs(e[0])
+    assert np.ptp(consistent.spring_energy(p, y[:3], k)) > 1e-4 * abs(e[0])
 
 
 def test_energy_check_detects_a_missing_term():
@@ -259,7 +257,7 @@ def test_static_grf_is_total_weight():
     p = default_params()
     weight = (2.2 + 0.165 + 0.4 + 0.078) * 9.81  # Table I masses, g
     q = np.random.default_rng(9).uniform(-np.pi, np.pi, (3, 50))
-    ff, fn = dynamics.grf(p, q, np.zeros_like(q), np.zeros_like(q))
+    ff, fn = consistent.grf(p, q, np.zeros_like(q), np.zeros_like(q))
     np.testing.assert_allclose(ff, 0.0, atol=1e-12)
     np.testing.assert_allclose(fn, weight, rtol=1e-14)
 
@@ -280,7 +278,7 @@ def test_grf_equals_mass_times_com_acceleration_by_finite_differences(lagrange):
     acc = (com(t + h) - 2 * com(t) + com(t - h)) / h**2
     mt = p.leg.m + p.leg.m1 + p.leg.m2 + p.leg.m3
     expected = np.array([mt * acc[0], mt * (acc[1] + p.leg.g)])
-    np.testing.assert_allclose(dynamics.grf(p, q, qd, qdd), expected, rtol=0, atol=1e-5 * mt * p.leg.g)
+    np.testing.assert_allclose(consistent.grf(p, q, qd, qdd), expected, rtol=0, atol=1e-5 * mt * p.leg.g)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -337,7 +335,7 @@ def test_printed_terms_equal_eq4_to_eq6(pset):
         weights = np.array([L.m1 * L.g, L.m2 * L.g, L.m3 * L.g])
         _close(printed.gravity(p, q), _paper_Gq(p, q) @ weights)
         force = _grf_by_hand(p, q, qd, qdd)
-        _close(dynamics.grf(p, q, qd, qdd), force)
+        _close(consistent.grf(p, q, qd, qdd), force)
         _close(printed.grf_term(p, q, force), _paper_Fq(p, q) @ force)
         _close(printed.spring(p, q, k), _paper_Msq(q) * k * p.spring.l30**2 * (q[0] - q[2]))
         eq1 = (_paper_M(p, q) @ qdd + _paper_C(p, q) @ qd**2 + _paper_Gq(p, q) @ weights
@@ -352,7 +350,7 @@ def test_term_comparison_differences_sum_to_printed_minus_consistent(law):
     comp = printed.term_comparison(p, q, qd, qdd, k)
     assert set(comp) == {"inertia", "centrifugal", "gravity", "grf", "spring", "damping"}
     total = sum(v["diff"] for v in comp.values())
-    expected = printed.generalized_forces(p, q, qd, qdd, k) - dynamics.generalized_forces(p, q, qd, qdd, k)
+    expected = printed.generalized_forces(p, q, qd, qdd, k) - consistent.generalized_forces(p, q, qd, qdd, k)
     _close(total, expected, rtol=1e-9)
     for v in comp.values():
         np.testing.assert_array_equal(v["diff"], v["printed"] - v["consistent"])
@@ -367,8 +365,8 @@ def test_spring_length_is_l2_at_zero_deflection():
     p = default_params()
     q = np.random.default_rng(12).uniform(-np.pi, np.pi, (3, 50))
     q[2] = q[0]
-    np.testing.assert_allclose(dynamics.spring_length(p, q), p.leg.l2, rtol=1e-14)
-    np.testing.assert_allclose(dynamics.spring(p.replace(spring={"law": "linear"}), q, 3e4), 0.0, atol=1e-10)
+    np.testing.assert_allclose(consistent.spring_length(p, q), p.leg.l2, rtol=1e-14)
+    np.testing.assert_allclose(consistent.spring(p.replace(spring={"law": "linear"}), q, 3e4), 0.0, atol=1e-10)
 
 
 def test_linear_spring_is_torsional_with_arm_sin_phi1_plus_phi2_for_small_deflection():
@@ -381,6 +379,6 @@ def test_linear_spring_is_torsional_with_arm_sin_phi1_plus_phi2_for_small_deflec
     q[2] = q[0] + phi
     k = 2.0e4
     arm2 = np.sin(q[0] + q[1]) ** 2
-    np.testing.assert_allclose(dynamics.spring(p, q, k)[2], k * p.spring.l30**2 * arm2 * phi, rtol=1e-4, atol=1e-12)
-    np.testing.assert_allclose(dynamics.spring_length(p, q) - p.leg.l2, p.spring.l30 * np.sin(q[0] + q[1]) * phi,
+    np.testing.assert_allclose(consistent.spring(p, q, k)[2], k * p.spring.l30**2 * arm2 * phi, rtol=1e-4, atol=1e-12)
+    np.testing.assert_allclose(consistent.spring_length(p, q) - p.leg.l2, p.spring.l30 * np.sin(q[0] + q[1]) * phi,
                                rtol=1e-4, atol=1e-16)

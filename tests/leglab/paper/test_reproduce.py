@@ -16,13 +16,10 @@ import json
 import numpy as np
 import pytest
 
-from leglab.stance import deflection
-
-from leglab.stance import planner
-
-from leglab.paper import tables
 from leglab.model.defaults import DEFAULTS
 from leglab.model.params import default_params
+from leglab.paper import tables
+from leglab.stance import deflection, planner
 
 # Table II of the paper: Kv for Td = 0.14..0.28 s (rows) and t1 = te - Td = 0..0.06 s (columns).
 PAPER_TD = np.array([0.14, 0.15, 0.16, 0.17, 0.18, 0.19, 0.20, 0.21, 0.22, 0.23, 0.24, 0.25, 0.26, 0.27, 0.28])

@@ -12,7 +12,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from leglab.stance import eq10 as constraints
+from leglab.stance import eq10
 
 T = np.array([0.0, 0.05, 0.1, 0.15, 0.2])
 NAMES = ["forward_velocity", "height_return", "normal_force", "friction"]
@@ -30,7 +30,7 @@ def _good():
 
 
 def _eval(case, mu_s=0.6):
-    return constraints.evaluate_arrays(case["t"], case["dx"], case["z"], case["Ff"], case["Fn"], mu_s)
+    return eq10.evaluate_arrays(case["t"], case["dx"], case["z"], case["Ff"], case["Fn"], mu_s)
 
 
 def test_all_predicates_pass():
@@ -39,8 +39,8 @@ def test_all_predicates_pass():
     for name in NAMES:
         assert bool(res[name]["pass"]), name
         assert np.isnan(res[name]["first_violation_t"]), name
-    assert bool(constraints.all_pass(res))
-    assert constraints.binding(res) == ""
+    assert bool(eq10.all_pass(res))
+    assert eq10.binding(res) == ""
     assert float(res["forward_velocity"]["value"]) == 0.5
     assert float(res["height_return"]["value"]) == pytest.approx(0.005, abs=1e-15)
     assert float(res["normal_force"]["value"]) == 20.0
@@ -55,7 +55,7 @@ def test_forward_velocity_fails_at_first_non_positive_sample():
     assert not res["forward_velocity"]["pass"]
     assert res["forward_velocity"]["first_violation_t"] == 0.1
     assert float(res["forward_velocity"]["value"]) == -0.1
-    assert constraints.binding(res) == "forward_velocity"
+    assert eq10.binding(res) == "forward_velocity"
 
 
 @pytest.mark.parametrize("z_end, ok", [(0.009, True), (0.01, False), (-0.02, False)])
@@ -69,7 +69,7 @@ def test_height_return(z_end, ok):
         assert np.isnan(res["height_return"]["first_violation_t"])
     else:  # judged at lift-off
         assert res["height_return"]["first_violation_t"] == 0.2
-        assert constraints.binding(res) == "height_return"
+        assert eq10.binding(res) == "height_return"
 
 
 def test_normal_force_and_friction_ratio_where_fn_not_positive():
@@ -79,16 +79,16 @@ def test_normal_force_and_friction_ratio_where_fn_not_positive():
     assert not res["normal_force"]["pass"]
     assert res["normal_force"]["first_violation_t"] == 0.15
     # a foot that is not pressed down cannot hold any friction force
-    ratio = constraints.friction_ratio(case["Ff"], case["Fn"])
+    ratio = eq10.friction_ratio(case["Ff"], case["Fn"])
     np.testing.assert_array_equal(ratio[:3], np.abs(case["Ff"][:3]) / case["Fn"][:3])
     assert np.isinf(ratio[3]) and np.isinf(ratio[4])
     assert not res["friction"]["pass"] and res["friction"]["first_violation_t"] == 0.15
     assert np.isinf(res["friction"]["value"])
-    assert constraints.binding(res) in ("normal_force", "friction")  # both fail first at t = 0.15
+    assert eq10.binding(res) in ("normal_force", "friction")  # both fail first at t = 0.15
 
 
 def test_friction_ratio_with_zero_friction_and_zero_load():
-    ratio = constraints.friction_ratio([0.0, 0.0, 3.0], [10.0, 0.0, -1.0])
+    ratio = eq10.friction_ratio([0.0, 0.0, 3.0], [10.0, 0.0, -1.0])
     assert ratio[0] == 0.0 and np.isinf(ratio[1]) and np.isinf(ratio[2])
 
 
@@ -102,7 +102,7 @@ def test_friction_limit_is_strict_and_uses_the_magnitude(ff, ok, first):
         assert np.isnan(res["friction"]["first_violation_t"])
     else:
         assert res["friction"]["first_violation_t"] == first
-        assert constraints.binding(res) == "friction"
+        assert eq10.binding(res) == "friction"
 
 
 def test_binding_is_the_earliest_violation():
@@ -112,25 +112,25 @@ def test_binding_is_the_earliest_violation():
     case["z"] = np.array([0.3, 0.3, 0.3, 0.3, 0.4])  # fails at lift-off
     res = _eval(case)
     assert [bool(res[n]["pass"]) for n in NAMES] == [False, False, True, False]
-    assert not bool(constraints.all_pass(res))
-    assert constraints.binding(res) == "friction"
+    assert not bool(eq10.all_pass(res))
+    assert eq10.binding(res) == "friction"
 
 
 def test_grid_axes_are_evaluated_independently():
     good, bad = _good(), _good()
     bad["Fn"] = np.array([20.0, -1.0, 60.0, 40.0, 20.0])
     stacked = {k: np.stack([good[k], bad[k]]) for k in ("dx", "z", "Ff", "Fn")}
-    res = constraints.evaluate_arrays(T, stacked["dx"], stacked["z"], stacked["Ff"], stacked["Fn"], 0.6)
+    res = eq10.evaluate_arrays(T, stacked["dx"], stacked["z"], stacked["Ff"], stacked["Fn"], 0.6)
     np.testing.assert_array_equal(res["normal_force"]["pass"], [True, False])
     np.testing.assert_array_equal(res["normal_force"]["first_violation_t"], [np.nan, 0.05])
-    np.testing.assert_array_equal(constraints.all_pass(res), [True, False])
-    assert list(constraints.binding(res)) == ["", "normal_force"]
+    np.testing.assert_array_equal(eq10.all_pass(res), [True, False])
+    assert list(eq10.binding(res)) == ["", "normal_force"]
 
 
 def test_evaluate_is_json_ready():
     case = _good()
     case["dx"][2] = -1.0
-    out = constraints.evaluate(case["t"], case["dx"], case["z"], case["Ff"], case["Fn"], 0.6)
+    out = eq10.evaluate(case["t"], case["dx"], case["z"], case["Ff"], case["Fn"], 0.6)
     assert list(out) == NAMES
     for r in out.values():
         assert set(r) == {"rule", "value", "limit", "pass", "first_violation_t"}
@@ -143,6 +143,6 @@ def test_evaluate_is_json_ready():
 def test_evaluate_stance_reads_the_stance_fields():
     case = _good()
     stance = SimpleNamespace(t=case["t"], dx=case["dx"], z=case["z"], Ff=case["Ff"], Fn=case["Fn"])
-    out = constraints.evaluate_stance(stance, 0.1)  # 5/20 = 0.25 > 0.1 at t = 0
+    out = eq10.evaluate_stance(stance, 0.1)  # 5/20 = 0.25 > 0.1 at t = 0
     assert out["friction"]["pass"] is False and out["friction"]["first_violation_t"] == 0.0
     assert all(out[n]["pass"] for n in NAMES[:3])

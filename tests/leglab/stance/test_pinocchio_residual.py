@@ -12,7 +12,6 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-
 import pinocchio as pin  # a pinned test dependency: its absence fails, never skips
 
 

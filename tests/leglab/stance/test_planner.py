@@ -12,17 +12,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from leglab.stance import deflection
-
-from leglab.model import consistent as dynamics
-
-from leglab.model import kinematics
-
-from leglab.stance import planner
-
-from leglab.model import printed
+from leglab.model import consistent, kinematics, printed
 from leglab.model.formulation import generalized_forces
 from leglab.model.params import default_params
+from leglab.paper import tables
+from leglab.stance import deflection, margins, planner
 from leglab.stance.planner import integrate_phi1, plan_stance
 
 CASES = [("consistent", "torsional"), ("consistent", "linear"), ("printed", "torsional")]
@@ -158,7 +152,7 @@ def test_linearized_row3_holds_along_the_plan(stances, case):
 def _spring_ankle_torque(p, st):
     if p.plan.formulation == "printed":
         return printed.spring(p, st.q, st.k)[2]
-    return dynamics.spring(p, st.q, st.k)[2]
+    return consistent.spring(p, st.q, st.k)[2]
 
 
 @pytest.mark.parametrize("case", CASES)
@@ -235,10 +229,10 @@ def test_motor_torques_satisfy_the_power_balance(law):
     p = _params("consistent", law, n_samples=4001)
     st = plan_stance(p)
     dt = st.t[1] - st.t[0]
-    e = dynamics.energy(p, st.q, st.qd, st.k)
+    e = consistent.energy(p, st.q, st.qd, st.k)
     de = (e[2:] - e[:-2]) / (2 * dt)
     dk = (st.k[2:] - st.k[:-2]) / (2 * dt)
-    dvs_dk = dynamics.spring_energy(p, st.q, 1.0)[1:-1]
+    dvs_dk = consistent.spring_energy(p, st.q, 1.0)[1:-1]
     power = (st.tau1 * st.qd[0] + st.tau2 * st.qd[1] + st.ankle_residual * st.qd[2])[1:-1] + dvs_dk * dk
     scale = np.max(np.abs(st.tau1 * st.qd[0])) + np.max(np.abs(st.tau2 * st.qd[1]))
     np.testing.assert_allclose(de, power, rtol=0, atol=1e-5 * scale)
@@ -249,3 +243,30 @@ def test_time_grid_rejects_times_outside_stance():
 
     with pytest.raises(PlanError, match=r"t_eval must be a non-empty 1-D array within \[0, te = 0.2\] s"):
         plan_stance(_params(), t_eval=[0.0, 0.3])
+
+
+@pytest.mark.parametrize("damped", [False, True])
+def test_every_consumer_of_the_stance_state_agrees_with_the_plan(damped):
+    """drive (the contact reference's servo inputs), the batched planner of many stances and
+    Eq. 10's grid fields give the plan's own state, bit for bit, with or without an ankle damper
+    (whose force the forcing then covers, Eq. 8's first line)."""
+    p = default_params()
+    if damped:
+        p = p.replace(spring={"damping": 0.02}, plan={"phi0_deg": 0.5, "dphi0": 0.3})
+    st = plan_stance(p)
+    q, qd, qdd, k, phi = planner.drive(p, st.t, st.q[0], st.qd[0])
+    np.testing.assert_array_equal(q, st.q[:2])
+    np.testing.assert_array_equal(qdd, st.qdd[:2])
+    np.testing.assert_array_equal(k, st.k)
+    np.testing.assert_array_equal(phi[0], st.phi)
+    fields = tables.eq10_fields(p, st.t, st.q[0], st.qd[0])
+    for name in ("dx", "z", "Ff", "Fn"):
+        np.testing.assert_array_equal(fields[name], getattr(st, name))
+    state = planner.stance_state(p, st.t, st.q[0], st.qd[0], with_k=False)
+    assert state.k is None
+    np.testing.assert_array_equal(state.qdd, st.qdd)
+    v = {k_: np.atleast_1d(x) for k_, x in planner.plan_values(p).items() if k_ != "coeffs_deg"}
+    v["coeffs_deg"] = np.asarray(p.plan.phi2_coeffs_deg, float)[:, None]
+    v.update(phi10=np.atleast_1d(np.deg2rad(p.plan.phi10_deg)), dphi10=np.atleast_1d(p.plan.dphi10))
+    many = margins.plan_many(p, v, p.plan.n_samples, rtol=p.plan.rtol, atol=p.plan.atol)
+    np.testing.assert_allclose(many.k[0], st.k, rtol=1e-6)  # normalised time: same ODE, other steps

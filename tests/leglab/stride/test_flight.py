@@ -15,13 +15,9 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from leglab.contact import reference as contact
-
-from leglab.model import consistent as dynamics
-
-from leglab.stride import flight
-
-from leglab.model import kinematics
+from leglab.model import consistent, kinematics
 from leglab.model.params import default_params
+from leglab.stride import flight
 
 
 def _p(law="torsional", c=0.0, **plan):
@@ -73,7 +69,7 @@ def _locked_flight(p, k, y0, t_end=0.25):
         full = np.array([y[0], y[1], *q12, y[2], y[3], y[4], 0.0, 0.0, y[5]])
         d = rhs(t, full)
         return np.array([d[0], d[1], d[4], d[5], d[6], d[9],
-                         dynamics.dissipation(p, [*q12, y[2]], [0.0, 0.0, y[5]])])
+                         consistent.dissipation(p, [*q12, y[2]], [0.0, 0.0, y[5]])])
 
     sol = solve_ivp(aug, (0.0, t_end), np.append(y0, 0.0), method="DOP853", rtol=1e-11, atol=1e-12, dense_output=True)
     assert sol.success
@@ -91,7 +87,7 @@ def test_locked_flight_is_ballistic_and_conserves_energy(law, c):
         q, qd = np.array([*q12, y[2, i]]), np.array([0.0, 0.0, y[5, i]])
         pos, vel = flight.com_state(p, y[:2, i], y[3:5, i], q, qd)
         vcom.append(vel)
-        spring = dynamics.spring_energy(p, q, k)
+        spring = consistent.spring_energy(p, q, k)
         energy.append(_kinetic(p, y[3:5, i], q, qd) + p.body_weight * pos[1] + spring)
     vcom, energy = np.array(vcom), np.array(energy)
     # The COM: horizontal velocity constant, vertical falling at g.

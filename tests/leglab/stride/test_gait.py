@@ -12,12 +12,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from leglab.stride import gait
-
 from leglab.model import kinematics
-from leglab.stride.screen import HORIZON_S, screen
 from leglab.model.params import default_params
 from leglab.stance.planner import plan_stance
+from leglab.stride import gait
+from leglab.stride.screen import HORIZON_S, screen
 
 
 def test_default_stance_touchdown_jumps_across_the_period_end():
@@ -118,9 +117,9 @@ def test_the_engines_run_the_named_gait_as_leglab_does_with_their_servo_law():
     engines' servo law, by one per-period definition (validate.stride.periods): the first two
     strides' apex height and forward speed within the stride target, 2 %."""
     from leglab.stride.stride import Reference
-    from validate.stride.cli import analytic_strides, route_strides
     from validate.stride.engines import drake_strides, mujoco_strides
     from validate.stride.periods import per_period
+    from validate.stride.routes import analytic_strides, route_strides
 
     p, theta = _named()
     ref = Reference(p, theta[2])

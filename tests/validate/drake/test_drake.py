@@ -13,15 +13,15 @@ import functools
 import numpy as np
 import pytest
 
-from leglab.model import consistent as dyn
 from leglab.errors import ConfigError, SimulationError
+from leglab.model import consistent
 from leglab.model.params import Params, load_params
 from leglab.stance.planner import plan_stance
 from validate.drake import model as dm
 from validate.drake import replay as dr
 from validate.engines import contact_summary
-from validate.mujoco.replay import sim_times
 from validate.judge.tolerances import TOE_SLIP_LIMIT, TOLERANCES
+from validate.mujoco.replay import sim_times
 
 FWD_PINNED, FWD_CONTACT = TOLERANCES[("forward", "pinned")], TOLERANCES[("forward", "contact")]
 # Drake's inverse dynamics and the plan are the same equations of the same rigid bodies (no
@@ -64,16 +64,16 @@ def test_identity_with_the_consistent_model(ground: str, law: str) -> None:
         q, qd, k = rng.uniform(-1.2, 1.2, 3), rng.uniform(-8, 8, 3), rng.uniform(100, 1e4)
         leg.set_state(pc, q, qd)
         m = jq.T @ leg.plant.CalcMassMatrix(pc) @ jq
-        np.testing.assert_allclose(m, dyn.mass_matrix(p, q), rtol=0, atol=1e-12 * np.abs(m).max())
+        np.testing.assert_allclose(m, consistent.mass_matrix(p, q), rtol=0, atol=1e-12 * np.abs(m).max())
         bias = jq.T @ leg.plant.CalcBiasTerm(pc)
-        np.testing.assert_allclose(bias, dyn.centrifugal(p, q, qd), rtol=0, atol=1e-12 * (1 + np.abs(bias).max()))
+        np.testing.assert_allclose(bias, consistent.centrifugal(p, q, qd), rtol=0, atol=1e-12 * (1 + np.abs(bias).max()))
         grav = -jq.T @ leg.plant.CalcGravityGeneralizedForces(pc)
-        np.testing.assert_allclose(grav, dyn.gravity(p, q), rtol=0, atol=1e-12 * np.abs(grav).max())
+        np.testing.assert_allclose(grav, consistent.gravity(p, q), rtol=0, atol=1e-12 * np.abs(grav).max())
         spring, length = leg.spring_force(pc, p, k)
-        np.testing.assert_allclose(-jq.T @ spring, dyn.spring(p, q, k), rtol=0, atol=1e-9)
+        np.testing.assert_allclose(-jq.T @ spring, consistent.spring(p, q, k), rtol=0, atol=1e-9)
         both, _ = leg.spring_force(pc, damped, k)
-        np.testing.assert_allclose(-jq.T @ (both - spring), dyn.damping(damped, q, qd), rtol=0, atol=1e-12)
-        assert length == pytest.approx(float(dyn.spring_length(p, q)), abs=1e-14)
+        np.testing.assert_allclose(-jq.T @ (both - spring), consistent.damping(damped, q, qd), rtol=0, atol=1e-12)
+        assert length == pytest.approx(float(consistent.spring_length(p, q)), abs=1e-14)
 
 
 @pytest.mark.parametrize("sets", [(), ("spring.damping=0.02",), ("spring.law=linear", "spring.damping=2.0")])

@@ -13,10 +13,11 @@ import importlib
 import numpy as np
 import pytest
 
-from leglab.stance import planner
 from leglab.model.params import default_params
-from validate.judge.contact import judge_engine, reference
+from leglab.stance import planner
+from validate.judge.contact import judge_engine, reference, reference_signal_metrics
 from validate.judge.contact_metrics import reference_metrics
+from validate.judge.tolerances import CONTACT_REFERENCE_SETTLE
 from validate.mujoco.replay import sim_times
 
 
@@ -57,9 +58,6 @@ def test_engine_agrees_with_reference(default_reference, engine):
 def test_a_lift_off_before_the_settle_time_leaves_the_events_to_judge():
     """A toe that leaves before the settle time gives no samples to compare: each signal says so
     (n_samples 0, NaN errors) instead of failing the run; a window with samples counts them."""
-    from validate.judge.compare import reference_signal_metrics
-    from validate.judge.tolerances import CONTACT_REFERENCE_SETTLE
-
     p = default_params()
     t = np.linspace(0.0, 0.02, 81)
     sig = {"Ff": np.zeros_like(t), "Fn": np.full_like(t, 10.0)}

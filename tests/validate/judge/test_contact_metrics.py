@@ -1,4 +1,5 @@
-"""validate.judge.contact_metrics on synthetic signals whose figures are known by construction."""
+"""validate.judge.contact_metrics (and the judge's agreement of two figure sets) on synthetic signals whose figures
+are known by construction."""
 
 from types import SimpleNamespace
 
@@ -6,6 +7,7 @@ import numpy as np
 import pytest
 
 from validate.judge import contact_metrics as cm
+from validate.judge.contact import agreement
 
 T = np.arange(0, 2001) * 1e-4  # 0..0.2 s
 
@@ -42,6 +44,15 @@ def test_reference_figures_and_agreement():
     assert r["slip_end_s"] == 0.03 and r["liftoff_s"] == 0.17
     assert r["slip_final_m"] == pytest.approx(0.002)
     eng = dict(r, slip_onset_s=r["slip_onset_s"] + 0.0015, slip_final_m=0.0021, liftoff_s=None)
-    ok = cm.agreement(r, eng, {"slip_onset_s": (1e-3, 0.0), "slip_final_m": (2e-4, 0.05), "liftoff_s": (2e-3, 0.0)})
+    ok = agreement(r, eng, {"slip_onset_s": (1e-3, 0.0), "slip_final_m": (2e-4, 0.05), "liftoff_s": (2e-3, 0.0)})
     assert not ok["slip_onset_s"]["pass"] and ok["slip_final_m"]["pass"] and not ok["liftoff_s"]["pass"]
     assert set(r) == set(cm.KEYS)
+
+
+def test_steps_off_floor_without_a_reference_count_after_the_settle_time():
+    """Without a reference the toe should press from the settle time (5 ms) to lift-off: a 3 ms lift in the first
+    5 ms does not count, the 3 ms spell at 60 ms (30 steps) does, nothing from lift-off (150 ms) on."""
+    _, on, _, _ = _engine()
+    on = on.copy()
+    on[T < 0.003] = False
+    assert cm.steps_off_floor(T, ~on, end=0.15) == 30

@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 from rerun.chunk import RrdReader
 
-from validate.mujoco import model as mjmodel
 from validate.__main__ import main
+from validate.mujoco import model as mjmodel
 
 CASE_IDS = [f"{f}/{r}" for f in ("consistent", "printed", "feasible")
             for r in ("inverse/pinned", "forward/pinned", "forward/contact")]

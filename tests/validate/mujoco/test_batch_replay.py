@@ -15,13 +15,12 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from leglab.stance.grid import plan_batch
 from leglab.errors import SimulationError
 from leglab.model.params import default_params
+from leglab.stance.grid import plan_batch
 from leglab.stance.planner import plan_stance
-from validate.mujoco import batch_replay
-from validate.mujoco import replay
 from validate.judge.tolerances import TOE_SLIP_LIMIT
+from validate.mujoco import batch_replay, replay
 
 DEFAULT = default_params()
 
@@ -72,9 +71,9 @@ def test_batch_replay_equals_forward_replay(formulation: str, ground: str) -> No
         np.testing.assert_allclose(out["dx"][j], ref["dx"], rtol=0, atol=DX_TOL[ground], err_msg="dx")
         np.testing.assert_array_equal(out["contact"][j] > 0.5, ref["contact"] > 0.5)
         # Eq. 10 on MuJoCo's output: the same values and verdicts by either route.
-        from leglab.stance import eq10 as constraints
+        from leglab.stance import eq10
 
-        single = constraints.evaluate(ref["t"], ref["dx"], ref["z"], ref["Ff"], ref["Fn"], p.plan.mu_s)
+        single = eq10.evaluate(ref["t"], ref["dx"], ref["z"], ref["Ff"], ref["Fn"], p.plan.mu_s)
         for name, r in single.items():
             v = verdict[name]["value"][j]
             tol = {"forward_velocity": DX_TOL[ground], "normal_force": FORCE_TOL[ground],

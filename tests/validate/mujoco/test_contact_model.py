@@ -2,11 +2,10 @@
 
 Expected values come from Coulomb's law and the unilateral contact (the physics the model must
 show), from the pinned model (an independent constraint: joint equalities), and from the analytic
-contact reference leglab.contact.reference (numpy/scipy; the targets of validate.judge.contact_metrics).
+contact reference leglab.contact.reference (numpy/scipy; judged by validate.judge.contact).
 """
 
 from __future__ import annotations
-
 
 import mujoco
 import numpy as np
@@ -16,10 +15,10 @@ from leglab.contact import reference as contact
 from leglab.errors import ConfigError
 from leglab.model.params import default_params, load_params
 from leglab.stance.planner import plan_stance
-from validate.mujoco import batch_replay
-from validate.judge import contact_targets
-from validate.mujoco import replay
-from validate.mujoco import slides_ground as toe_ground
+from validate.judge.contact import judge_engine
+from validate.judge.contact_metrics import reference_metrics
+from validate.judge.tolerances import CONTACT_REFERENCE_SETTLE
+from validate.mujoco import batch_replay, replay, slides_ground
 from validate.mujoco import model as mm
 
 P = default_params()
@@ -46,7 +45,7 @@ def test_ground_is_one_sided() -> None:
     idx = mm.Index.of(model)
     data.ctrl[idx.motor1], data.ctrl[idx.motor2], data.ctrl[idx.spring] = q[0], q[1], 1e4  # hold the pose
     data.xfrc_applied[model.body("rack").id, 2] = 3 * BW
-    fric = toe_ground.LaggedFriction(model, P)
+    fric = slides_ground.LaggedFriction(model, P)
     fn, z = [], []
     for _ in range(200):
         mujoco.mj_step(model, data)
@@ -63,7 +62,7 @@ def test_friction_is_coulomb_bounded(default_run) -> None:
     After the first 5 ms (the servos' start transient, where Fn falls by 12 N in 1 ms): the
     bound is mu times Fn predicted one step ahead, exact to O(dt^2 Fn''); 1e-3 BW allows that."""
     p, _, f = default_run
-    late = f["t"] >= contact_targets.SETTLE
+    late = f["t"] >= CONTACT_REFERENCE_SETTLE
     assert np.all(f["Fn"] >= 0.0)
     excess = np.abs(f["Ff"]) - p.plan.mu_s * f["Fn"]
     assert excess[late].max() < 1e-3 * BW
@@ -108,11 +107,12 @@ def test_agrees_with_the_analytic_reference_on_the_default_plan(default_run) -> 
     RMS away from the stick transition (validate.studies.contact: after it, the PD servos ring)."""
     p, stance, f = default_run
     ref = contact.simulate(p, stance, t_eval=f["t"])
-    c = contact_targets.compare(ref, f, BW)
-    for key in ("slip_onset_s", "slip_end_s", "slip_final_m", "liftoff_s", "steps_off_floor"):
-        assert c[key]["pass"], (key, c[key])
+    c = judge_engine(p, f["t"], ref, reference_metrics(ref, p.plan.te), f)
+    for key in ("slip_onset_s", "slip_end_s", "slip_final_m", "liftoff_s"):
+        assert c["events"][key]["pass"], (key, c["events"][key])
+    assert c["contact"]["steps_off_floor"] == 0, c["contact"]
     t = f["t"]
-    away = (t >= contact_targets.SETTLE) & ((t < c["reference"]["slip_end_s"] - 3e-3) | (t > 0.07))
+    away = (t >= CONTACT_REFERENCE_SETTLE) & ((t < c["events"]["slip_end_s"]["reference"] - 3e-3) | (t > 0.07))
     for name in ("Ff", "Fn"):
         err = (f[name] - getattr(ref, name))[away] / BW
         assert np.sqrt(np.mean(err**2)) < 0.03 and np.abs(err).max() < 0.10, name
@@ -120,11 +120,12 @@ def test_agrees_with_the_analytic_reference_on_the_default_plan(default_run) -> 
 
 def test_agrees_with_the_pd_servo_reference_within_every_target(default_run) -> None:
     """With the engines' servo law in the reference too (PD kp, kv + feed-forward), every target of
-    validate.judge.contact_targets holds on the default plan (measured: GRF 0.3 % BW RMS, 3.7 % max)."""
+    validate.judge.contact holds on the default plan (measured: GRF 0.3 % BW RMS, 3.7 % max)."""
     p, stance, f = default_run
     ref = contact.simulate(p, stance, t_eval=f["t"], servo=(p.sim.kp, p.sim.kv))
-    c = contact_targets.compare(ref, f, BW)
-    assert c["all_pass"], {k: v for k, v in c.items() if isinstance(v, dict) and not v.get("pass", True)}
+    c = judge_engine(p, f["t"], ref, reference_metrics(ref, p.plan.te), f)
+    failed = {k: v for group in ("signals", "events") for k, v in c[group].items() if not v["pass"]}
+    assert c["pass"], (failed, c["contact"]["steps_off_floor"])
 
 
 @pytest.mark.parametrize("key, value, match", [

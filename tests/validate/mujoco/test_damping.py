@@ -20,16 +20,14 @@ import pytest
 import sympy as sp
 from scipy.integrate import solve_ivp
 
-from leglab.model import consistent as dynamics
-
-from leglab.model import printed
 from leglab.errors import ConfigError
+from leglab.model import consistent, printed
 from leglab.model.formulation import generalized_forces, row3
 from leglab.model.params import default_params, load_params
 from leglab.stance.planner import plan_stance
+from validate.judge.tolerances import TOLERANCES
 from validate.mujoco import model as mm
 from validate.mujoco import replay
-from validate.judge.tolerances import TOLERANCES
 
 LEG_KEYS = ("m", "m1", "m2", "m3", "l1", "l2", "l3", "ls1", "ls2", "ls3", "J1", "J2", "J3", "g")
 # A large damper for each law: damping ratio ~0.3 of the planned ankle (Kv ~ 18 N m/rad, Mv ~ 0.032
@@ -97,9 +95,9 @@ def test_damping_force_is_the_rayleigh_derivative(symbolic, law):
     for _ in range(10):
         q, qd = rng.uniform(-1.5, 1.5, 3), rng.normal(0.0, 5.0, 3)
         expected = np.array(symbolic[law]["force"](q, qd, _consts(p), (p.spring.l30, 0.0, p.spring.damping)), float)
-        np.testing.assert_allclose(dynamics.damping(p, q, qd), expected, rtol=1e-10, atol=1e-12 * np.abs(expected).max())
+        np.testing.assert_allclose(consistent.damping(p, q, qd), expected, rtol=1e-10, atol=1e-12 * np.abs(expected).max())
         # The power it takes out is c v^2 >= 0.
-        assert qd @ dynamics.damping(p, q, qd) == pytest.approx(float(dynamics.dissipation(p, q, qd)), rel=1e-10)
+        assert qd @ consistent.damping(p, q, qd) == pytest.approx(float(consistent.dissipation(p, q, qd)), rel=1e-10)
 
 
 def test_printed_damper_is_eq6_style():
@@ -156,13 +154,13 @@ def test_planner_k_and_phi1_follow_the_sympy_damped_row3(symbolic, law):
 def _free_motion(p, k, y0, t_end):
     def rhs(_t, y):
         q, qd = y[:3], y[3:6]
-        rest = dynamics.centrifugal(p, q, qd) + dynamics.gravity(p, q) + dynamics.spring(p, q, k) + dynamics.damping(p, q, qd)
-        return np.concatenate([qd, np.linalg.solve(dynamics.mass_matrix(p, q), -rest), [dynamics.dissipation(p, q, qd)]])
+        rest = consistent.centrifugal(p, q, qd) + consistent.gravity(p, q) + consistent.spring(p, q, k) + consistent.damping(p, q, qd)
+        return np.concatenate([qd, np.linalg.solve(consistent.mass_matrix(p, q), -rest), [consistent.dissipation(p, q, qd)]])
 
     sol = solve_ivp(rhs, (0.0, t_end), np.append(y0, 0.0), method="DOP853", rtol=1e-11, atol=1e-12, dense_output=True)
     assert sol.success, sol.message
     y = sol.sol(np.linspace(0.0, t_end, 201))
-    return dynamics.energy(p, y[:3], y[3:6], k), y[6]
+    return consistent.energy(p, y[:3], y[3:6], k), y[6]
 
 
 @pytest.mark.parametrize("law", ["torsional", "linear"])
@@ -177,8 +175,8 @@ def test_energy_lost_equals_the_dissipated_integral(law):
 def test_energy_check_detects_a_wrong_damper(monkeypatch):
     """Control: a damper force twice the Rayleigh one breaks the balance."""
     p = _p("torsional", 0.5)
-    orig = dynamics.damping
-    monkeypatch.setattr(dynamics, "damping", lambda p, q, qd: 2.0 * orig(p, q, qd))
+    orig = consistent.damping
+    monkeypatch.setattr(consistent, "damping", lambda p, q, qd: 2.0 * orig(p, q, qd))
     e, dissipated = _free_motion(p, 2.0e4, np.array([0.6, 0.3, 0.75, 1.0, -1.0, 3.0]), 0.3)
     assert np.abs(e[0] - e - dissipated).max() > 1e-3 * abs(e[0])
 
@@ -194,7 +192,7 @@ def test_mujoco_tendon_damping_is_leglabs_damper(law):
         q, qd = rng.uniform([0.1, -0.2, 0.1], [1.2, 1.3, 1.2]), rng.normal(size=3) * 5
         jq = mm.set_state(model, data, q, qd)
         mujoco.mj_forward(model, data)
-        expected = -dynamics.damping(p, q, qd)
+        expected = -consistent.damping(p, q, qd)
         np.testing.assert_allclose(jq.T @ data.qfrc_passive, expected, rtol=0, atol=1e-10 * np.abs(expected).max())
 
 

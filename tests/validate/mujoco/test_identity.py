@@ -14,9 +14,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from leglab.model import consistent as dynamics
-
-from leglab.model import kinematics
+from leglab.model import consistent, kinematics
 from leglab.model.params import default_params
 from validate.mujoco import model as mm
 
@@ -51,7 +49,7 @@ def test_mass_matrix(setup) -> None:
         jq = mm.set_state(model, data, q, np.zeros(3))
         mujoco.mj_forward(model, data)
         mujoco.mj_fullM(model, data, full)
-        _close(jq.T @ full @ jq, dynamics.mass_matrix(p, q))
+        _close(jq.T @ full @ jq, consistent.mass_matrix(p, q))
 
 
 def test_bias_and_gravity(setup) -> None:
@@ -60,10 +58,10 @@ def test_bias_and_gravity(setup) -> None:
         # q'' = 0: mj_inverse gives Jq^T (M Jq' q' + qfrc_bias) = c(q, q') + g(q).
         jq = mm.set_state(model, data, q, qd, np.zeros(3))
         mujoco.mj_inverse(model, data)
-        _close(jq.T @ data.qfrc_inverse, dynamics.centrifugal(p, q, qd) + dynamics.gravity(p, q))
+        _close(jq.T @ data.qfrc_inverse, consistent.centrifugal(p, q, qd) + consistent.gravity(p, q))
         jq = mm.set_state(model, data, q, np.zeros(3), np.zeros(3))
         mujoco.mj_inverse(model, data)
-        _close(jq.T @ data.qfrc_inverse, dynamics.gravity(p, q))
+        _close(jq.T @ data.qfrc_inverse, consistent.gravity(p, q))
 
 
 def test_spring_forces(setup) -> None:
@@ -75,7 +73,7 @@ def test_spring_forces(setup) -> None:
         data.ctrl[idx.spring] = k
         mujoco.mj_forward(model, data)
         # The actuator's generalized force is -dVs/dq.
-        _close(jq.T @ mm.actuator_qfrc(model, data, idx.spring), -dynamics.spring(p, q, k))
+        _close(jq.T @ mm.actuator_qfrc(model, data, idx.spring), -consistent.spring(p, q, k))
 
 
 def test_full_inverse_dynamics(setup) -> None:
@@ -90,10 +88,10 @@ def test_full_inverse_dynamics(setup) -> None:
         mujoco.mj_inverse(model, data)
         mujoco.mj_fwdActuation(model, data)
         tau = jq.T @ (data.qfrc_inverse - mm.actuator_qfrc(model, data, idx.spring))
-        _close(tau, dynamics.generalized_forces(p, q, qd, qdd, k))
+        _close(tau, consistent.generalized_forces(p, q, qd, qdd, k))
         # With the toe free, only the GRF translates the leg: the toe-slide entries are (Ff, Fn).
         slides = data.qfrc_inverse[[idx.dof[n] for n in mm.SLIDES]]
-        _close(slides, dynamics.grf(p, q, qd, qdd))
+        _close(slides, consistent.grf(p, q, qd, qdd))
 
 
 def test_points_and_velocities(setup) -> None:
@@ -113,7 +111,7 @@ def test_points_and_velocities(setup) -> None:
         _close(hip, pts["hip"][0], rtol=1e-12)
         _close(dhip, pts["hip"][1], rtol=1e-12)
         if p.spring.law == "linear":
-            _close(data.ten_length[model.tendon("linear_spring").id], dynamics.spring_length(p, q), rtol=1e-12)
+            _close(data.ten_length[model.tendon("linear_spring").id], consistent.spring_length(p, q), rtol=1e-12)
 
 
 # Central differences with h = 1e-6 rad: truncation h^2/6 |d3x/dq3| <= 1e-12 * 0.5 m, rounding

@@ -14,8 +14,8 @@ import pytest
 from leglab.errors import ConfigError, SimulationError
 from leglab.model.params import Params, default_params, load_params
 from leglab.stance.planner import plan_stance
-from validate.mujoco import replay
 from validate.judge.tolerances import CONTACT_SETTLE_TIME, TOE_SLIP_LIMIT, TOLERANCES
+from validate.mujoco import replay
 
 FWD_PINNED, FWD_CONTACT = TOLERANCES[("forward", "pinned")], TOLERANCES[("forward", "contact")]
 # Without the four-bar links MuJoCo's inverse dynamics and the plan are the same equations of the

@@ -1,11 +1,16 @@
-"""validate.output.figures: one non-empty PNG per compared signal plus the leg and verdict figures, written atomically."""
+"""validate.output.figures: one non-empty PNG per compared signal plus the leg and verdict figures, written atomically;
+the display units and leg chains of validate.output.record_style they are drawn with."""
 
 from __future__ import annotations
 
 import numpy as np
 
 from tests.validate.output.test_record import synthetic_cases  # the synthetic cases shared with the recording test
-from validate.output.figures import LEG_FIGURE, VERDICT_FIGURE, compared_signals, display, leg_polylines, write_figures
+from validate.judge.cases import compared_signals
+from validate.output.figures import write_figures
+from validate.output.leg_figure import LEG_FIGURE
+from validate.output.record_style import display, leg_polylines, shown
+from validate.output.verdict_figure import VERDICT_FIGURE
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
@@ -31,9 +36,9 @@ def test_inverse_only_cases_have_no_leg_figure(tmp_path):
 
 
 def test_helpers():
-    assert display("phi", np.array([np.pi]))[1] == "deg"
-    assert np.isclose(display("phi", np.array([np.pi]))[0][0], 180.0)
-    assert display("Fn", np.array([1.0]))[1] == "N"
+    assert display("phi")[0] == "deg"
+    assert np.isclose(shown("phi", np.array([np.pi]))[0], 180.0)
+    assert display("Fn")[0] == "N" and shown("Fn", np.array([1.0]))[0] == 1.0
     pts = {"toe": 0, "ankle": 0, "hip": 0, "T": 0, "H": 0}
     # A missing name breaks a chain; single names are not drawn.
     assert leg_polylines(pts, ("toe", "ankle", "knee", "hip")) == [["toe", "ankle"]]

@@ -20,6 +20,7 @@ import numpy as np
 import pytest
 
 from tests import REPO as ROOT
+
 LAVAPIPE_ICD = Path("/usr/share/vulkan/icd.d/lvp_icd.x86_64.json")
 
 
@@ -117,6 +118,7 @@ def test_rerun_viewer_screenshot_of_a_validation_recording_is_not_blank(tmp_path
     _need(LAVAPIPE_ICD.is_file(), f"{LAVAPIPE_ICD} (Debian package mesa-vulkan-drivers)")
     _need(ctypes.util.find_library("vulkan") is not None, "libvulkan (Debian package libvulkan1)")
     from matplotlib.image import imread
+
     from tests.test_record import REPORT, synthetic_cases
     from validate.output.record import write_recording
 

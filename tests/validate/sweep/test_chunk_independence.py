@@ -7,9 +7,9 @@ import numpy as np
 
 from leglab.model.params import default_params
 from leglab.stance.planner import integrate_phi1
-from validate.sweep.store import Job
 from validate.mujoco.replay import sim_times
 from validate.sweep.compute import run_chunk
+from validate.sweep.store import Job
 
 REL = 1e-12
 
@@ -59,9 +59,8 @@ def test_the_many_stance_planner_is_independent_of_the_batch() -> None:
     from scipy.stats import qmc
 
     from leglab.design import search as design
-
-    from leglab.stance import margins
     from leglab.design.space import DEFAULT_SPACE, base_value
+    from leglab.stance import margins
 
     p = default_params()
     keys = [k for k, _, _ in DEFAULT_SPACE]

@@ -9,8 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from validate.sweep import cli as sweep
 from validate.__main__ import main as cli
+from validate.sweep import cli as sweep
 from validate.sweep.store import ChunkRejected, Job, load_chunk, save_chunk
 
 TINY = ["--grid", "plan.phi10_deg=40,41", "--grid", "plan.dphi10=-0.4:0.2:0.3", "--quiet", "--chunk", "4", "--workers", "0"]

@@ -9,14 +9,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from leglab.stance.grid import plan_batch
 from leglab.model.params import default_params
-from leglab.stance.planner import plan_stance
 from leglab.stance.eq10 import evaluate, evaluate_stance
+from leglab.stance.grid import plan_batch
+from leglab.stance.planner import plan_stance
 from tests.validate.mujoco.test_batch_replay import FORCE_TOL
+from validate.__main__ import main as cli
 from validate.mujoco import replay
 from validate.sweep import cli as sweep
-from validate.__main__ import main as cli
 
 TINY = ["--grid", "plan.phi10_deg=40,41", "--grid", "plan.dphi10=-0.4:0.2:0.3", "--quiet", "--chunk", "4"]
 FILES = ("sweep.csv", "table3.md", "heatmap_consistent.png", "heatmap_printed.png", "sweep.json")

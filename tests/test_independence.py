@@ -22,6 +22,7 @@ from pathlib import Path
 import pytest
 
 from tests import REPO as ROOT
+
 REPLAY_MODULES = ("validate.mujoco.replay", "validate.mujoco.batch_replay", "validate.mujoco.model")
 DRAKE_MODULES = ("validate.drake.model", "validate.drake.replay")
 ALLOWED_FROM_LEGLAB = {"leglab.errors", "leglab.model.params", "leglab.stance.eq10"}
