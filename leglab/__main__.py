@@ -3,10 +3,9 @@
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
-from leglab.cli import add_config_args, guarded
+from leglab.cli import add_config_args, exit_with, guarded, plain
 from leglab.design import cli as design_cli
 from leglab.model.params import load_params
 from leglab.outputs import staged_output
@@ -34,8 +33,9 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m leglab", description=__doc__)
+def build_parser() -> argparse.ArgumentParser:
+    """The parser of ``python -m leglab`` with its subcommands."""
+    parser = argparse.ArgumentParser(prog="python -m leglab", description=plain(__doc__))
     sub = parser.add_subparsers(dest="command", required=True)
     plan = sub.add_parser("plan", help="plan one stance and write plan.csv, plan.json")
     add_config_args(plan)
@@ -54,9 +54,13 @@ def main(argv: list[str] | None = None) -> int:
     des.add_argument("--overwrite", action="store_true", help="replace the contents of a non-empty --out")
     des.add_argument("--quiet", action="store_true", help="no progress lines")
     des.set_defaults(func=design_cli.run)
-    args = parser.parse_args(argv)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
     return guarded(args.func, args)
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    exit_with(main())

@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 import argparse
+import re
 import signal
 import sys
-from typing import Callable
+from typing import Callable, NoReturn
 
 from leglab.errors import ConfigError, LeglabError, OutputError, PlanError, SimulationError
+from leglab.model.defaults import DEFAULTS
+from leglab.outputs import published
 
 # Exit statuses of every command (README.md, "Exit statuses").
 EXIT_OK = 0
@@ -18,9 +21,34 @@ EXIT_WRITE = 4  # an output file could not be written (a full disk); nothing par
 EXIT_INTERRUPTED = 130  # SIGINT / SIGTERM
 
 
+SEED_MAX = 2**32 - 1  # numpy's and scipy's seeds are 0 .. 2**32 - 1
+
+
+def plain(doc: str | None) -> str:
+    """A docstring as ``--help`` shows it: Sphinx roles and double back-quotes dropped (:mod:`a.b` -> a.b,
+    :func:`~a.b` -> b, ``x`` -> x)."""
+    text = doc or ""
+    text = re.sub(r":[a-z]+:`~[\w.]*?\.?(\w+)`", r"\1", text)
+    text = re.sub(r":[a-z]+:`([^`]+)`", r"\1", text)
+    return text.replace("``", "")
+
+
+def seed(text: str) -> int:
+    """argparse type of --seed: an integer 0 .. 2**32 - 1 (numpy's range), else a clear usage error."""
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text[:60]!r} is not an integer; allowed: 0 .. {SEED_MAX}") from None
+    if not 0 <= v <= SEED_MAX:
+        raise argparse.ArgumentTypeError(f"{v if abs(v) < 10**30 else str(v)[:30] + '...'} is out of range; allowed: "
+                                         f"an integer 0 .. {SEED_MAX} (2**32 - 1, numpy's seed range)")
+    return v
+
+
 def add_config_args(parser: argparse.ArgumentParser) -> None:
     """--config FILE and repeatable --set section.key=value."""
-    parser.add_argument("--config", metavar="FILE", help="TOML parameter file (sections leg, spring, plan, sim)")
+    parser.add_argument("--config", metavar="FILE",
+                        help=f"TOML parameter file (sections {', '.join(DEFAULTS)}; every key in leglab/model/defaults.py)")
     parser.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
                         help="override one parameter, e.g. --set leg.m=2.5 (repeatable)")
 
@@ -30,24 +58,45 @@ def guarded(func: Callable[[argparse.Namespace], int], args: argparse.Namespace,
     """Run a command: a LeglabError is a clear message and its exit status (above), an interrupt 130.
 
     SIGTERM (a killed job, a CI time-out) is turned into KeyboardInterrupt so that the staging
-    folders of :func:`leglab.outputs.staged_output` are removed on the way out.
+    folders of :func:`leglab.outputs.staged_output` are removed on the way out; the caller's SIGTERM
+    handler is back once the status is decided (a process then ends by :func:`exit_with`). An
+    interrupt after this run's outputs were published (the publish holds signals until it is
+    complete) says so instead of ``interrupted``.
     """
-    signal.signal(signal.SIGTERM, _terminate)
+    before = len(published())
+    previous = signal.signal(signal.SIGTERM, _terminate)
     try:
-        return func(args)
+        status = func(args)
     except (PlanError, SimulationError) as exc:
         print(f"error: {exc}", file=sys.stderr)
-        return EXIT_DIVERGED
+        status = EXIT_DIVERGED
     except OutputError as exc:
         print(f"error: {exc}", file=sys.stderr)
-        return EXIT_WRITE
+        status = EXIT_WRITE
     except (ConfigError, LeglabError) as exc:
         print(f"error: {exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+        status = EXIT_BAD_INPUT
     except KeyboardInterrupt as exc:
-        # An interrupt raised with a message (e.g. by validate.executors) says what was kept.
-        print(str(exc) if str(exc) else interrupted, file=sys.stderr)
-        return EXIT_INTERRUPTED
+        written = published()[before:]
+        if written:
+            where = ", ".join(f"{d}/" for d in written)
+            print(f"interrupted after the outputs were written completely to {where} (they are complete and kept)",
+                  file=sys.stderr)
+        else:  # an interrupt raised with a message (e.g. by validate.executors) says what was kept
+            print(str(exc) if str(exc) else interrupted, file=sys.stderr)
+        status = EXIT_INTERRUPTED
+    finally:
+        signal.signal(signal.SIGTERM, previous)  # the caller's (a test's) handler again; see exit_with for a process
+    return status
+
+
+def exit_with(status: int) -> NoReturn:
+    """End the process with ``status``: SIGINT and SIGTERM are ignored from here, so that one arriving
+    while the interpreter shuts down (tenths of a second with numpy and matplotlib loaded) does not kill
+    the process by the signal (exit 143) after its work is done and its status decided."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    sys.exit(status)
 
 
 def _terminate(signum, frame) -> None:

@@ -1,14 +1,22 @@
 """Writing run outputs so that they appear only when complete.
 
 Everything a command writes is staged in a hidden temporary folder beside the output folder and
-moved into place (``os.replace``, atomic per file on one file system) only after the whole run
-succeeded; an error or an interrupt removes the staging folder and leaves nothing half-written
-(and no output folder the run created). Rules for ``--out``:
+moved into place only after the whole run succeeded; an error or an interrupt removes the staging
+folder and leaves nothing half-written (and no output folder the run created). Rules for ``--out``:
 
-- ``""`` is refused (it would mean the working folder);
+- ``""`` is refused (it would mean the working folder), and so is a folder whose contents must never
+  be replaced: the working folder, a folder holding it, a repository's root (a folder with ``.git``),
+  ``/`` and a home folder, with or without ``--overwrite``; a path the file system cannot hold
+  (a name over 255 bytes, a path over 4096) is refused by name;
 - an existing folder must be empty, hold only a previous run's outputs of the same command (listed
-  in its ``.leglab-outputs`` manifest; they are replaced, stale ones removed), or be given with
-  ``overwrite=True`` (``--overwrite``: everything in it is replaced);
+  in its ``.leglab-outputs`` manifest: a JSON object ``{"command": str, "files": [names]}``; they are
+  replaced, stale ones removed), or be given with ``overwrite=True`` (``--overwrite``: everything in
+  it is replaced). A manifest of another shape is no manifest: the folder is someone else's;
+- the publish (old outputs removed, new ones moved in, the manifest last) holds the folder's
+  ``flock`` and blocks SIGINT and SIGTERM, so it is never cut half-way, and checks again under the
+  lock that the folder still holds only what it held (another command may have written there
+  meanwhile: then nothing of this run is written, and nothing of the other's removed). An interrupt
+  that arrives during the publish is delivered after it; :func:`published` tells what was written;
 - a staging folder of a run that died (SIGKILL) is removed by the next run into the same folder:
   each staging folder holds an ``flock``-ed ``.lock`` that the kernel releases when its process
   dies, so a folder whose lock can be taken is stale, and one in use is never touched;
@@ -22,7 +30,9 @@ import errno
 import fcntl
 import json
 import os
+import pwd
 import shutil
+import signal
 import tempfile
 from contextlib import contextmanager
 from pathlib import Path
@@ -31,9 +41,44 @@ from typing import Any, Iterable, Iterator, Mapping
 import numpy as np
 
 from leglab.errors import ConfigError, OutputError
+from leglab.model.inputs import check_path_length
 
 MANIFEST = ".leglab-outputs"
-_LOCK = ".lock"
+LOCK_NAME = ".lock"
+_PUBLISHED: list[Path] = []  # folders this process published into (for an interrupt's message)
+
+
+def published() -> list[Path]:
+    """The output folders this process has completely written (oldest first)."""
+    return list(_PUBLISHED)
+
+
+def _home_folders() -> set[Path]:
+    homes = set()
+    try:
+        homes |= {Path(e.pw_dir).resolve() for e in pwd.getpwall() if e.pw_dir and e.pw_dir != "/nonexistent"}
+    except OSError:
+        pass
+    if os.environ.get("HOME"):
+        homes.add(Path(os.environ["HOME"]).resolve())
+    return homes
+
+
+def protected_reason(path: Path) -> str | None:
+    """Why ``path`` must never be an output folder (its contents would be replaced), or None."""
+    real = path.resolve()
+    cwd = Path.cwd().resolve()
+    if real == Path(real.anchor):
+        return "the file system's root"
+    if real == cwd:
+        return "the working folder"
+    if real in cwd.parents:
+        return "a folder that holds the working folder"
+    if real in _home_folders():
+        return "a home folder"
+    if (real / ".git").exists():
+        return "a repository's root"
+    return None
 
 
 def _nearest_existing(path: Path) -> Path:
@@ -44,10 +89,17 @@ def _nearest_existing(path: Path) -> Path:
 
 
 def prepare_out_dir(out: str | Path, create: bool = True) -> Path:
-    """Check ``out`` can be a writable folder (ConfigError otherwise); create it if ``create``."""
+    """Check ``out`` can be a writable output folder (ConfigError otherwise); create it if ``create``."""
     if str(out) == "":
-        raise ConfigError("--out '': an empty path; allowed: a folder path (use '.' for the working folder)")
+        raise ConfigError("--out '': an empty path; allowed: a folder path (a new or empty folder, or a previous "
+                          "output of the same command)")
     path = Path(out)
+    check_path_length(path, "--out")
+    check_path_length(path.absolute(), "--out")
+    why = protected_reason(path)
+    if why:
+        raise ConfigError(f"--out '{path}': {why} ({path.resolve()}); its contents are never replaced; allowed: a "
+                          "new or empty folder, or a previous output of the same command")
     if path.exists() and not path.is_dir():
         raise ConfigError(f"--out '{path}': not a writable folder (it is a file); allowed: a writable folder")
     base = _nearest_existing(path)
@@ -65,7 +117,7 @@ def prepare_out_dir(out: str | Path, create: bool = True) -> Path:
 
 def _stale_stage(stage: Path) -> bool:
     """True if no live process holds the stage's lock (its owner died), False if one does."""
-    lock = stage / _LOCK
+    lock = stage / LOCK_NAME
     try:
         fd = os.open(lock, os.O_RDWR)
     except OSError:
@@ -84,17 +136,53 @@ def clean_stale_stages(dest: Path) -> list[Path]:
     removed = []
     if dest.is_dir():
         for stage in dest.glob(".staging-*"):
-            if stage.is_dir() and _stale_stage(stage):
+            if stage.is_dir() and not stage.is_symlink() and _stale_stage(stage):
                 shutil.rmtree(stage, ignore_errors=True)
                 removed.append(stage)
     return removed
 
 
-def _manifest(dest: Path) -> dict[str, Any]:
+def read_manifest(dest: Path) -> dict[str, Any] | None:
+    """The folder's manifest ``{"command": str, "files": [names]}``, or None (absent or of another shape).
+
+    A name is one path component (no ``/``, not ``.`` or ``..``): the manifest never names anything outside
+    the folder, so nothing else is ever removed on its word.
+    """
+    path = dest / MANIFEST
+    if not path.is_file() or path.is_symlink():
+        return None
     try:
-        return json.loads((dest / MANIFEST).read_text())
-    except (OSError, ValueError):
-        return {}
+        doc = json.loads(path.read_text())
+    except (OSError, ValueError, RecursionError):
+        return None
+    if not isinstance(doc, dict) or not isinstance(doc.get("command"), str) or not isinstance(doc.get("files"), list):
+        return None
+    files = doc["files"]
+    if not all(isinstance(f, str) and f not in ("", ".", "..", MANIFEST) and "/" not in f and "\0" not in f for f in files):
+        return None
+    return {"command": doc["command"], "files": list(files)}
+
+
+def _entries(dest: Path, keep: set[str]) -> set[str]:
+    return {e.name for e in dest.iterdir() if not e.name.startswith(".staging-")} - keep - {MANIFEST}
+
+
+def _refusal(dest: Path, command: str, keep: set[str], overwrite: bool) -> str | None:
+    """Why this run may not write into ``dest`` as it is now, or None."""
+    entries = _entries(dest, keep)
+    man_path = dest / MANIFEST
+    bad_manifest = (man_path.exists() or man_path.is_symlink()) and read_manifest(dest) is None
+    if overwrite or (not entries and not bad_manifest):
+        return None
+    man = read_manifest(dest)
+    if man is not None and man["command"] == command and entries <= set(man["files"]):
+        return None  # a previous run of this command: its outputs are replaced
+    listed = ", ".join(sorted(entries)[:4]) + (", ..." if len(entries) > 4 else "")
+    if man is not None and man["command"] != command:
+        return f"the folder holds the outputs of '{man['command']}' ({listed})"
+    if bad_manifest:
+        return f"its {MANIFEST} is not a leglab manifest (a JSON object with 'command' and 'files')"
+    return f"the folder is not empty ({listed}) and not a previous '{command}' output"
 
 
 def check_out_dir(out: str | Path, command: str, overwrite: bool = False, keep: Iterable[str] = ()) -> Path:
@@ -106,16 +194,11 @@ def check_out_dir(out: str | Path, command: str, overwrite: bool = False, keep: 
     if not dest.is_dir():
         return dest
     clean_stale_stages(dest)
-    keep = set(keep) | {MANIFEST}
-    entries = {e.name for e in dest.iterdir() if not e.name.startswith(".staging-")} - keep
-    if not entries or overwrite:
-        return dest
-    man = _manifest(dest)
-    if man.get("command") == command and entries <= set(man.get("files", [])):
-        return dest  # a previous run of this command: its outputs are replaced
-    shown = ", ".join(sorted(entries)[:4]) + (", ..." if len(entries) > 4 else "")
-    raise ConfigError(f"--out '{dest}': the folder is not empty ({shown}) and not a previous '{command}' output; allowed: "
-                      "an empty or new folder, or --overwrite to replace its contents")
+    why = _refusal(dest, command, set(keep), overwrite)
+    if why:
+        raise ConfigError(f"--out '{dest}': {why}; allowed: an empty or new folder, a previous '{command}' output, "
+                          "or --overwrite to replace its contents")
+    return dest
 
 
 def _created_dirs(dest: Path) -> list[Path]:
@@ -125,6 +208,59 @@ def _created_dirs(dest: Path) -> list[Path]:
         out.append(p)
         p = p.parent
     return out
+
+
+@contextmanager
+def _folder_lock(dest: Path) -> Iterator[None]:
+    """The folder's own flock (on its directory), held by every publish into it."""
+    fd = os.open(dest, os.O_RDONLY | os.O_DIRECTORY)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(fd)
+
+
+@contextmanager
+def _signals_held() -> Iterator[None]:
+    """SIGINT and SIGTERM wait until the block ends (then they are delivered as usual).
+
+    The mask alone is not enough: a signal sent to the process goes to any thread that does not block
+    it (numpy's BLAS threads), and Python then runs its handler in the main thread. So the handlers are
+    replaced by one that notes the signal, and the first noted signal is raised again at the end.
+    """
+    held = (signal.SIGINT, signal.SIGTERM)
+    noted: list[int] = []
+    try:
+        old = {s: signal.signal(s, lambda signum, frame: noted.append(signum)) for s in held}
+    except ValueError:  # not the main thread, where Python runs every handler: the mask is all there is
+        old = {}
+    mask = signal.pthread_sigmask(signal.SIG_BLOCK, held)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, mask)
+        for s, handler in old.items():
+            signal.signal(s, handler if handler is not None else signal.SIG_DFL)
+        if noted:
+            signal.raise_signal(noted[0])
+
+
+def _publish(stage: Path, dest: Path, command: str, overwrite: bool, keep: tuple[str, ...]) -> None:
+    """Move the staged files into ``dest`` (see the module docstring): all of them or, refused, none."""
+    new = sorted(str(src.relative_to(stage)) for src in stage.rglob("*") if src.is_file() and src.name != LOCK_NAME)
+    write_json(stage / MANIFEST, {"command": command, "files": sorted({n.split("/")[0] for n in new})})
+    with _signals_held(), _folder_lock(dest):
+        why = _refusal(dest, command, set(keep), overwrite)
+        if why:
+            raise ConfigError(f"--out '{dest}': while this run worked, the folder changed: {why}; nothing of this run "
+                              "was written and nothing there was removed")
+        _remove_old(dest, overwrite, keep)
+        for name in new + [MANIFEST]:
+            target = dest / name
+            target.parent.mkdir(parents=True, exist_ok=True)
+            os.replace(stage / name, target)
+        _PUBLISHED.append(dest)
 
 
 @contextmanager
@@ -140,24 +276,15 @@ def staged_output(out: str | Path, command: str = "leglab", overwrite: bool = Fa
     created = _created_dirs(dest)
     prepare_out_dir(dest)
     stage = Path(tempfile.mkdtemp(prefix=".staging-", dir=dest))
-    lock_fd = os.open(stage / _LOCK, os.O_RDWR | os.O_CREAT, 0o644)
+    lock_fd = os.open(stage / LOCK_NAME, os.O_RDWR | os.O_CREAT, 0o644)
     fcntl.flock(lock_fd, fcntl.LOCK_EX)
     ok = False
     try:
         try:
             yield stage
+            _publish(stage, dest, command, overwrite, keep)
         except OSError as exc:
             raise _output_error(exc, stage, dest) from None
-        new = sorted(str(src.relative_to(stage)) for src in stage.rglob("*") if src.is_file() and src.name != _LOCK)
-        _remove_old(dest, new, overwrite, keep)
-        try:
-            write_json(stage / MANIFEST, {"command": command, "files": sorted({n.split("/")[0] for n in new})})
-        except OSError as exc:
-            raise _output_error(exc, stage, dest) from None
-        for name in new + [MANIFEST]:
-            target = dest / name
-            target.parent.mkdir(parents=True, exist_ok=True)
-            os.replace(stage / name, target)
         ok = True
     finally:
         os.close(lock_fd)
@@ -170,16 +297,18 @@ def staged_output(out: str | Path, command: str = "leglab", overwrite: bool = Fa
                     break
 
 
-def _remove_old(dest: Path, new: list[str], overwrite: bool, keep: tuple[str, ...]) -> None:
-    """Before moving the new files in: remove the previous run's outputs (all entries with overwrite)."""
-    old = set(_manifest(dest).get("files", []))
+def _remove_old(dest: Path, overwrite: bool, keep: tuple[str, ...]) -> None:
+    """Before moving the new files in: remove the previous run's outputs, exactly the names its manifest
+    lists (everything but ``keep`` with overwrite, a damaged manifest included)."""
+    man = read_manifest(dest)
+    old = set(man["files"]) if man is not None else set()
     for entry in dest.iterdir():
         name = entry.name
-        if name.startswith(".staging-") or name in keep or name == MANIFEST:
+        if name.startswith(".staging-") or name in keep or (name == MANIFEST and not overwrite):
             continue
         if overwrite or name in old:
             if entry.is_dir() and not entry.is_symlink():
-                shutil.rmtree(entry, ignore_errors=True)
+                shutil.rmtree(entry)
             else:
                 entry.unlink(missing_ok=True)
 
@@ -188,7 +317,7 @@ def _output_error(exc: OSError, stage: Path, dest: Path) -> OutputError:
     """An OutputError naming the file that could not be written (its final name in ``dest``)."""
     name = exc.filename
     if name is None:  # a failed write() carries no name: the newest file in the stage is the one
-        files = [f for f in stage.rglob("*") if f.is_file() and f.name != _LOCK]
+        files = [f for f in stage.rglob("*") if f.is_file() and f.name != LOCK_NAME]
         name = str(max(files, key=lambda f: f.stat().st_mtime_ns)) if files else str(stage)
     try:
         shown = dest / Path(name).relative_to(stage)

@@ -1,5 +1,5 @@
-"""``python -m leglab design``: the design search alone (analytic; the physics check is
-``python -m validate design``). Shares its search options with the validate command."""
+"""python -m leglab design: the design search alone (analytic; the physics check is
+python -m validate design). Shares its search options with the validate command."""
 
 from __future__ import annotations
 
@@ -9,6 +9,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from leglab.cli import seed
 from leglab.design import search
 from leglab.design.report import (
     compute_maps,
@@ -20,7 +21,8 @@ from leglab.design.report import (
 )
 from leglab.design.space import AXES, parse_space
 from leglab.errors import ConfigError
-from leglab.model.params import load_params
+from leglab.model.defaults import DEFAULTS
+from leglab.model.params import explicit_keys, load_params, refuse_ignored
 from leglab.outputs import check_out_dir, staged_output, write_json
 from leglab.paper.tables import TABLE3
 from leglab.stance import margins as mg
@@ -32,17 +34,30 @@ def add_design_args(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--space", action="append", default=[], metavar="SPEC",
                         help="axis section.key=LOW:HIGH (set or add) or section.key=VALUE (fix); axes: " + ", ".join(AXES))
     parser.add_argument("--objective", default="margin", choices=search.OBJECTIVES, help="what to optimise (default: margin)")
-    parser.add_argument("--seed", type=int, default=0, help="random seed (Sobol scramble, evolution); default 0")
+    parser.add_argument("--seed", type=seed, default=0, help="random seed 0 .. 2**32 - 1 (Sobol scramble, evolution); default 0")
     parser.add_argument("--sobol-log2", type=int, default=16, metavar="M", help="2^M Sobol points (default 16)")
     parser.add_argument("--de-popsize", type=int, default=64, metavar="N", help="evolution population per axis (default 64)")
     parser.add_argument("--de-maxiter", type=int, default=100, metavar="N", help="evolution generations (default 100)")
     parser.add_argument("--local-maxfev", type=int, default=100, metavar="N", help="Nelder-Mead evaluations (default 100)")
 
 
+def ignored_by(command: str) -> dict[str, str]:
+    """The settings a design command does not use (key -> why): refused when given, never dropped."""
+    why = {"stride": f"{command} plans stances only (no stride)",
+           "sim": "python -m leglab design checks the plan alone (no MuJoCo replay; python -m validate design has one)",
+           "drake": "python -m leglab design checks the plan alone (no Drake replay; python -m validate design has one)"}
+    sections = ("stride",) if command == "validate design" else ("stride", "sim", "drake")
+    out = {f"{sec}.{key}": why[sec] for sec in sections for key in DEFAULTS[sec]}
+    if command == "validate design":
+        out["sim.ground"] = "python -m validate design replays every verified stance on both grounds (pinned, contact)"
+    return out
+
+
 def prepare(args: argparse.Namespace, command: str, out: str | Path):
     """A design command's inputs, all checked before any work: the base parameters, the search
     space, the budget, the output folder (checked, not created) and the progress printer."""
     base = load_params(args.config, args.sets)
+    refuse_ignored(explicit_keys(args.config, args.sets), ignored_by(command))
     space = parse_space(base, args.space)
     budget = budget_of(args)
     dest = check_out_dir(out, command, args.overwrite)  # nothing is created yet

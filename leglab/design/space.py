@@ -18,6 +18,7 @@ import numpy as np
 
 from leglab.errors import ConfigError
 from leglab.model.defaults import DEFAULTS
+from leglab.model.inputs import shown, suggestion
 from leglab.model.params import Params, finite_number
 
 # The default space (bounds at least as wide as the stated design space): (key, low, high). The phi2 cubic of Eq. 11 is fitted over
@@ -107,7 +108,7 @@ def base_value(p: Params, key: str) -> float:
 
 
 def _parse_number(key: str, text: str, spec: str) -> float:
-    return finite_number(text, f"--space {spec!r}: {key} bound", "KEY=LOW:HIGH or KEY=VALUE")
+    return finite_number(text, f"--space {shown(spec)}: {key} bound", "KEY=LOW:HIGH or KEY=VALUE")
 
 
 def _check_key(key: str, spec: str, base: Params) -> None:
@@ -115,34 +116,44 @@ def _check_key(key: str, spec: str, base: Params) -> None:
     if m:
         n = len(base.plan.phi2_coeffs_deg)
         if int(m.group(1)) >= n:
-            raise ConfigError(f"--space {spec!r}: {key}: Eq. 11 has {n} coefficients; allowed: "
+            raise ConfigError(f"--space {shown(spec)}: {key}: Eq. 11 has {n} coefficients; allowed: "
                               f"plan.phi2_coeffs_deg[0] .. [{n - 1}]")
         return
     if key in AXES:
         if key == "spring.l30" and base.spring.law != "torsional":
-            raise ConfigError(f"--space {spec!r}: spring.l30 is a search axis only with spring.law = 'torsional' "
+            raise ConfigError(f"--space {shown(spec)}: spring.l30 is a search axis only with spring.law = 'torsional' "
                               f"(got {base.spring.law!r}); allowed axes: {', '.join(AXES)}")
         return
     sec, _, name = key.partition(".")
     if sec in DEFAULTS and name in DEFAULTS[sec]:
-        raise ConfigError(f"--space {spec!r}: {key} is a parameter the batched planner cannot vary stance by stance "
+        raise ConfigError(f"--space {shown(spec)}: {key} is a parameter the batched planner cannot vary stance by stance "
                           f"(set it with --set); allowed axes: {', '.join(AXES)}")
-    raise ConfigError(f"--space {spec!r}: unknown key {key!r}; allowed axes: {', '.join(AXES)}")
+    raise ConfigError(f"--space {shown(spec)}: unknown key {shown(key)}{suggestion(key, AXES)}; allowed axes: "
+                      f"{', '.join(AXES)}")
 
 
 def _check_bounds(base: Params, key: str, values: Iterable[float], spec: str) -> None:
-    """Each bound must be a value the parameter set accepts (e.g. s != 1, te >= 20 timesteps)."""
-    if _COEFF.match(key):
+    """Each bound must be a value the parameter set accepts (e.g. s != 1, te >= 20 timesteps; an Eq. 11
+    coefficient within its RULES range)."""
+    m = _COEFF.match(key)
+    if m:
+        coeffs = list(base.plan.phi2_coeffs_deg)
+        for v in values:
+            coeffs[int(m.group(1))] = v
+            try:
+                base.replace(plan={"phi2_coeffs_deg": coeffs})
+            except ConfigError as exc:
+                raise ConfigError(f"--space {shown(spec)}: bound {v:g} rejected: {exc}") from None
         return
     for v in values:
         try:
             base.replace(**{key.split(".")[0]: {key.split(".", 1)[1]: v}})
         except ConfigError as exc:
-            raise ConfigError(f"--space {spec!r}: bound {v:g} rejected: {exc}") from None
+            raise ConfigError(f"--space {shown(spec)}: bound {v:g} rejected: {exc}") from None
     if key == "plan.s":
         lo, hi = min(values), max(values)
         if lo < 1 < hi:
-            raise ConfigError(f"--space {spec!r}: the range crosses the resonance s = 1 (Eq. 9 divides by 1 - s^2); "
+            raise ConfigError(f"--space {shown(spec)}: the range crosses the resonance s = 1 (Eq. 9 divides by 1 - s^2); "
                               "allowed: a range entirely below or above 1")
 
 
@@ -152,7 +163,7 @@ def parse_space(base: Params, specs: Iterable[str]) -> Space:
     fixed: dict[str, float] = {}
     for spec in specs:
         if "=" not in spec:
-            raise ConfigError(f"--space {spec!r}: malformed; allowed: KEY=LOW:HIGH or KEY=VALUE, KEY one of {', '.join(AXES)}")
+            raise ConfigError(f"--space {shown(spec)}: malformed; allowed: KEY=LOW:HIGH or KEY=VALUE, KEY one of {', '.join(AXES)}")
         key, rhs = (x.strip() for x in spec.split("=", 1))
         _check_key(key, spec, base)
         parts = rhs.split(":")
@@ -163,11 +174,11 @@ def parse_space(base: Params, specs: Iterable[str]) -> Space:
             fixed[key] = v
             continue
         if len(parts) != 2:
-            raise ConfigError(f"--space {spec!r}: malformed; allowed: KEY=LOW:HIGH or KEY=VALUE")
+            raise ConfigError(f"--space {shown(spec)}: malformed; allowed: KEY=LOW:HIGH or KEY=VALUE")
         lo, hi = (_parse_number(key, x, spec) for x in parts)
         if not lo < hi:
             what = "empty" if lo == hi else "reversed"
-            raise ConfigError(f"--space {spec!r}: {what} bounds [{lo:g}, {hi:g}]; allowed: LOW < HIGH "
+            raise ConfigError(f"--space {shown(spec)}: {what} bounds [{lo:g}, {hi:g}]; allowed: LOW < HIGH "
                               "(a single value KEY=VALUE fixes the axis)")
         _check_bounds(base, key, [lo, hi], spec)
         fixed.pop(key, None)

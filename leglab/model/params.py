@@ -9,13 +9,16 @@ from __future__ import annotations
 import copy
 import math
 import re
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
 from leglab.errors import ConfigError
 from leglab.model.defaults import DEFAULTS, RULES, Rule
+from leglab.model.inputs import finite_number, parse_set, read_config, shown, suggestion
+
+__all__ = ["Params", "Section", "default_params", "explicit_keys", "finite_number", "load_params", "parse_set",
+           "read_config", "refuse_ignored", "to_toml", "unknown_key"]
 
 MIN_STEPS_PER_STANCE = 20  # a MuJoCo replay needs at least this many steps over [0, te]
 MAX_STEPS_PER_STANCE = 200_000  # more MuJoCo steps per replay run for minutes per case and fill memory in a sweep
@@ -105,18 +108,25 @@ def sources() -> dict[str, dict[str, str]]:
 
 
 def _unknown_section(name: str) -> str:
-    return f"unknown section [{name}]; allowed sections: {', '.join(DEFAULTS)}"
+    return f"unknown section [{shown(name, quote=False)}]; allowed sections: {', '.join(DEFAULTS)}{suggestion(name, DEFAULTS)}"
+
+
+def unknown_key(sec: str, key: str) -> str:
+    """The message for a key [sec] does not have: the allowed keys and the nearest one."""
+    allowed = ", ".join(DEFAULTS[sec])
+    near = suggestion(f"{sec}.{key}", [f"{sec}.{k}" for k in DEFAULTS[sec]])
+    return f"unknown key '{shown(f'{sec}.{key}', quote=False)}'{near}; allowed keys in [{sec}]: {allowed}"
 
 
 def _fmt(value: Any) -> str:
-    return repr(value) if isinstance(value, str) else str(value)
+    return shown(value)
 
 
 def _check_number(key: str, value: Any) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ConfigError(f"{key} = {_fmt(value)}: not a number; allowed: a finite number")
     if not math.isfinite(value):
-        raise ConfigError(f"{key} = {value}: not finite; allowed: a finite number")
+        raise ConfigError(f"{key} = {_fmt(value)}: not finite; allowed: a finite number")
     return float(value)
 
 
@@ -150,7 +160,8 @@ def _check_value(sec: str, key: str, value: Any) -> Any:
             return value
     if rule.kind == "choice":
         if value not in rule.choices:
-            raise ConfigError(f"{name} = {_fmt(value)}: unknown option; allowed: {', '.join(rule.choices)}")
+            near = suggestion(value, rule.choices) if isinstance(value, str) else ""
+            raise ConfigError(f"{name} = {_fmt(value)}: unknown option{near}; allowed: {', '.join(rule.choices)}")
         return value
     if rule.kind == "numbers":
         if not isinstance(value, list):
@@ -160,7 +171,7 @@ def _check_value(sec: str, key: str, value: Any) -> Any:
         vals = [_check_number(f"{name}[{i}]", v) for i, v in enumerate(value)]
         for i, v in enumerate(vals):
             if not _inside(rule, v):
-                raise ConfigError(f"{name}[{i}] = {v}: out of range; allowed: {_bounds(rule, 'each')} ({rule.reason})")
+                raise ConfigError(f"{name}[{i}] = {_fmt(v)}: out of range; allowed: {_bounds(rule, 'each')} ({rule.reason})")
         return vals
     if rule.kind == "integer":
         if isinstance(value, bool) or not isinstance(value, int):
@@ -239,8 +250,7 @@ def _from_raw(raw: Mapping[str, Any]) -> Params:
             raise ConfigError(f"[{sec}] = {_fmt(values)}: not a table; allowed: a TOML table of keys")
         for key, value in values.items():
             if key not in DEFAULTS[sec]:
-                allowed = ", ".join(DEFAULTS[sec])
-                raise ConfigError(f"unknown key '{sec}.{key}'; allowed keys in [{sec}]: {allowed}")
+                raise ConfigError(unknown_key(sec, key))
             if value is None and DEFAULTS[sec][key][0] is None:
                 continue
             merged[sec][key] = _check_value(sec, key, value)
@@ -271,61 +281,6 @@ def _from_raw(raw: Mapping[str, Any]) -> Params:
                 values[key] = _check_value(sec, key, value)
     _check_relations(merged)
     return Params(**{sec: Section(sec, vals) for sec, vals in merged.items()}, derived=frozenset(derived))
-
-
-def parse_set(item: str) -> tuple[str, str, Any]:
-    """Parse one ``section.key=value`` override; the value is read as TOML, else as a string."""
-    if "=" not in item or "." not in item.split("=", 1)[0]:
-        raise ConfigError(f"--set {item!r}: malformed; allowed: section.key=value (e.g. leg.m=2.5)")
-    lhs, rhs = item.split("=", 1)
-    sec, key = lhs.strip().split(".", 1)
-    rhs = rhs.strip()
-    try:
-        value = tomllib.loads(f"v = {rhs}")["v"]
-    except tomllib.TOMLDecodeError:
-        value = rhs  # a bare word such as `linear`
-    return sec, key, value
-
-
-def read_config(config: str | Path) -> dict[str, Any]:
-    """The TOML file ``config`` as a dict; ConfigError saying what the path is and what is wrong with it."""
-    path = Path(config)
-    allowed = "allowed: a path to a UTF-8 TOML file"
-    if str(config) == "":
-        raise ConfigError(f"--config '': an empty path; {allowed}")
-    if not path.exists():
-        raise ConfigError(f"config file '{path}' not found; {allowed}")
-    if path.is_dir():
-        raise ConfigError(f"config file '{path}' is a folder, not a file; {allowed}")
-    if not path.is_file():
-        raise ConfigError(f"config file '{path}' is not a regular file (a device, pipe or socket); {allowed}")
-    try:
-        data = path.read_bytes()
-    except OSError as exc:
-        raise ConfigError(f"config file '{path}' cannot be read ({exc.strerror}); {allowed}") from None
-    if data.startswith(b"\xef\xbb\xbf"):
-        raise ConfigError(f"config file '{path}' starts with a UTF-8 byte-order mark (BOM), which TOML does not allow; "
-                          f"{allowed} without a BOM (re-save it as plain UTF-8)")
-    try:
-        text = data.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise ConfigError(f"config file '{path}' is not UTF-8 text (byte {exc.start}: {exc.reason}); {allowed}") from None
-    try:
-        return tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"config file '{path}' is not valid TOML: {exc}") from None
-
-
-def finite_number(text: str, context: str, allowed: str) -> float:
-    """float(text), or a ConfigError "{context} {text!r} is not a number; allowed: {allowed}" (or
-    "is not finite") for a command-line bound or value."""
-    try:
-        v = float(text)
-    except ValueError:
-        raise ConfigError(f"{context} {text!r} is not a number; allowed: {allowed}") from None
-    if not math.isfinite(v):
-        raise ConfigError(f"{context} {text!r} is not finite; allowed: finite numbers")
-    return v
 
 
 def load_params(config: str | Path | None = None, sets: Iterable[str] = (),

@@ -4,9 +4,9 @@ Printed, then written as JSON (default ``artifacts/bench.json``): the headline f
 (validate/bench/goals.py, the one table of both), the machine, and every benchmark's details. One module per
 benchmark, whose docstring says what it measures: planner.py (``planner_batch_vs_loop``), replay.py
 (``replay_vs_raw_step``), feedforward.py (``pd_vs_feedforward``), sweep_memory.py (``sweep_points_per_s``,
-``peak_memory_mb``), design.py (``design_points_per_s``, ``design_default_wall_s``) and stride.py
-(``stride_s``). The figures are printed before bench.json is written: minutes of measuring are never lost
-to a file that cannot be written.
+``peak_memory_mb``), design.py (``design_points_per_s``, ``design_default_wall_s``), stride.py
+(``stride_s``, 30 strides of the default gait) and gait_search.py (``gait_search_s``). The figures are
+printed before bench.json is written: minutes of measuring are never lost to a file that cannot be written.
 """
 
 from __future__ import annotations
@@ -26,32 +26,61 @@ from validate.bench.goals import GOALS, headline
 
 # key under bench.json "details" -> the benchmark's module (validate/bench/<module>.py), in the order they run
 BENCHMARKS = {"planner": "planner", "replay": "replay", "pd_vs_feedforward": "feedforward", "sweep_10000": "sweep_memory",
-              "design": "design", "stride": "stride"}
+              "design": "design", "stride": "stride", "gait_search": "gait_search"}
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="python -m validate.bench",
+                                     description=__doc__.split("\n\n")[0].replace("``", ""))
+    parser.add_argument("--json", metavar="FILE", default="artifacts/bench.json", help="where to write the figures")
+    parser.add_argument("--memory-points", choices=("10000",), default="10000", help=argparse.SUPPRESS)
+    return parser
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m validate.bench", description=__doc__.split("\n\n")[0])
-    parser.add_argument("--json", metavar="FILE", default="artifacts/bench.json", help="where to write the figures")
-    parser.add_argument("--memory-points", choices=("10000",), default="10000", help=argparse.SUPPRESS)
-    args = parser.parse_args(argv)
+    args = build_parser().parse_args(argv)
     # deferred, as every import of leglab, MuJoCo or Drake here: --help answers at once
     from leglab.cli import guarded
 
     return guarded(_run, args)
 
 
+def check_json(text: str) -> Path:
+    """--json FILE checked before any measuring: a path the file system holds, not a folder, whose nearest
+    existing folder takes a new file (tried: a test file is created there and removed). Nothing is created."""
+    import tempfile
+
+    from leglab.errors import ConfigError
+    from leglab.model.inputs import check_path_length, shown
+
+    if str(text) == "":
+        raise ConfigError("--json '': an empty path; allowed: a file path")
+    check_path_length(text, "--json")
+    path = Path(text)
+    if path.is_dir():
+        raise ConfigError(f"--json {shown(text)}: is a folder; allowed: a file path")
+    if path.exists() and not path.is_file():
+        raise ConfigError(f"--json {shown(text)}: not a regular file (a device or pipe); allowed: a file path")
+    base = path.absolute().parent
+    while not base.exists():
+        base = base.parent
+    if not base.is_dir():
+        raise ConfigError(f"--json {shown(text)}: '{base}' is a file, not a folder; allowed: a file path in a writable folder")
+    try:
+        tempfile.NamedTemporaryFile(dir=path.parent if path.parent.exists() else base, prefix=".bench-check-").close()
+    except OSError as exc:
+        raise ConfigError(f"--json {shown(text)}: cannot write in '{base}' ({exc.strerror}); allowed: a file path in a "
+                          "writable folder") from None
+    return path
+
+
 def _run(args: argparse.Namespace) -> int:
     import mujoco
 
-    from leglab.errors import ConfigError, OutputError
-    from leglab.outputs import prepare_out_dir, write_json
+    from leglab.errors import OutputError
+    from leglab.outputs import write_json
 
-    if str(args.json) == "":
-        raise ConfigError("--json '': an empty path; allowed: a file path")
-    path = Path(args.json)
-    if path.is_dir():  # checked before minutes of measuring
-        raise ConfigError(f"--json '{path}': is a folder; allowed: a file path")
-    prepare_out_dir(path.parent if str(path.parent) else ".")
+    path = check_json(args.json)  # before minutes of measuring
     t_all = time.perf_counter()
     details = {}
     for key, name in BENCHMARKS.items():
@@ -68,6 +97,7 @@ def _run(args: argparse.Namespace) -> int:
     print(json.dumps(figures, indent=2), flush=True)
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     try:
+        path.parent.mkdir(parents=True, exist_ok=True)  # only now: an interrupted bench leaves no new folder
         write_json(tmp, doc)
         os.replace(tmp, path)
     except OSError as exc:

@@ -1,7 +1,7 @@
 """``python -m validate design``: search the planner's free parameters for stances that meet Eq. 10
 with margin (:mod:`leglab.design.search`), then verify the best 20 and a sample along the feasible
-region's boundary in MuJoCo, toe pinned and on frictional ground (and the best in Drake when
-validate/drake/replay.py is in the tree), and Table III row by row in consistent physics.
+region's boundary in MuJoCo, toe pinned and on frictional ground (the best in Drake too), and
+Table III row by row in consistent physics.
 
 Every evaluation and verification runs on :mod:`validate.executors` (``--workers`` local
 processes, or a Dask cluster with ``--scheduler``). Writes design.json, region.csv, map_*.png,
@@ -11,12 +11,14 @@ design.md and table3_consistent.md (staged: nothing appears unless the whole run
 from __future__ import annotations
 
 import argparse
+import sys
 import time
 from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
 
+from leglab.cli import plain
 from leglab.design.cli import add_design_args, prepare
 from leglab.design.report import (
     compute_maps,
@@ -28,10 +30,11 @@ from leglab.design.report import (
 )
 from leglab.design.search import search
 from leglab.design.table3 import analyse, longest_run, render_table3
+from leglab.errors import ConfigError
 from leglab.outputs import staged_output, write_json
 from leglab.paper.tables import TABLE3
 from validate.design.verify import VerifyJob, row_job, verify_job
-from validate.executors import run_jobs
+from validate.executors import Interrupted, cap_workers, run_jobs
 from validate.out_dirs import default_out
 
 N_BEST = 20
@@ -40,7 +43,7 @@ N_BOUNDARY = 20
 
 def build_parser(add_config_args: Callable[[argparse.ArgumentParser], None]) -> argparse.ArgumentParser:
 
-    parser = argparse.ArgumentParser(prog="python -m validate design", description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(prog="python -m validate design", description=plain(__doc__.split("\n\n")[0]))
     add_config_args(parser)
     add_design_args(parser)
     parser.add_argument("--workers", type=int, default=None, metavar="N",
@@ -57,8 +60,13 @@ def executor_runner(workers: int | None, scheduler: str | None, timings: dict[st
         t0 = time.perf_counter()
         results: dict[int, Any] = {}
         indexed = list(enumerate(jobs))
-        info = run_jobs(_Indexed(fn), indexed, lambda job, res: results.__setitem__(job[0], res), workers=workers,
-                        scheduler=scheduler, name=lambda job, i: f"leglab-design-{id(jobs)}-{i}")
+        try:
+            info = run_jobs(_Indexed(fn), indexed, lambda job, res: results.__setitem__(job[0], res), workers=workers,
+                            scheduler=scheduler, name=lambda job, i: f"leglab-design-{id(jobs)}-{i}")
+        except Interrupted as exc:  # a design run keeps no partial results: the jobs that finished are dropped too
+            raise Interrupted(exc.kept, exc.abandoned, exc.pending, message=(
+                f"interrupted: nothing was written (a design run keeps no partial results; {exc.kept} of "
+                f"{len(indexed)} job(s) of this stage had finished)")) from None
         timings.setdefault("engines", {})[info.engine] = timings.get("engines", {}).get(info.engine, 0) + 1
         timings["executor_s"] = timings.get("executor_s", 0.0) + time.perf_counter() - t0
         return [results[i] for i in range(len(indexed))]
@@ -113,9 +121,19 @@ def _table3_mujoco(rows, result, args, base_sets, runner) -> None:
         o["mujoco_range"] = [float(r["dphi10"][a]), float(r["dphi10"][b - 1])] if b > a else None
 
 
+def check_workers(workers: int | None) -> None:
+    """--workers before any work: >= 0 (0 = this process); a count past the CPUs is capped, and said."""
+    if workers is not None and workers < 0:
+        raise ConfigError(f"--workers {workers}: allowed: an integer >= 0 (0 = in this process; default the CPU count)")
+    _, note = cap_workers(workers, 10**9)
+    if note:
+        print(f"design: {note}: more processes than CPUs add memory, not speed", file=sys.stderr)
+
+
 def main(args: argparse.Namespace) -> int:
 
     wall0 = time.perf_counter()
+    check_workers(args.workers)
     base, space, budget, out, say = prepare(args, "validate design", args.out if args.out is not None else default_out("design"))
     timings: dict[str, Any] = {}
     runner = executor_runner(args.workers, args.scheduler, timings)
@@ -158,7 +176,7 @@ def main(args: argparse.Namespace) -> int:
         (stage / "design.md").write_text(render_md(doc))
         if args.table3:
             (stage / "table3_consistent.md").write_text(render_table3(doc["table3_consistent"], doc))
-    _print_summary(doc, out)
+    print_summary(doc, out, args.table3)
     return 0 if doc["n_feasible"] else 1
 
 
@@ -182,7 +200,7 @@ def _best_doc(result, rec: dict[str, Any] | None, base) -> dict[str, Any]:
     return d
 
 
-def _print_summary(doc: dict[str, Any], out: Path) -> None:
+def print_summary(doc: dict[str, Any], out: Path, table3: bool = True) -> None:
     best = doc["best"]
     print(f"feasible fraction {doc['feasible_fraction']:.4f} of {doc['n_evaluated']} evaluated stances "
           f"(Sobol map: {doc['feasible_fraction_sobol']:.4f}); verified {doc['verification']['n_verified']}, "
@@ -193,10 +211,9 @@ def _print_summary(doc: dict[str, Any], out: Path) -> None:
               f"{m['mujoco_contact']['minimum']:.4f} ({m['mujoco_contact']['binding']})")
         print("  --set " + " --set ".join(best["sets"]))
     elif doc["n_feasible"] == 0:
-        import sys
-
         print(f"no feasible stance found among {doc['n_evaluated']} evaluated; the binding predicates (stances "
               f"each bound): {doc['binding_counts_infeasible']}; region.csv has every point", file=sys.stderr)
     else:
         print("no verified stance meets Eq. 10 on frictional ground in MuJoCo (see design.md)")
-    print(f"wrote {out}/ (design.json, region.csv, design.md, table3_consistent.md, map_*.png)")
+    names = ["design.json", "region.csv", "design.md"] + (["table3_consistent.md"] if table3 else []) + ["map_*.png"]
+    print(f"wrote {out}/ ({', '.join(names)})")

@@ -23,11 +23,11 @@ from typing import Any
 
 import numpy as np
 
-from leglab.cli import guarded
+from leglab.cli import exit_with, guarded, plain
 from leglab.contact import reference as contact
 from leglab.errors import SimulationError
 from leglab.model.params import Params, load_params
-from leglab.outputs import staged_output, write_json
+from leglab.outputs import check_out_dir, staged_output, write_json
 from leglab.stance.planner import plan_stance
 from validate.judge.contact import bounds_met, floor_ok, judge_engine
 from validate.judge.contact_metrics import reference_metrics
@@ -258,6 +258,7 @@ def _run(args: argparse.Namespace) -> int:
     plans = QUICK_PLANS if args.quick else tuple(PLANS)
     settings = QUICK_SETTINGS if args.quick else tuple(SETTINGS)
     load_params()  # fail early on a broken default set
+    check_out_dir(out, COMMAND, args.overwrite)  # before minutes of work, not after
     t0 = time.perf_counter()
     res = study(plans, settings)
     cmd = "python -m validate.studies.contact" + (" --quick" if args.quick else "")
@@ -268,7 +269,7 @@ def _run(args: argparse.Namespace) -> int:
           "servos; the last column compares with the reference run with the engines' servo law instead "
           "(PD kp, kv + feed-forward; only for rows with the default servos and timestep).", ""]
     md += [table(name, rows) for name, rows in res.items()]
-    with staged_output(out) as stage:
+    with staged_output(out, COMMAND, args.overwrite) as stage:
         (stage / "contact_study.md").write_text("\n".join(md) + "\n")
         write_json(stage / "contact_study.json", {"command": cmd, "targets": TARGETS, "plans": {
             n: {"what": PLANS[n][0], "sets": PLANS[n][1]} for n in plans}, "settings": {s: SETTINGS[s] for s in settings},
@@ -279,12 +280,20 @@ def _run(args: argparse.Namespace) -> int:
     return 0
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+COMMAND = "validate.studies.contact"
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="python -m validate.studies.contact", description=plain(__doc__.split("\n")[0]))
     parser.add_argument("--out", metavar="DIR", help="output folder (default artifacts/contact_study-<UTC>)")
+    parser.add_argument("--overwrite", action="store_true", help="replace the contents of a non-empty --out")
     parser.add_argument("--quick", action="store_true", help="4 plans x 8 settings")
-    return guarded(_run, parser.parse_args(argv))
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    return guarded(_run, build_parser().parse_args(argv))
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    exit_with(main())

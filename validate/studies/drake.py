@@ -15,8 +15,9 @@ from typing import Any
 
 import numpy as np
 
+from leglab.cli import add_config_args, exit_with, guarded, plain
 from leglab.contact import reference as contact
-from leglab.model.params import Params, load_params
+from leglab.model.params import Params, explicit_keys, load_params, refuse_ignored
 from leglab.stance.planner import plan_stance
 from validate.engines import contact_summary
 from validate.judge.tolerances import CONTACT_REFERENCE_SETTLE
@@ -55,11 +56,11 @@ def _fmt(v: Any, scale: float = 1.0, digits: int = 3) -> str:
     return "never" if v is None else f"{v * scale:.{digits}g}"
 
 
-def study(sets: list[str], approximations: list[str], steps: list[float], materials: list[tuple[float, float]]) -> str:
+def study(config: str | None, sets: list[str], approximations: list[str], steps: list[float], materials: list[tuple[float, float]]) -> str:
     """The markdown tables."""
     from validate.drake import replay as dr  # lazy: pydrake's start-up, paid only by the study's run
 
-    base = load_params(sets=sets)
+    base = load_params(config, sets)
     stance = plan_stance(base, t_eval=sim_times(base))
     ref = _reference(base, stance, sim_times(base))
     lines = ["| approximation | time_step [s] | stiffness [N/m] | dissipation [s/m] | pinned phi [deg] | Ff [%BW] | Fn [%BW] "
@@ -94,17 +95,36 @@ def study(sets: list[str], approximations: list[str], steps: list[float], materi
     return "\n".join(lines)
 
 
-def main(argv: list[str] | None = None) -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE")
+# Settings the study varies itself (every run sets them): given with --set they would be overwritten.
+IGNORED_BY_STUDY = {
+    "drake.approximation": "the study runs each contact approximation in turn (tamsi, lagged, sap, similar)",
+    "drake.time_step": "the study runs its own time steps",
+    "drake.stiffness": "the study sets the toe's stiffness of every run",
+    "drake.dissipation": "the study sets the toe's dissipation of every run",
+}
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="python -m validate.studies.drake", description=plain(__doc__.splitlines()[0]))
+    add_config_args(ap)
     ap.add_argument("--quick", action="store_true", help="TAMSI and Lagged at one time step only")
-    args = ap.parse_args(argv)
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    return guarded(_run, build_parser().parse_args(argv))
+
+
+def _run(args: argparse.Namespace) -> int:
+    load_params(args.config, args.sets)  # bad input before pydrake's start-up
+    refuse_ignored(explicit_keys(args.config, args.sets), IGNORED_BY_STUDY)
     approximations = ["tamsi", "lagged"] if args.quick else ["tamsi", "lagged", "sap", "similar"]
     steps = [1e-4] if args.quick else [2.5e-4, 1e-4, 5e-5]
     materials = [(1e7, 20.0)] if args.quick else [(1e7, 20.0), (1e5, 20.0), (1e6, 20.0), (1e8, 20.0), (1e7, 0.0),
                                                   (1e7, 100.0)]
-    print(study(args.set, approximations, steps, materials))
+    print(study(args.config, args.sets, approximations, steps, materials))
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    exit_with(main())

@@ -17,6 +17,7 @@ from typing import Any, Iterable
 
 import numpy as np
 
+from leglab.cli import exit_with, guarded, plain
 from leglab.errors import SimulationError
 from leglab.model.params import Params, load_params
 from leglab.stance.planner import plan_stance
@@ -104,12 +105,21 @@ def link_effect(base: list[str]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--set", action="append", default=[], metavar="section.key=value")
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="python -m validate.studies.timestep", description=plain(__doc__.split("\n")[0]))
+    parser.add_argument("--set", action="append", default=[], metavar="section.key=value",
+                        help="override one parameter of the replayed plan (repeatable); a table's own settings win")
     parser.add_argument("--quick", action="store_true", help="fewer rows")
-    args = parser.parse_args(argv)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    return guarded(_run, build_parser().parse_args(argv))
+
+
+def _run(args: argparse.Namespace) -> int:
     base = args.set
+    load_params(sets=base)  # bad input before the first replay
     dts = [1e-3, 5e-4, 2.5e-4, 1.25e-4] if args.quick else [1e-3, 5e-4, 2.5e-4, 1.25e-4, 6.25e-5]
     out = ["# MuJoCo replay error vs settings", "",
            f"Command: `python -m validate.studies.timestep {' '.join('--set ' + s for s in base)}`".rstrip(), "",
@@ -140,7 +150,8 @@ def main(argv: list[str] | None = None) -> None:
                      ["mu_s"], sweep(base, grid, "contact", vs_pinned=True, after=CONTACT_SETTLE_TIME), "contact"))
     print(file=sys.stderr)
     print("\n".join(out))
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    exit_with(main())

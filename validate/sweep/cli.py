@@ -29,6 +29,7 @@ from typing import Any, Callable
 
 import numpy as np
 
+from leglab.cli import plain
 from leglab.errors import ConfigError
 from leglab.model.params import Params, explicit_keys, load_params, refuse_ignored
 from leglab.outputs import check_out_dir, prepare_out_dir, staged_output
@@ -43,7 +44,7 @@ from validate.sweep.compute import (  # noqa: F401
     GroupResult,
     run_chunk,
 )
-from validate.sweep.grid import DEFAULT_GRID_FIXES, default_blocks, make_block, parse_axis
+from validate.sweep.grid import DEFAULT_GRID_FIXES, MAX_POINTS, default_blocks, make_block, parse_axis
 from validate.sweep.outputs import write_outputs
 from validate.sweep.store import ChunkRejected, Job, chunk_key, load_chunk, lock_store, prepare_store, save_chunk
 from validate.sweep.table3 import summary_lines
@@ -54,7 +55,7 @@ SERVO = "PD-only position servos (no feed-forward): ctrl = phi_ref + kv dphi_ref
 
 def build_parser(add_config_args: Callable[[argparse.ArgumentParser], None]) -> argparse.ArgumentParser:
     """The ``python -m validate sweep`` parser (``add_config_args`` adds --config/--set/--out/--quiet)."""
-    parser = argparse.ArgumentParser(prog="python -m validate sweep", description=__doc__.split("\n\n")[0],
+    parser = argparse.ArgumentParser(prog="python -m validate sweep", description=plain(__doc__.split("\n\n")[0]),
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     add_config_args(parser)
     parser.add_argument("--grid", action="append", default=[], metavar="SPEC",
@@ -81,13 +82,16 @@ def make_blocks(base: Params, specs: list[str]):
     return [make_block("grid", base, specs)] if specs else default_blocks(base)
 
 
+MAX_THREADS = 256  # rollout threads per worker, one MjData each: past the CPUs they add memory, not speed
+
+
 def _check_args(args) -> None:
-    if args.threads < 0:
-        raise ConfigError(f"--threads {args.threads}: allowed: an integer >= 0")
+    if not 0 <= args.threads <= MAX_THREADS:
+        raise ConfigError(f"--threads {args.threads}: allowed: an integer 0 .. {MAX_THREADS} (one MjData a thread)")
     if args.workers is not None and args.workers < 0:
         raise ConfigError(f"--workers {args.workers}: allowed: an integer >= 0 (0 = in this process)")
-    if args.chunk < 1:
-        raise ConfigError(f"--chunk {args.chunk}: allowed: an integer >= 1")
+    if not 1 <= args.chunk <= MAX_POINTS:
+        raise ConfigError(f"--chunk {args.chunk}: allowed: an integer 1 .. {MAX_POINTS} (a grid's most points)")
     if args.scheduler:
         try:
             import dask.distributed  # noqa: F401
@@ -151,8 +155,9 @@ def main(args: argparse.Namespace) -> int:
     base = load_params(args.config, args.sets)
     _refuse_ignored_settings(args)
     blocks = make_blocks(base, args.grid)  # every spec checked here, before any work or file
-    out = Path(args.out) if args.out is not None else default_out("sweep")
-    check_out_dir(out, "validate sweep", args.overwrite, keep=(".chunks",))
+    out = args.out if args.out is not None else default_out("sweep")
+    check_out_dir(out, "validate sweep", args.overwrite, keep=(".chunks",))  # "" refused here, not read as "."
+    out = Path(out)
     groups, jobs = _jobs(blocks, args)
     if args.scheduler:  # reach the cluster before any folder exists
         dask_client(args.scheduler, timeout="10s").close()

@@ -16,6 +16,7 @@ import numpy as np
 
 from leglab.errors import ConfigError
 from leglab.model.defaults import DEFAULTS
+from leglab.model.inputs import shown, suggestion
 from leglab.model.params import Params, finite_number
 
 # The initial state is batched inside one planner call; every other key makes a group.
@@ -30,7 +31,7 @@ class Axis:
 
 
 def _number(spec: str, text: str) -> float:
-    return finite_number(text, f"--grid {spec!r}:", "START:STOP:STEP or V1,V2,...")
+    return finite_number(text, f"--grid {shown(spec)}:", "START:STOP:STEP or V1,V2,...")
 
 
 def _count(start: float, stop: float, step: float) -> int:
@@ -48,33 +49,34 @@ def _count(start: float, stop: float, step: float) -> int:
 def parse_axis(spec: str) -> Axis:
     """One ``--grid`` spec -> an axis of values (a range includes STOP, to rounding)."""
     if "=" not in spec:
-        raise ConfigError(f"--grid {spec!r}: malformed; allowed: section.key=START:STOP:STEP or section.key=V1,V2,...")
+        raise ConfigError(f"--grid {shown(spec)}: malformed; allowed: section.key=START:STOP:STEP or section.key=V1,V2,...")
     key, rhs = (s.strip() for s in spec.split("=", 1))
     sec, _, name = key.partition(".")
     if sec not in DEFAULTS or name not in DEFAULTS[sec]:
         numeric = [f"{s}.{k}" for s, keys in DEFAULTS.items() for k, (v, _) in keys.items()
                    if isinstance(v, (int, float)) and not isinstance(v, bool) or v is None]
-        raise ConfigError(f"--grid {spec!r}: unknown key '{key}'; allowed: {', '.join(numeric)}")
+        raise ConfigError(f"--grid {shown(spec)}: unknown key {shown(key)}{suggestion(key, numeric)}; allowed: "
+                          f"{', '.join(numeric)}")
     default = DEFAULTS[sec][name][0]
     if isinstance(default, (str, list)):
-        raise ConfigError(f"--grid {spec!r}: '{key}' is not a numeric parameter; allowed: numeric keys")
+        raise ConfigError(f"--grid {shown(spec)}: '{key}' is not a numeric parameter; allowed: numeric keys")
     if ":" in rhs:
         parts = rhs.split(":")
         if len(parts) != 3:
-            raise ConfigError(f"--grid {spec!r}: a range needs START:STOP:STEP")
+            raise ConfigError(f"--grid {shown(spec)}: a range needs START:STOP:STEP")
         start, stop, step = (_number(spec, x) for x in parts)
         if step <= 0:
-            raise ConfigError(f"--grid {spec!r}: step = {step}; allowed: step > 0")
+            raise ConfigError(f"--grid {shown(spec)}: step = {step}; allowed: step > 0")
         if stop < start:
-            raise ConfigError(f"--grid {spec!r}: empty range (STOP {stop} < START {start}); allowed: STOP >= START")
+            raise ConfigError(f"--grid {shown(spec)}: empty range (STOP {stop} < START {start}); allowed: STOP >= START")
         n = _count(start, stop, step)
         if n > MAX_POINTS:
-            raise ConfigError(f"--grid {spec!r}: {n} values; allowed: at most {MAX_POINTS} points in a grid")
+            raise ConfigError(f"--grid {shown(spec)}: {n} values; allowed: at most {MAX_POINTS} points in a grid")
         values = start + step * np.arange(n)
     else:
         items = [x for x in rhs.split(",") if x.strip()]
         if not items:
-            raise ConfigError(f"--grid {spec!r}: empty list; allowed: one value or more")
+            raise ConfigError(f"--grid {shown(spec)}: empty list; allowed: one value or more")
         values = np.array([_number(spec, x) for x in items])
     return Axis(key, np.round(values, 12))
 

@@ -15,7 +15,7 @@ import pytest
 from leglab.errors import ConfigError, LeglabError
 from leglab.model.params import default_params, load_params, parse_set
 
-LEG_KEYS = "m, m1, m2, m3, l1, l2, l3, ls1, ls2, ls3, J1, J2, J3, g"
+LEG_KEYS = "m, m1, m2, m3, l1, l2, l3, ls1, ls2, ls3, J1, J2, J3, g, motor_torque_max, motor_speed_max"
 
 
 def _error(*sets, config=None) -> str:
@@ -94,7 +94,7 @@ def test_replace_revalidates():
     assert str(info.value) == "plan.s = 1.0: resonance (Eq. 9 divides by 1 - s^2); allowed: 0.1 <= s <= 10 and s != 1"
     with pytest.raises(ConfigError) as info:
         p.replace(legs={"m": 1.0})
-    assert str(info.value) == "unknown section [legs]; allowed sections: leg, spring, plan, sim, stride, drake"
+    assert str(info.value) == "unknown section [legs]; allowed sections: leg, spring, plan, sim, stride, drake (did you mean leg?)"
 
 
 def test_to_dict_roundtrips_through_load(tmp_path):
@@ -119,11 +119,11 @@ def test_unknown_key():
 def test_unknown_key_in_file(tmp_path):
     cfg = tmp_path / "p.toml"
     cfg.write_text("[spring]\nk = 3\n")
-    assert _error(config=cfg) == f"config file '{cfg}': unknown key 'spring.k'; allowed keys in [spring]: l30, law, damping"
+    assert _error(config=cfg) == f"config file '{cfg}': unknown key 'spring.k'; allowed keys in [spring]: l30, law, damping, k_min, k_max"
 
 
 def test_unknown_section():
-    assert _error("legs.m=2") == "unknown section [legs]; allowed sections: leg, spring, plan, sim, stride, drake"
+    assert _error("legs.m=2") == "unknown section [legs]; allowed sections: leg, spring, plan, sim, stride, drake (did you mean leg?)"
 
 
 def test_unknown_section_in_file(tmp_path):

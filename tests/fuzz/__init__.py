@@ -1,0 +1,1 @@
+"""The bad-input campaign: every command, found from its parser, gets every class of bad input."""
