@@ -1,20 +1,36 @@
 # Two commands do all the set-up on a fresh machine (see README.md):
-#   make run    installs into .venv and runs the main job (headless validation, paper defaults)
-#   make test   installs into .venv (with test extras) and runs the test suite
+#   make run    installs the main job's dependencies into .venv and runs it (headless validation, paper defaults)
+#   make test   installs the test extras too and runs the test suite
+# pip prints each package it fetches and installs (a first install downloads ~700 MB and takes minutes).
 PYTHON ?= python3
 VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
+TEST_STAMP := $(VENV)/.installed-test
+PIP := $(PY) -m pip install --progress-bar on
 
-.PHONY: run test plan reproduce install clean
+.PHONY: run test plan reproduce install install-test clean
 
-$(STAMP): pyproject.toml
+$(PY):
+	@echo "make: creating the virtual environment $(VENV) with $(PYTHON)"
 	$(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[test]'
-	touch $(STAMP)
+	@echo "make: upgrading pip in $(VENV)"
+	$(PIP) --quiet --upgrade pip
+
+$(STAMP): pyproject.toml | $(PY)
+	@echo "make: installing leglab and the main job's pinned dependencies (numpy, scipy, matplotlib, mujoco, rerun-sdk, tqdm, drake)"
+	$(PIP) -e .
+	@touch $(STAMP)
+	@echo "make: installed (the test extras come with 'make test')"
+
+$(TEST_STAMP): $(STAMP)
+	@echo "make: installing the test extras (pytest, sympy, pin, dask, distributed)"
+	$(PIP) -e '.[test]'
+	@touch $(TEST_STAMP)
 
 install: $(STAMP)
+
+install-test: $(TEST_STAMP)
 
 run: $(STAMP)
 	$(PY) -m validate
@@ -25,7 +41,8 @@ plan: $(STAMP)
 reproduce: $(STAMP)
 	$(PY) -m leglab reproduce
 
-test: $(STAMP)
+test: $(TEST_STAMP)
+	@echo "make: running the test suite (a few minutes on 2 cores; the viewer tests need the system packages .ci/run installs)"
 	$(PY) -m pytest
 
 clean:

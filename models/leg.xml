@@ -25,7 +25,7 @@
   <asset>
     <material name="thigh" rgba="0.122 0.467 0.706 1"/>
     <material name="shank" rgba="1 0.498 0.055 1"/>
-    <material name="foot" rgba="0.737 0.741 0.133 1"/>
+    <material name="foot" rgba="0.36 0.38 0.08 1"/>  <!-- olive: lit, it renders about #82891a -->
     <material name="rack" rgba="0.5 0.5 0.5 0.6"/>
     <material name="fourbar" rgba="0.580 0.404 0.741 1"/>
     <material name="toe" rgba="0.839 0.153 0.157 1"/>
@@ -63,6 +63,10 @@
       <geom name="foot" fromto="0 0 0 0 0 0.13461" material="foot"/>
       <geom name="toe" class="toe"/>
       <site name="toe"/>
+      <!-- The toe drawn where a viewer can see it (the contact sphere is 0.2 mm): a site, so no
+           mass, no contact, and the physics is that of the model without it; larger than the foot capsule
+           (radius 8 mm) so that it shows. Group 1 is shown by default. -->
+      <site name="toe_marker" type="sphere" size="0.011" group="1" rgba="0.839 0.153 0.157 1"/>
       <site name="H" class="spring" pos="0 0 0.13461"/>
       <body name="shank" pos="0 0 0.107">
         <joint name="ankle"/>

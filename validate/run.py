@@ -27,7 +27,6 @@ from validate.judge.cases import FORMULATIONS, REPLAYS, Case
 from validate.judge.compare import fill_metrics
 from validate.judge.contact import judge_case
 from validate.judge.tolerances import EXPECTED_TO_AGREE, TOE_SLIP_LIMIT
-from validate.judge.verdict import short
 from validate.mujoco.model import save_xml
 from validate.mujoco.replay import forward_replay, inverse_replay, sim_times
 from validate.output.figures import write_figures
@@ -215,57 +214,6 @@ def run_cases(p: Params, progress: bool = True) -> tuple[list[Case], dict[str, S
     return cases, stances
 
 
-def headline(cases: list[Case]) -> list[str]:
-    """One line per case: what is expected, the verdict, the worst normalized error."""
-    lines = []
-    for c in cases:
-        if c.diverged:
-            lines.append(f"`{c.id}`: FAIL, MuJoCo diverged: {c.diverged['message']}")
-            continue
-        worst = max(c.signals.items(), key=lambda kv: kv[1]["max_rel_err"])
-        eq10_text = ""
-        if c.constraints:
-            broken = [k for k, r in c.constraints.items() if not r["pass"]]
-            also = [k for k in broken if k in c.plan_constraints and not c.plan_constraints[k]["pass"]]
-            eq10_text = "; Eq. 10 in MuJoCo: met" if not broken else (
-                f"; Eq. 10 in MuJoCo: broken ({', '.join(broken)}; the plan itself breaks {', '.join(also) or 'none of them'})")
-        detail = ""
-        if c.contact:
-            detail = " (vs the contact reference: " + "; ".join(
-                f"{name} {_contact_line(c.contact[name])}" for name in c.contact) + ")"
-        elif c.expectation == "differ" and c.diagnosis.get("explained"):
-            expl = ", ".join(f"{row} {100 * v:.0f} %" for row, v in c.diagnosis["explained"].items())
-            detail = f" (the printed terms explain {expl} of MuJoCo - plan)"
-        lines.append(f"`{c.id}` (expected: {c.expectation}): **{short(c)}**{detail}; worst {worst[0]} at "
-                     f"{100 * worst[1]['max_rel_err']:.3g}% of scale{eq10_text}{_engines_line(c)}")
-    return lines
-
-
-def _contact_line(fig: dict[str, Any]) -> str:
-    """"slides from 8 ms, 5.65 mm, sticks 41 ms, no lift-off, Fn max 64.6 N"."""
-    fmt = lambda v, k=1e3, u="ms": "-" if v is None else f"{k * v:.3g} {u}"  # noqa: E731
-    line = (f"slip from {fmt(fig['slip_onset_s'])}, {fmt(fig['slip_final_m'], 1e3, 'mm')}, ends {fmt(fig['slip_end_s'])}, "
-            f"lift-off {fmt(fig['liftoff_s'])}, Fn max {fig['max_Fn_N']:.3g} N")
-    if "steps_off_floor" in fig:
-        line += f", {fig['steps_off_floor']} steps off the floor"
-    return line
-
-
-def _engines_line(c: Case) -> str:
-    """"; Drake: pass, worst Fn at 0.06% of scale" for every other engine of the case."""
-    out = ""
-    for name, rec in c.engines.items():
-        if "error" in rec:
-            out += f"; {name.capitalize()}: {rec['error']}"
-            continue
-        worst = max(rec["signals"].items(), key=lambda kv: kv[1]["max_rel_err"])
-        out += (f"; {name.capitalize()}: {'pass' if rec['pass'] else 'FAIL'}, worst {worst[0]} at "
-                f"{100 * worst[1]['max_rel_err']:.3g}% of scale")
-        if "contact" in rec and rec["contact"]["slip_onset_s"] is not None:
-            out += f", slip from t = {rec['contact']['slip_onset_s']:.4g} s, {1e3 * rec['contact']['slip_final_m']:.3g} mm"
-    return out
-
-
 def case_record(c: Case) -> dict[str, Any]:
     """One entry of metrics.json's ``cases``."""
     return {"id": c.id, "formulation": c.formulation, "replay": c.replay, "ground": c.ground,
@@ -290,21 +238,33 @@ def drake_settings(p: Params) -> dict[str, Any]:
     return {**dict(p.drake), "drake_version": version("drake")}
 
 
-def write_outputs(out: Path, p: Params, cases: list[Case], elapsed: float) -> dict[str, Any]:
-    """Everything the run writes, into ``out`` (a staging folder)."""
+def write_outputs(out: Path, p: Params, cases: list[Case], elapsed: float, progress: bool = False) -> dict[str, Any]:
+    """Everything the run writes, into ``out`` (a staging folder); ``progress``: a bar over the outputs
+    (the figures and the recording take tens of seconds)."""
     settings = mujoco_settings(p)
     metrics = {"schema": 1, "parameters": p.to_dict(), "mujoco": settings, "drake": drake_settings(p),
                "cases": [case_record(c) for c in cases], "elapsed_s": elapsed,
                "units": "SI: N, N m, rad, m, s; max_rel_err = max_abs_err / scale"}
+    bar = tqdm(total=5, desc="writing", unit="output", disable=not progress)
+    bar.set_postfix_str("metrics.json, config.toml")
     write_json(out / "metrics.json", metrics)
     (out / "config.toml").write_text(to_toml(p))
+    bar.update()
+    bar.set_postfix_str("model_pinned.xml, model_contact.xml")
     for ground in ("pinned", "contact"):
         save_xml(p, out / f"model_{ground}.xml", ground)
+    bar.update()
+    bar.set_postfix_str("figures/*.png")
     figures = write_figures(cases, out)
-    summary = {"headline": headline(cases)}
-    report = render(p, cases, settings, [f.relative_to(out) for f in figures], summary)
+    bar.update()
+    bar.set_postfix_str("report.md")
+    report = render(p, cases, settings, [f.relative_to(out) for f in figures], {})
     (out / "report.md").write_text(report)
+    bar.update()
+    bar.set_postfix_str("validation.rrd")
     write_recording(out / "validation.rrd", cases, report, figures=figures)
+    bar.update()
+    bar.close()
     return metrics
 
 
@@ -313,7 +273,7 @@ def run(p: Params, out: Path, progress: bool = True, overwrite: bool = False) ->
     with staged_output(out, "validate", overwrite) as stage:
         start = time.perf_counter()
         cases, _ = run_cases(p, progress=progress)
-        metrics = write_outputs(stage, p, cases, time.perf_counter() - start)
+        metrics = write_outputs(stage, p, cases, time.perf_counter() - start, progress=progress)
     return cases, metrics
 
 

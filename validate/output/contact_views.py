@@ -75,7 +75,7 @@ def log_contact(rec, cases: Sequence[Case]) -> None:
             for route, values in routes.items():
                 entity = f"/contact/{key}/{c.id}/{route}"
                 rec.log(entity, rr.SeriesLines(names=f"{contact_route_label(route)} ({c.formulation})",
-                                               colors=[contact_route_rgb(route)],
+                                               colors=[contact_route_rgb(route, dark=True)],
                                                widths=2.5 if route == "reference" else 1.5), static=True)
                 rec.send_columns(entity, indexes=t, columns=rr.Scalars.columns(scalars=np.asarray(values, float)))
 

@@ -9,8 +9,11 @@ in every series' name, angles in degrees):
 - ``/signals/{signal}/{case_id}/{plan,mujoco,error}``: plan, MuJoCo and MuJoCo - plan, and
   ``log_error`` = log10(|MuJoCo - plan| / allowed) (allowed = tol_abs + tol_rel x scale of
   validate/judge/tolerances.py; 0 is the tolerance, below 0 passes, floored at -4), so that a small
-  error stays readable beside a large one. The default views show plan, MuJoCo and log_error;
-  ``error`` is in the file for the linear view.
+  error stays readable beside a large one. A frictional-ground case is judged against the analytic
+  contact reference of its plan, not the plan: it has ``reference`` too, and its ``error`` and
+  ``log_error`` are MuJoCo - reference. The default views show plan, reference, MuJoCo and
+  log_error; ``error`` is in the file for the linear view. Series names are short (the view's
+  title names the signal, its unit and the plan), so that legends fit a 1600x1000 window.
 - ``/extras/{name}/{case_id}``: the per-case diagnostics series (tracking error, loop closure,
   toe displacement, contact state ...).
 - ``/report``: report.md as a markdown ``TextDocument``. rerun 0.41's markdown view shows no
@@ -41,17 +44,17 @@ from pathlib import Path
 import numpy as np
 
 from leglab.errors import LeglabError
-from validate.judge import verdict
 from validate.judge.cases import Case, compared_signals
 from validate.judge.compare import allowed_error
 from validate.output import record_leg
 from validate.output.contact_views import contact_tab, log_contact
-from validate.output.record_style import LOG_ERROR_FLOOR, display, replay_rank, rgb, route
+from validate.output.record_style import LOG_ERROR_FLOOR, contact_route_rgb, display, replay_rank, rgb, route
 
 APPLICATION_ID = "leglab"
 TIMELINE = record_leg.TIMELINE
 PLAYBACK_SPEED = 0.1  # the 0.2 s stance plays in 2 s
 LEGEND_ROOM = 0.55  # fraction of a plot's data span added above it, where the legend sits
+REFERENCE_RGB = contact_route_rgb("reference", dark=True)
 
 
 def write_recording(path: Path, cases: Sequence[Case], report_md: str, recording_id: str = "leglab-validation",
@@ -177,13 +180,19 @@ def _log_series(rec, entity: str, values: np.ndarray, c: Case, name: str, colour
     rec.send_columns(entity, indexes=_time(c), columns=rr.Scalars.columns(scalars=np.asarray(values, float)))
 
 
+def against(c: Case, signal: str) -> np.ndarray:
+    """What the case's MuJoCo is judged against [SI]: the plan, or on frictional ground the contact reference."""
+    return np.asarray(c.reference[signal] if signal in c.reference else c.plan[signal], float)
+
+
 def log_error(c: Case, signal: str) -> np.ndarray:
-    """log10(|MuJoCo - plan| / allowed) [-], floored at LOG_ERROR_FLOOR; 0 = at the tolerance.
+    """log10(|MuJoCo - plan| / allowed) [-] (frictional ground: MuJoCo - the contact reference),
+    floored at LOG_ERROR_FLOOR; 0 = at the tolerance.
 
     ``allowed`` = tol_abs + tol_rel x scale (validate/judge/tolerances.py); without tolerances (no
     metrics yet) the plan's peak |value| stands in.
     """
-    err = np.abs(np.asarray(c.mujoco[signal], float) - np.asarray(c.plan[signal], float))
+    err = np.abs(np.asarray(c.mujoco[signal], float) - against(c, signal))
     allowed = allowed_error(c, signal) if c.signals.get(signal) else None
     if not allowed or not np.isfinite(allowed) or allowed <= 0:
         allowed = float(np.nanmax(np.abs(c.plan[signal]))) or 1.0
@@ -201,12 +210,13 @@ def _log_signals(rec, c: Case) -> None:
         plan = factor * np.asarray(c.plan[sig], float)
         mj = factor * np.asarray(c.mujoco[sig], float)
         base = f"/signals/{sig}/{c.id}"
-        _log_series(rec, f"{base}/plan", plan, c, f"{sig} [{unit}] plan ({c.formulation})", rgb(c.formulation, "plan"), 3.0)
-        _log_series(rec, f"{base}/mujoco", mj, c, f"{sig} [{unit}] MuJoCo {route(c)} ({c.formulation})", colour, 1.5)
-        _log_series(rec, f"{base}/error", mj - plan, c, f"{sig} MuJoCo - plan [{unit}] {route(c)} ({c.formulation})",
-                    colour, 1.5)
-        _log_series(rec, f"{base}/log_error", log_error(c, sig), c, f"{sig} log10 [-] {route(c)} ({c.formulation})",
-                    colour, 1.5)
+        _log_series(rec, f"{base}/plan", plan, c, "plan", rgb(c.formulation, "plan"), 3.0)
+        if sig in c.reference:
+            _log_series(rec, f"{base}/reference", factor * against(c, sig), c, "contact reference", REFERENCE_RGB, 2.0)
+        _log_series(rec, f"{base}/mujoco", mj, c, f"MuJoCo {route(c)}", colour, 1.5)
+        vs = "reference" if sig in c.reference else "plan"
+        _log_series(rec, f"{base}/error", mj - factor * against(c, sig), c, f"MuJoCo {route(c)} - {vs}", colour, 1.5)
+        _log_series(rec, f"{base}/log_error", log_error(c, sig), c, f"{route(c)} vs {vs}", colour, 1.5)
 
 
 def _extra_series(c: Case) -> dict[str, np.ndarray]:
@@ -229,6 +239,13 @@ def _log_extras(rec, c: Case) -> None:
 
 # ----------------------------------------------------------------------------------------------
 # blueprint
+
+
+def _verdict_word(c: Case) -> str:
+    """The verdict in a word that fits a leg view's title: pass/FAIL, or "differs" where differing is expected."""
+    if c.expectation == "differ":
+        return "differs" if c.passed else "AGREES"
+    return "pass" if c.passed else "FAIL"
 
 
 def _finite_range(arrays: Sequence[np.ndarray]) -> tuple[float, float]:
@@ -261,7 +278,7 @@ def build_blueprint(cases: Sequence[Case], figure_names: Sequence[str] = ()):
     legs = []
     for c in _leg_cases(cases):
         legs.append(rrb.Spatial3DView(
-            origin=f"/leg/{c.id}", name=f"{c.formulation} {c.ground}: {verdict.short(c)}", line_grid=False,
+            origin=f"/leg/{c.id}", name=f"{c.formulation} {c.ground}: {_verdict_word(c)}", line_grid=False,
             eye_controls=rrb.EyeControls3D(kind="orbital", **record_leg.eye(c))))
     docs = [rrb.TextDocumentView(origin="/report", name="report")]
     docs += [rrb.Spatial2DView(origin=f"/figures/{n}", name=f"figure {n}") for n in figure_names]
@@ -280,12 +297,14 @@ def build_blueprint(cases: Sequence[Case], figure_names: Sequence[str] = ()):
             if not mine:
                 continue
             base = [f"/signals/{sig}/{c.id}" for c in mine]
-            values.append(_plot(f"/signals/{sig}", f"{sig} [{unit}], {form}: plan vs MuJoCo",
-                                [f"+ {base[0]}/plan", *[f"+ {b}/mujoco" for b in base]],
+            refs = [f"+ {b}/reference" for b, c in zip(base, mine) if sig in c.reference]
+            values.append(_plot(f"/signals/{sig}", f"{sig} [{unit}] {form}",
+                                [f"+ {base[0]}/plan", *refs, *[f"+ {b}/mujoco" for b in base]],
                                 [factor * np.asarray(mine[0].plan[sig], float)]
                                 + [factor * np.asarray(c.mujoco[sig], float) for c in mine]))
             logs = [log_error(c, sig) for c in mine]
-            errors.append(_plot(f"/signals/{sig}", f"{sig}, {form}: log10(|MuJoCo - plan| / allowed) [-] (0 = tolerance)",
+            # short titles: a third of half the 1600 px window holds ~20 characters (the tab names the signal)
+            errors.append(_plot(f"/signals/{sig}", "log10(err / allowed)",
                                 [f"+ {b}/log_error" for b in base], logs + [np.array([0.0])], room=0.8))
         tabs.append(rrb.Vertical(rrb.Horizontal(*values), rrb.Horizontal(*errors), row_shares=[1, 1], name=f"{sig} [{unit}]"))
     extras = sorted({k for c in cases for k in _extra_series(c)})

@@ -67,8 +67,21 @@ LEG_CHAINS: dict[str, tuple[str, ...]] = {
 CONTACT_ROUTE_RGB: dict[str, RGB] = {"reference": (0, 0, 0), "mujoco": (255, 127, 14), "drake": (148, 103, 189)}
 CONTACT_ROUTE_LABEL: dict[str, str] = {"reference": "analytic reference", "mujoco": "MuJoCo", "drake": "Drake"}
 CONTACT_SPARE_RGB: RGB = (127, 127, 127)
+# the same routes on the viewer's dark background, where they differ from the figures' (black would not show)
+CONTACT_ROUTE_DARK_RGB: dict[str, RGB] = {"reference": (188, 189, 34)}
 # quantity -> (factor from SI, unit) in contact.png (the toe in millimetres); the recording shows SI
 CONTACT_FIGURE_DISPLAY: dict[str, tuple[float, str]] = {"toe_x": (1e3, "mm"), "toe_v": (1e3, "mm/s")}
+
+# --- the stride (stride_states.png, stride_grf.png, stride.rrd): one colour per route, on white and dark
+STRIDE_ROUTE_RGB: dict[str, RGB] = {"analytic": (31, 119, 180), "analytic_servo": (23, 190, 207),
+                                    "mujoco": (255, 127, 14), "drake": (148, 103, 189)}
+STRIDE_ROUTE_LABEL: dict[str, str] = {"analytic": "leglab (ideal servos)", "analytic_servo": "leglab (engines' servo law)",
+                                      "mujoco": "MuJoCo", "drake": "Drake"}
+TOE_RGB: RGB = (214, 39, 40)  # the toe marker (as models/leg.xml's toe)
+COM_RGB: RGB = (255, 221, 113)  # the COM's path and each stride's apex
+# The GRF plots and arrows stop at this many body weights: the engines' impacts are spikes of a few
+# steps (10x the stance force), which would flatten the stance (~2.8 body weights at its peak).
+GRF_SHOWN_BW = 3.5
 
 # Signal -> (unit shown, factor from SI). Angles in degrees everywhere a user reads them.
 _DEG = ("deg", math.degrees(1.0))
@@ -90,8 +103,12 @@ def route(c: Case) -> str:
 
 
 def rgb(formulation: str, route_name: str) -> RGB:
-    """Recording colour of a (formulation, route); unknown pairs get a stable spare colour."""
+    """Recording colour of a (formulation, route); a named stance (e.g. ``feasible``, planned with the
+    consistent formulation) takes the consistent colours, so its routes stay distinct; unknown
+    routes get a stable spare colour."""
     key = (formulation, route_name)
+    if key not in ROUTE_RGB and ("consistent", route_name) in ROUTE_RGB and formulation not in {f for f, _ in ROUTE_RGB}:
+        key = ("consistent", route_name)
     return ROUTE_RGB[key] if key in ROUTE_RGB else _spare(key)
 
 
@@ -110,9 +127,21 @@ def replay_rank(case: Case) -> int:
     return keys.index(key) if key in keys else len(keys)
 
 
-def contact_route_rgb(route_name: str) -> RGB:
-    """Colour of a frictional-ground route (the reference or an engine); unknown routes grey."""
+def contact_route_rgb(route_name: str, dark: bool = False) -> RGB:
+    """Colour of a frictional-ground route (the reference or an engine) on white (figures) or, ``dark``,
+    on the viewer's background; unknown routes grey."""
+    if dark and route_name in CONTACT_ROUTE_DARK_RGB:
+        return CONTACT_ROUTE_DARK_RGB[route_name]
     return CONTACT_ROUTE_RGB.get(route_name, CONTACT_SPARE_RGB)
+
+
+def stride_route_rgb(route_name: str) -> RGB:
+    """Colour of a stride route (leglab, its servo variant, an engine); unknown routes a stable spare."""
+    return STRIDE_ROUTE_RGB[route_name] if route_name in STRIDE_ROUTE_RGB else _spare((route_name,))
+
+
+def stride_route_label(route_name: str) -> str:
+    return STRIDE_ROUTE_LABEL.get(route_name, route_name)
 
 
 def contact_route_label(route_name: str) -> str:

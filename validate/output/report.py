@@ -7,16 +7,28 @@ from typing import Any, Sequence
 
 from leglab.model.params import Params, sources
 from validate.judge.cases import Case
+from validate.judge.compare import scale_for
 from validate.judge.tolerances import CONTACT_SETTLE_TIME
 from validate.judge.verdict import EXPECTATION_TEXT, row_status, short
 from validate.output.contact_views import report_lines
+from validate.output.headline import headline_table
 from validate.output.markdown import table
 from validate.output.record_style import display
 
-REPRODUCTION = "../reproduce/reproduce.md"  # python -m leglab reproduce's default output, beside artifacts/validate-*
+REPRODUCTION = "artifacts/reproduce/reproduce.md"  # python -m leglab reproduce's default output (another command)
 
 
-def agreement_table(cases: Sequence[Case]) -> list[str]:
+def shown_scale(c: Case, p: Params, name: str, s: dict[str, Any]) -> float:
+    """A signal's scale [SI] as the table shows it. A frictional-ground signal judged by an absolute
+    bound only carries scale 1 (SI); the table shows the scale the pinned cases use for that signal
+    (body weight, the reference's peak |value|, the leg length: compare.scale_for on the reference)."""
+    if c.reference and s.get("tol_rms_rel") is None and name in c.reference:
+        # the toe's x is a position like the hip's: the leg length (its reference peak is 0 on a sticking toe)
+        return scale_for("x" if name == "toe_x" else name, c.reference[name], p)
+    return float(s["scale"])
+
+
+def agreement_table(cases: Sequence[Case], p: Params) -> list[str]:
     """One row per case and signal: errors, normalized error, tolerances, status.
 
     Status: pass/FAIL where the case is expected to agree (with the plan or the contact reference); within/off where it is not (a
@@ -26,8 +38,9 @@ def agreement_table(cases: Sequence[Case]) -> list[str]:
     for c in cases:
         for name, s in c.signals.items():
             unit, f = display(name)  # angles in degrees, as everywhere a user reads them
-            rows.append([f"`{c.id}`", c.expectation, name, unit, f * s["max_abs_err"], f * s["rms_err"], f * s["scale"],
-                         s["max_rel_err"], f * s["tol_abs"], s["tol_rel"], row_status(c, bool(s["pass"]))])
+            scale = shown_scale(c, p, name, s)
+            rows.append([f"`{c.id}`", c.expectation, name, unit, f * s["max_abs_err"], f * s["rms_err"], f * scale,
+                         s["max_abs_err"] / scale, f * s["tol_abs"], s["tol_rel"], row_status(c, bool(s["pass"]))])
     return table(["case", "expected", "signal", "unit", "max abs err", "RMS err", "scale", "max rel err", "tol abs",
                   "tol rel", "status"], rows)
 
@@ -52,6 +65,7 @@ def constraints_table(cases: Sequence[Case]) -> list[str]:
         if not c.constraints:
             continue
         for name, r in c.constraints.items():
+            r = _on_the_ground(c, name, r)
             pr = c.plan_constraints.get(name)
             if pr is None:
                 same = "-"
@@ -61,6 +75,19 @@ def constraints_table(cases: Sequence[Case]) -> list[str]:
                          r["value"], "meets" if r["pass"] else "breaks", same, r["first_violation_t"]])
     return table(["case", "predicate", "rule", "plan", "MuJoCo value", "MuJoCo", "MuJoCo vs plan",
                   "first violation in MuJoCo [s]"], rows)
+
+
+def _on_the_ground(c: Case, name: str, r: dict[str, Any]) -> dict[str, Any]:
+    """On frictional ground the toe_slip predicate is shown as the toe's slip on the ground, to lift-off
+    or te (the contact figures' ``slip_final_m``, the one toe-slip figure of the report): the
+    predicate's own value, the max toe displacement to te, also counts the toe's travel in flight
+    after a lift-off (metrics.json keeps both)."""
+    fig = c.contact.get("mujoco") if c.contact else None
+    if name != "toe_slip" or not fig or fig.get("slip_final_m") is None or r.get("limit") is None:
+        return r
+    value = abs(float(fig["slip_final_m"]))
+    return {**r, "rule": f"toe slip on the ground, to lift-off or te (slip_final_m) < {r['limit']:g} m", "value": value,
+            "pass": value < float(r["limit"]), "first_violation_t": r.get("first_violation_t") if value >= r["limit"] else None}
 
 
 def parameters_table(p: Params) -> list[str]:
@@ -111,19 +138,22 @@ def render(p: Params, cases: Sequence[Case], settings: dict[str, Any], figures: 
         "## Headline",
         "",
     ]
-    out += [f"- {line}" for line in summary.get("headline", [])]
+    out += headline_table(cases)
     out += ["", "What each expectation means (the project's findings, not a hope): "
             + "; ".join(f"**{k}**: {EXPECTATION_TEXT.get(k, k)}" for k in dict.fromkeys(c.expectation for c in cases))
             + ". `--check` enforces the consistent formulation's cases. The printed formulation's diagnosis "
             "(below) says how much of its difference each printed term explains.", "",
-            f"The paper's own numbers beside ours: `python -m leglab reproduce` writes "
-            f"[reproduce.md]({REPRODUCTION}) (Tables II-III, Sec. 4.3, Figs. 2, 4-7; paper values drawn in the same figures)."]
+            f"The paper's own numbers beside ours: another command, `python -m leglab reproduce`, writes "
+            f"`{REPRODUCTION}` (Tables II-III, Sec. 4.3, Figs. 2, 4-7; paper values drawn in the same figures); "
+            "this run does not write it."]
     out += ["", "## Agreement", "",
             f"A signal passes when max |MuJoCo - plan| <= tol_abs + tol_rel * scale; scale = body weight "
             f"({p.body_weight:.4g} N) for Ff, Fn; planned peak for tau1, tau2, phi; leg length for x, z. "
-            f"Contact cases are compared after the first {1000 * CONTACT_SETTLE_TIME:.0f} ms. Units SI, angles in degrees "
+            f"Frictional-ground cases are compared with the analytic contact reference (MuJoCo - reference) after the "
+            f"first {1000 * CONTACT_SETTLE_TIME:.0f} ms; where their bound is absolute (tol abs only), the scale shown is the "
+            "one above taken on the reference (metrics.json stores 1, SI). Units SI, angles in degrees "
             "(metrics.json: SI, rad).", ""]
-    out += agreement_table(cases)
+    out += agreement_table(cases, p)
     out += ["", "Case verdicts: " + ", ".join(f"`{c.id}` {short(c)}" for c in cases), ""]
     res_rows = [[f"`{c.id}`", c.ankle_residual_max] for c in cases if c.ankle_residual_max is not None]
     if res_rows:

@@ -42,6 +42,6 @@ def verdict_figure(cases: Sequence[Case]) -> Figure | None:
     ax.set_yticks(range(len(judged)), [f"{c.id} (expected: {c.expectation})\n{short(c)}" for c in judged], fontsize=8)
     ax.tick_params(top=True, labeltop=True, bottom=False, labelbottom=False)
     cb = fig.colorbar(im, ax=ax, shrink=0.9)
-    cb.set_label("log10(max |MuJoCo - plan| / allowed)", fontsize=8)
+    cb.set_label("log10(max |MuJoCo - plan| / allowed); frictional ground: MuJoCo - contact reference", fontsize=8)
     ax.set_title("Every case: max error / allowed error per signal (<= 1 passes); verdict against the expectation", fontsize=9)
     return fig
