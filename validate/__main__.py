@@ -4,10 +4,12 @@
 from __future__ import annotations
 
 import argparse
+import importlib
 import sys
 from pathlib import Path
 
-from leglab.cli import EXIT_DIVERGED, add_config_args, guarded
+from leglab.cli import EXIT_DIVERGED, add_config_args, exit_with, guarded, plain
+from leglab.outputs import check_out_dir
 from validate.out_dirs import default_out
 
 
@@ -24,6 +26,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
     params = load_params(args.config, args.sets)
     refuse_ignored(explicit_keys(args.config, args.sets), IGNORED_BY_RUN)
+    out = args.out if args.out is not None else default_out("validate")
+    check_out_dir(out, "validate", args.overwrite)  # before the imports and the work, not after
     import validate.output.figures  # noqa: F401  (matplotlib)
     import validate.output.record  # noqa: F401  (rerun)
     from validate.engines import ENGINES, replays
@@ -32,17 +36,16 @@ def _cmd_run(args: argparse.Namespace) -> int:
     # inside a C extension's import surfaces as SystemError, not as KeyboardInterrupt.
     for engine in ENGINES:
         replays(engine)
-    out = Path(args.out) if args.out is not None else default_out("validate")
-    cases, _ = run(params, out, progress=not args.quiet, overwrite=args.overwrite)
+    cases, _ = run(params, Path(out), progress=not args.quiet, overwrite=args.overwrite)
     from validate.judge.verdict import EXPECTATION_TEXT, short
+    from validate.output.headline import worst
 
-    print(f"\n{'case':<28} {'expected':<9} {'verdict':<22} worst signal (max err / scale)")
+    print(f"\n{'case':<28} {'expected':<9} {'verdict':<22} worst signal (max error / allowed; <= 1 passes)")
     for c in cases:
         if c.diverged:
             print(f"{c.id:<28} {c.expectation:<9} {'FAIL (diverged)':<22} {c.diverged['message']}")
             continue
-        name, s = max(c.signals.items(), key=lambda kv: kv[1]["max_rel_err"])
-        print(f"{c.id:<28} {c.expectation:<9} {short(c):<22} {name} {100 * s['max_rel_err']:.3g}%")
+        print(f"{c.id:<28} {c.expectation:<9} {short(c):<22} {worst(c.signals, c)}")
     for key in sorted({c.expectation for c in cases}):
         print(f"expected '{key}': {EXPECTATION_TEXT.get(key, key)}")
     print(f"\nwrote {out}/ (metrics.json, report.md, figures/, validation.rrd, config.toml, model_*.xml)")
@@ -57,36 +60,35 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _cmd_sweep(args: argparse.Namespace) -> int:
-    from validate.sweep.cli import main as sweep_main
+# The subcommands: name -> the module with build_parser(add_config_args) and main(args). Imported on use:
+# each loads MuJoCo (and its command's own modules), which `python -m validate --help` need not wait for.
+SUBCOMMANDS = {"sweep": "validate.sweep.cli", "stride": "validate.stride.cli", "design": "validate.design.cli"}
+SUBCOMMANDS["gait"] = "validate.gait.cli"  # the gait search
 
-    return sweep_main(args)
+
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The parser of ``python -m validate`` (command None) or of one of its SUBCOMMANDS."""
+    if command is not None:
+        return importlib.import_module(SUBCOMMANDS[command]).build_parser(_add_config_args)
+    parser = argparse.ArgumentParser(prog="python -m validate", description=plain(__doc__),
+                                     epilog=f"subcommands: {', '.join(SUBCOMMANDS)} (python -m validate NAME --help)")
+    _add_config_args(parser)
+    parser.add_argument("--check", action="store_true",
+                        help="exit non-zero when a case expected to agree (consistent) is outside tolerance")
+    return parser
 
 
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
-    if argv and argv[0] == "design":
-        from validate.design.cli import build_parser as design_parser
-        from validate.design.cli import main as design_main
-
-        return guarded(design_main, design_parser(_add_config_args).parse_args(argv[1:]))
-    if argv and argv[0] == "sweep":
-        from validate.sweep.cli import build_parser
-
-        args = build_parser(_add_config_args).parse_args(argv[1:])
-        where = f"{args.out}/.chunks" if args.out else "the output folder's .chunks"
-        return guarded(_cmd_sweep, args, f"interrupted: finished chunks are kept in {where}; rerun with --resume")
-    if argv and argv[0] == "stride":
-        from validate.stride.cli import build_parser as stride_parser
-        from validate.stride.cli import main as stride_main
-
-        return guarded(stride_main, stride_parser(_add_config_args).parse_args(argv[1:]))
-    parser = argparse.ArgumentParser(prog="python -m validate", description=__doc__)
-    _add_config_args(parser)
-    parser.add_argument("--check", action="store_true",
-                        help="exit non-zero when a case expected to agree (consistent) is outside tolerance")
-    return guarded(_cmd_run, parser.parse_args(argv))
+    if argv and argv[0] in SUBCOMMANDS:
+        args = build_parser(argv[0]).parse_args(argv[1:])
+        interrupted = "interrupted: nothing was written"
+        if argv[0] == "sweep":
+            where = f"{args.out}/.chunks" if args.out else "the output folder's .chunks"
+            interrupted = f"interrupted: finished chunks are kept in {where}; rerun with --resume"
+        return guarded(importlib.import_module(SUBCOMMANDS[argv[0]]).main, args, interrupted)
+    return guarded(_cmd_run, build_parser().parse_args(argv))
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    exit_with(main())

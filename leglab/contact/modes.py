@@ -15,6 +15,7 @@ from typing import Any, Callable
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from leglab.contact import limits
 from leglab.errors import PlanError
 from leglab.model import freetoe
 from leglab.model.params import Params
@@ -149,6 +150,8 @@ class Hybrid:
         else:
             kp, kv = self.drive.servo
             servo = kp * (a - q[:2]) + kv * (ad - qd[:2]) + ff
+            if getattr(self.drive, "motor_limits", False):  # the motors' torque bound (the stride's leg)
+                servo = limits.saturate(self.p, servo)
             qdd, force, tau = solve_mode(self.p, held, q, qd, k, tau_ankle, self.mu_k, torque12=servo, moments=self.moments)
         self._key, self._val = key, (qdd, force, tau, (q, qd), inputs)
         return self._val

@@ -25,6 +25,13 @@ DEFAULTS: dict[str, dict[str, tuple[Any, str]]] = {
         "J2": (None, "assumption: slender rod about its COM, m2 l2^2/12 [kg m^2]"),
         "J3": (None, "assumption: slender rod about its COM, m3 l3^2/12 [kg m^2]"),
         "g": (9.81, "standard gravity [m/s^2]"),
+        # The leg's motors: the paper names none and gives no limit (Sec. 2.1: two motors in the rack).
+        "motor_torque_max": (17.0, "assumption: the paper gives no motor; the peak joint torque of the MIT Mini Cheetah "
+                                   "actuator (Katz, Di Carlo, Kim, ICRA 2019), a motor of a leg this size, each motor's "
+                                   "|tau| bound [N m]; the default stance needs 10.9 N m (MuJoCo, frictional ground)"),
+        "motor_speed_max": (40.0, "assumption: the paper gives no motor; the Mini Cheetah actuator's maximum joint speed "
+                                  "(Katz, Di Carlo, Kim, ICRA 2019), each motor's |phi'| bound [rad/s]; the default stance "
+                                  "needs 8.8 rad/s"),
     },
     "spring": {
         # Fitted by `python -m leglab reproduce` to the Sec. 4.3 stiffness ranges with the
@@ -38,6 +45,13 @@ DEFAULTS: dict[str, dict[str, tuple[Any, str]]] = {
         # mechanism as the next step but gives no value, so 0 (the undamped ankle) is the default.
         "damping": (0.0, "assumption: undamped ankle as in the paper's planning (Sec. 5 names the mechanism's friction "
                          "but gives no value); N m s/rad on phi (torsional law) or N s/m along the spring (linear law)"),
+        # Sec. 4.3 gives the stiffness its stance motions need (27.24-30.24 and 27.47-30.65 kN/m) and
+        # says a tunable stiffness mechanism could realize it; no device range is given, so the union
+        # of the two is taken as the range the device realizes (an assumption).
+        "k_min": (27240.0, "Sec. 4.3, the lowest stiffness the paper's stance motions need, taken as the device's "
+                           "lowest (assumption: the paper gives no mechanism range) [N/m]"),
+        "k_max": (30650.0, "Sec. 4.3, the highest stiffness the paper's stance motions need, taken as the device's "
+                           "highest (assumption: the paper gives no mechanism range) [N/m]"),
     },
     "plan": {
         "formulation": ("consistent", "docs/design.md sec. 3"),
@@ -126,7 +140,10 @@ GAITS: dict[str, tuple[dict[str, dict[str, Any]], float, str]] = {
         "a fixed point of the touch-down-to-touch-down map in leglab.contact.reference's physics at mu 0.6 (scaled residual "
         "1.9e-7): a Sobol screen of 2048 stance designs (phi10, dphi10, Td, te, s, phi_m, Eq. 11's coefficients x "
         "0.5-1.5, spring.damping 0-0.1) run in the physics, the knee kept in 60-170 deg over the period, then the "
-        "nested solve and Newton on (phi0, dphi0, swing); the swing is the minimum-jerk family"),
+        "nested solve and Newton on (phi0, dphi0, swing); the swing is the minimum-jerk family. Re-found by "
+        "`python -m validate gait --gait periodic --set spring.k_min=10000 --space <each axis at its value, swing_s "
+        "0.99-1.01 x its swing> --seed 0 --budget 2` (tests/validate/gait). Outside the leg's limits: its k(t), 12.7-15.7 "
+        "kN/m, is below Sec. 4.3's spring.k_min (the search refuses it unless k_min is lowered)"),
 }
 
 FORMULATIONS = ("consistent", "printed")
@@ -198,12 +215,19 @@ RULES: dict[str, dict[str, Rule]] = {
         "J2": number(0.0, None, "an inertia is not negative; m l^2 bounds it above"),
         "J3": number(0.0, None, "an inertia is not negative; m l^2 bounds it above"),
         "g": number(0.1, 100.0, "from a small moon to 10 g; Eq. 10 and the reports divide by body weight, so g > 0"),
+        "motor_torque_max": number(0.0, 1e4, "a motor's torque bound [N m]: > 0 (a motor that gives none drives nothing); "
+                                             "1e4 N m is beyond any motor of a leg", lo_open=True),
+        "motor_speed_max": number(0.0, 1e4, "a motor's speed bound [rad/s]: > 0; 1e4 rad/s is ~95,000 rpm", lo_open=True),
     },
     "spring": {
         "l30": number(1e-4, 1.0, "the spring's lever arm, 0.1 mm to 1 m; k ~ 1/l30^2 is not finite as l30 -> 0"),
         "law": choice(SPRING_LAWS, "the spring laws leglab implements"),
         "damping": number(0.0, 1e3, "a passive ankle damper: a negative one adds energy; above 1e3 (N m s/rad or N s/m) "
                                     "it is a lock, not a spring"),
+        "k_min": number(0.0, 1e8, "the device's lowest stiffness [N/m]: > 0 (k <= 0 is not a spring); below k_max "
+                                  "(checked with the stride's limits)", lo_open=True),
+        "k_max": number(0.0, 1e8, "the device's highest stiffness [N/m]: > 0; above k_min (checked with the stride's "
+                                  "limits)", lo_open=True),
     },
     "plan": {
         "formulation": choice(FORMULATIONS, "the equations of motion leglab implements"),

@@ -35,7 +35,8 @@ from leglab.stride.stride import Reference, StrideRecord, stride, stride_map
 NAMES = ("phi0_deg", "dphi0_radps", "swing_s")
 RANGES = {"phi0_deg": (-20.0, 20.0), "dphi0_radps": (-30.0, 30.0), "swing_s": (0.05, 0.6)}
 STATE = ("phase_s", "phi_rad", "dphi_radps", "toe_dx_mps")
-_SCALE = np.array([0.01, np.deg2rad(1.0), 1.0, 0.01])  # residual scales: s, rad (1 deg), rad/s, m/s
+SCALE = np.array([0.01, np.deg2rad(1.0), 1.0, 0.01])  # residual scales: s, rad (1 deg), rad/s, m/s
+_SCALE = SCALE
 RESIDUAL_TOL = 1e-6  # scaled residual norm that counts as a fixed point
 _PENALTY = 1e3  # scaled residual of a design whose stride fails
 _FD = np.array([1e-6, 1e-5, 1e-5, 1e-5])  # central-difference steps in x

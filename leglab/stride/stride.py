@@ -151,6 +151,7 @@ class _ReferenceDrive:
     """
 
     residual = False
+    motor_limits = True  # a finite servo saturates at leg.motor_torque_max (leglab.contact.limits)
 
     def __init__(self, p: Params, ref: Reference, servo: tuple[float, float] | None = None):
         self.ref, self.servo = ref, servo
@@ -187,7 +188,8 @@ def stride(p: Params, ref: Reference, t0: float, phi: float, dphi: float, toe_x:
     deflection phi = phi3 - phi1 [rad] and rate phi' [rad/s], all after the impact. ``servo``:
     None for ideal servos, or (kp, kv) for the engines' servo law (:class:`_ReferenceDrive`; the
     motors start on the reference at t0 unless ``motors`` gives their (phi1, phi2, phi1', phi2')).
-    ``with_series``: also sample the whole stride every SERIES_DT (traj["series"]: t, Ff, Fn, toe, com)."""
+    ``with_series``: also sample the whole stride every SERIES_DT (traj["series"]: t, Ff, Fn, toe, com,
+    tau, speed)."""
     hy = hybrid.Hybrid(p, _ReferenceDrive(p, ref, servo))
     y, mode = _start(hy, t0, phi, dphi, toe_x, toe_dx, motors)
     run = hybrid.integrate(hy, t0, t0 + 2 * ref.period, y, mode, stop_clearance=MIN_CLEARANCE, tol=TOLERANCE)
@@ -211,7 +213,7 @@ def stride(p: Params, ref: Reference, t0: float, phi: float, dphi: float, toe_x:
     if with_series:
         grid = np.append(np.arange(t0, t_td, SERIES_DT), t_td)  # ending on the ground, before the impact
         whole = _sample(hy, run.segments, grid)
-        series = {"t": grid, "Ff": whole["Ff"], "Fn": whole["Fn"], "toe": whole["toe"][:2].T, "com": _com(p, whole).T}
+        series = _series(p, grid, whole)
     y_td = run.y
     q1, qd1 = (y_td[2], y_td[7]) if servo is not None else (ref(t_td)[0][0], ref(t_td)[1][0])
     impulse, td_mode = run.touchdown
@@ -229,25 +231,48 @@ def stride(p: Params, ref: Reference, t0: float, phi: float, dphi: float, toe_x:
         modes=sorted({hybrid.MODES[m] for m in modes}), transitions=run.transitions, traj=traj)
 
 
+def ground_series(p: Params, ref: Reference, t0: float, phi: float, dphi: float, toe_x: float = 0.0,
+                  toe_dx: float = 0.0, duration: float = 1e-3, servo: tuple[float, float] | None = None,
+                  motors=None) -> dict[str, np.ndarray]:
+    """The motion for ``duration`` [s] after a touch-down at t0 (the start of :func:`stride`'s next
+    stride, cut short): series t, Ff, Fn, toe, com every SERIES_DT, ending at t0 + duration (the
+    landing window of a route's last landing)."""
+    hy = hybrid.Hybrid(p, _ReferenceDrive(p, ref, servo))
+    y, mode = _start(hy, t0, phi, dphi, toe_x, toe_dx, motors)
+    run = hybrid.integrate(hy, t0, t0 + duration, y, mode, tol=TOLERANCE)
+    grid = np.append(np.arange(t0, run.t, SERIES_DT), run.t)
+    whole = _sample(hy, run.segments, grid)
+    return _series(p, grid, whole)
+
+
+def _series(p: Params, t: np.ndarray, s: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """A route's series from sampled motion: t, Ff, Fn [N], toe, com (N, 2) [m], and the motors'
+    torque tau [N m] and speed [rad/s] (N, 2) (the limits' margins)."""
+    return {"t": t, "Ff": s["Ff"], "Fn": s["Fn"], "toe": s["toe"][:2].T, "com": _com(p, s).T, "tau": s["tau"].T,
+            "speed": s["qd"][:2].T}
+
+
 def _com(p: Params, s: dict[str, np.ndarray]) -> np.ndarray:
     """The whole leg's COM (x, z) in the world [m], (2, N), from sampled q and the toe."""
     return s["toe"][:2] + kinematics.total_com(p, s["q"], s["qd"])[0]
 
 
 def _sample(hy: hybrid.Hybrid, segments, t: np.ndarray) -> dict[str, np.ndarray]:
-    """q, q' (3, N), toe (x, z, x', z') (4, N), Ff, Fn, mode (N,) at times t within ``segments``."""
+    """q, q' (3, N), toe (x, z, x', z') (4, N), Ff, Fn, mode (N,), the motors' torques tau (2, N) [N m]
+    at times t within ``segments``."""
     starts = np.array([s[0] for s in segments])
     n = len(t)
     out = {"q": np.zeros((3, n)), "qd": np.zeros((3, n)), "toe": np.zeros((4, n)), "Ff": np.zeros(n), "Fn": np.zeros(n),
-           "mode": np.zeros(n, int)}
+           "mode": np.zeros(n, int), "tau": np.zeros((2, n))}
     for i, ti in enumerate(t):
         j = int(np.clip(np.searchsorted(starts, ti, side="right") - 1, 0, len(segments) - 1))
         while j > 0 and segments[j][1] <= segments[j][0]:  # skip zero-length segments
             j -= 1
         mode, dense = segments[j][2], segments[j][3]
         y = dense(ti)
-        _, force, _, (q, qd), _ = hy.evaluate(float(ti), y, mode)
+        _, force, tau, (q, qd), _ = hy.evaluate(float(ti), y, mode)
         out["q"][:, i], out["qd"][:, i], out["toe"][:, i] = q, qd, (y[0], y[1], y[5], y[6])
+        out["tau"][:, i] = tau[:2]
         out["Ff"][i], out["Fn"][i], out["mode"][i] = force[0], force[1], mode
     return out
 

@@ -1,5 +1,6 @@
-"""``stride_s``: the wall time of the default ``python -m validate stride`` (the gait search, n strides in leglab,
-MuJoCo and Drake, the outputs written to a temporary folder), in this process."""
+"""``stride_s``: the wall time of ``python -m validate stride --gait periodic --strides 30`` (the default
+gait's solve, 30 strides in leglab, MuJoCo and Drake, the outputs written to a temporary folder), in
+this process."""
 
 from __future__ import annotations
 
@@ -8,18 +9,20 @@ import time
 from pathlib import Path
 from typing import Any
 
-from leglab.model.params import default_params
+from leglab.model.defaults import GAITS
+from leglab.model.params import load_params
 from validate.bench.goals import goal
 from validate.stride.run import run
 
-TITLE = "the default 10-stride run (validate stride)"
+TITLE = "the default gait's 30-stride run (validate stride --gait periodic --strides 30)"
 
 
-def measure(n: int = 10) -> dict[str, Any]:
+def measure(n: int = 30) -> dict[str, Any]:
     """stride_s [s], with the gait's periodicity, the strides per route and the engines' own times."""
     with tempfile.TemporaryDirectory() as tmp:
         start = time.perf_counter()
-        res = run(default_params(), n, Path(tmp) / "stride")
+        base, swing, _ = GAITS["periodic"]
+        res = run(load_params(None, [], base=base), n, Path(tmp) / "stride", swing_guess=swing)
         wall = time.perf_counter() - start
     return {"stride_s": wall, "strides": n, "periodic": res["periodic"],
             "routes_strides": {k: len(v) for k, v in res["strides"].items()}, "engine_elapsed_s": res["engine_elapsed_s"]}

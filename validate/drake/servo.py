@@ -50,12 +50,14 @@ def _coordinate(leg: dm.DrakeLeg, what: str, j: int) -> str:
 
 
 def steps(leg: dm.DrakeLeg, ctx: Context, pc: Context, p: Params, ref: Any, ff: np.ndarray,
-          t: np.ndarray) -> Iterator[tuple[int, np.ndarray, float]]:
+          t: np.ndarray, motor_limits: bool = False) -> Iterator[tuple[int, np.ndarray, float]]:
     """Step the plant once per sample of ``t``; yields (i, tau (2,) [N m], spring length [m]) at t_i.
 
     ``ref``: the motors' reference with q, qd, qdd (rows 0, 1 phi1, phi2 [rad, rad/s, rad/s^2];
     more rows ignored) and k (N,) [N/m] on t; ``ff``: (2, N) feed-forward [N m]. At each yield the
-    state is t_i's and the step's applied forces are fixed (Drake's output ports report this step);
+    state is t_i's and the step's applied forces are fixed (``motor_limits``: tau clipped to
+    +-leg.motor_torque_max, Drake's effort limit as the strides' leg has it; the stance replays
+    check the paper's plans, planned without motor limits) (Drake's output ports report this step);
     then the plant steps to t_i + h. Raises SimulationError (:func:`check_state`) where it diverges.
     """
     plant, h = leg.plant, p.drake.time_step
@@ -67,6 +69,8 @@ def steps(leg: dm.DrakeLeg, ctx: Context, pc: Context, p: Params, ref: Any, ff: 
         check_state(leg, pos, vel, t[i])
         q, qd = leg.q_of(pos), leg.qd_of(vel)
         tau = kp * (ref.q[:2, i] - q[:2]) + kv * (vref[:, i] - qd[:2]) + ff[:, i]
+        if motor_limits:  # the motors' effort limit (leg.motor_torque_max): the servo saturates
+            tau = np.clip(tau, -p.leg.motor_torque_max, p.leg.motor_torque_max)
         spring, length = leg.spring_force(pc, p, float(ref.k[i]))
         port.FixValue(pc, leg.generalized(np.array([tau[0], tau[1], 0.0])) + spring)
         yield i, tau, length

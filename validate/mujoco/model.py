@@ -85,8 +85,12 @@ def check_sim(p: Params, ground: str | None = None) -> str:
     return ground
 
 
-def build_spec(p: Params, ground: str | None = None) -> mujoco.MjSpec:
+def build_spec(p: Params, ground: str | None = None, motor_limits: bool = False) -> mujoco.MjSpec:
     """models/scene.xml with every number of ``p`` written in (see models/README.md).
+
+    ``motor_limits``: the motors' forcerange +-leg.motor_torque_max (the stride's leg, which has
+    them); off for the stance replays, which check the paper's equations and plans (planned without
+    motor limits: the printed formulation's frictional replay needs 24 N m).
 
     ``ground``: "pinned" (the toe's slides held at 0 by joint equalities), "contact" (frictional
     ground: with sim.contact_model "slides" a one-sided limit on toe_z and Coulomb frictionloss
@@ -153,6 +157,9 @@ def build_spec(p: Params, ground: str | None = None) -> mujoco.MjSpec:
         act = spec.actuator(name)
         act.gainprm[0] = sim.kp
         act.biasprm[:3] = [0.0, -sim.kp, -sim.kv]
+        if motor_limits:  # the motor's torque bound (leg.motor_torque_max): the servo saturates, as a real one does
+            act.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
+            act.forcerange = [-leg.motor_torque_max, leg.motor_torque_max]
     spring = spec.actuator("spring")
     if p.spring.law == "torsional":
         spring.target, spring.gainprm[:3] = "deflection", [0.0, -(l30**2), 0.0]
@@ -207,10 +214,10 @@ def _stance_key(spec: mujoco.MjSpec, p: Params) -> None:
     key.ctrl = ctrl
 
 
-def build_model(p: Params, ground: str | None = None) -> mujoco.MjModel:
+def build_model(p: Params, ground: str | None = None, motor_limits: bool = False) -> mujoco.MjModel:
     """The compiled model of :func:`build_spec` (MuJoCo's warnings then go to stderr, not MUJOCO_LOG.TXT)."""
     mjlog.install()
-    return build_spec(p, ground).compile()
+    return build_spec(p, ground, motor_limits).compile()
 
 
 def save_xml(p: Params, path: str | Path, ground: str | None = None) -> Path:

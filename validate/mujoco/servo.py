@@ -6,7 +6,8 @@ Shared by the stance replay (:func:`validate.mujoco.replay.forward_replay`), the
 
 Servo law. Each motor is one position actuator (kp, kv) with
 ``ctrl = phi_ref + (kv dphi_ref + tau_ff) / kp``, i.e. a force kp (phi_ref - phi) +
-kv (dphi_ref - dphi) + tau_ff; the spring's control is k(t).
+kv (dphi_ref - dphi) + tau_ff, saturated at +-leg.motor_torque_max where the model has the
+motors' forcerange (the strides; :func:`validate.mujoco.model.build_spec`); the spring's control is k(t).
 
 Half steps. Euler and the implicit integrators update qvel, then qpos with the new qvel: qvel
 lives at the half steps, t_i - dt/2 (with qpos second-order at t_i). The starting velocity is

@@ -8,8 +8,13 @@ it) and ``apex_dx_mps`` (the COM's mean forward speed over it; ballistic, so con
 period: ``max_Fn_N`` leaving out :data:`IMPACT_S` after each landing (leglab's impact is an
 impulse, an engine's a force spike of a few steps; neither is a stance force) and ``slip_m``, the
 toe's signed displacement while on the ground; ``landing_impulse_Ns`` (Ff, Fn) integrated over
-:data:`LANDING_WINDOW_S` after the flight's landing plus leglab's impulse there. A period without a
-flight has NaN flight values.
+:data:`LANDING_WINDOW_S` after the flight's landing plus leglab's impulse there (NaN when the series
+stops before that window ends). A period without a flight has NaN flight values.
+
+Every route runs until the last period's flight has landed (:class:`LandingWatch`: from the end
+of the last period on, the toe on the ground for LANDING_WINDOW_S), not for a fixed time: a
+route whose landings come later than the reference's would otherwise have its last stride cut
+in mid-air, and that stride counted as one without a flight.
 
 Series: t [s] (N,), Fn, Ff [N] (N,), toe (N, 2) and com (N, 2) [m] (x, z) in the world.
 """
@@ -20,12 +25,32 @@ from typing import Any
 
 import numpy as np
 
-from leglab.stride.stride import MIN_CLEARANCE
+from leglab.contact import limits
+from leglab.model.params import Params
+from leglab.stride.stride import MIN_CLEARANCE, Reference
 from validate.judge.tolerances import CONTACT_REFERENCE_SETTLE
 
 LANDING_WINDOW_S = 1e-3  # [s] after a landing: the ground's momentum counted as the landing's (an engine's spike lasts a few steps)
 IMPACT_S = CONTACT_REFERENCE_SETTLE  # [s] after a landing: the impact transient, left out of max_Fn_N
 KEYS = ("apex_z_m", "apex_dx_mps", "liftoff_s", "touchdown_s", "max_Fn_N", "slip_m")
+
+
+class LandingWatch:
+    """When a route may stop: at t >= ``t_from`` [s] (the end of the last period) with the toe at or
+    below MIN_CLEARANCE for the last LANDING_WINDOW_S, i.e. every flight that left the ground
+    before t_from has landed and its landing window is covered. One rule for every route."""
+
+    def __init__(self, t_from: float):
+        self.t_from, self.down_since = float(t_from), None
+
+    def done(self, t: float, toe_z: float) -> bool:
+        """Feed one sample (t [s], the toe's height [m]); True once the route may stop."""
+        if toe_z > MIN_CLEARANCE:
+            self.down_since = None
+            return False
+        if self.down_since is None:
+            self.down_since = float(t)
+        return t >= self.t_from and t - self.down_since >= LANDING_WINDOW_S
 
 
 def _spells(flag: np.ndarray) -> list[tuple[int, int]]:
@@ -52,6 +77,8 @@ def landing_impulse(series: dict[str, Any], t_td: float, impulses=()) -> list[fl
     the route applies at t_td (leglab's plastic impact): the momentum the ground gives on landing,
     one definition for an impulsive and a compliant contact."""
     t = np.asarray(series["t"], float)
+    if t.size < 2 or t[-1] < t_td + LANDING_WINDOW_S - (t[1] - t[0]):
+        return [float("nan"), float("nan")]  # the series stops inside the window: not a landing's momentum
     sel = (t >= t_td) & (t < t_td + LANDING_WINDOW_S)
     out = np.array([np.trapezoid(np.asarray(series[k], float)[sel], t[sel]) if sel.sum() > 1 else 0.0 for k in ("Ff", "Fn")])
     for ti, imp in impulses:
@@ -60,9 +87,13 @@ def landing_impulse(series: dict[str, Any], t_td: float, impulses=()) -> list[fl
     return out.tolist()
 
 
-def per_period(series: dict[str, Any], period: float, n: int, impulses=()) -> list[dict[str, float]]:
+def per_period(series: dict[str, Any], period: float, n: int, impulses=(), p: Params | None = None,
+               ref: Reference | None = None) -> list[dict[str, float]]:
     """The stride.json entries for the first n periods the series covers (a period it does not
-    reach is left out: the route stopped). ``impulses``: (t, (Px, Pz)) of an impulsive contact."""
+    reach is left out: the route stopped). ``impulses``: (t, (Px, Pz)) of an impulsive contact.
+    With ``p`` and ``ref`` and a series with tau and speed: each entry's ``limits``, the period's
+    margins (:func:`leglab.contact.limits.margins`: the reference's k, the applied torques, the
+    motors' speeds)."""
     t = np.asarray(series["t"], float)
     if t.size < 2:
         return []
@@ -86,6 +117,9 @@ def per_period(series: dict[str, Any], period: float, n: int, impulses=()) -> li
         row["max_Fn_N"] = float(fn[loaded].max()) if loaded.any() else float("nan")
         ground = _spells(sel & ~air)
         row["slip_m"] = float(sum(toe[b - 1, 0] - toe[a, 0] for a, b in ground if b - a > 1))
+        if p is not None and ref is not None and "tau" in series:
+            row["limits"] = limits.margins(p, ref.arrays(t[sel])["k"], np.asarray(series["tau"])[sel].T,
+                                           np.asarray(series["speed"])[sel].T)
         if inside:
             a, b = max(inside, key=lambda ab: ab[1] - ab[0])
             row.update(liftoff_s=float(t[a]), touchdown_s=float(t[b]), apex_z_m=float(com[a:b, 1].max()),
@@ -96,10 +130,11 @@ def per_period(series: dict[str, Any], period: float, n: int, impulses=()) -> li
 
 
 def concat(parts: list[dict[str, Any]]) -> dict[str, np.ndarray]:
-    """Join consecutive strides' series into one."""
+    """Join consecutive strides' series into one (tau and speed too when every part has them)."""
     if not parts:
         return {"t": np.zeros(0), "Ff": np.zeros(0), "Fn": np.zeros(0), "toe": np.zeros((0, 2)), "com": np.zeros((0, 2))}
     keep = [np.ones(len(parts[0]["t"]), bool)]
     for prev, cur in zip(parts[:-1], parts[1:]):  # a stride starts where the previous one landed: one sample
         keep.append(np.asarray(cur["t"]) > prev["t"][-1])
-    return {k: np.concatenate([np.asarray(s[k])[m] for s, m in zip(parts, keep)]) for k in ("t", "Ff", "Fn", "toe", "com")}
+    keys = ("t", "Ff", "Fn", "toe", "com") + (("tau", "speed") if all("tau" in s for s in parts) else ())
+    return {k: np.concatenate([np.asarray(s[k])[m] for s, m in zip(parts, keep)]) for k in keys}

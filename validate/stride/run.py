@@ -11,32 +11,37 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from tqdm import tqdm
 
 from leglab.model.params import Params, to_toml
 from leglab.outputs import staged_output, write_json
 from leglab.stride import gait
 from leglab.stride.stride import Reference
 from validate.stride.engines import MUJOCO_STRIDE_TIMESTEP, engine_run
-from validate.stride.figures import write_figures, write_recording
-from validate.stride.periods import concat
+from validate.stride.figures import analytic_series, write_figures
+from validate.stride.recording import write_recording
 from validate.stride.routes import (
     NUDGE_RADPS,
-    TAIL_PERIODS,
     analytic_strides,
     compare,
     parts_at,
+    route_series,
     route_strides,
+    run_limits,
     sensitivity,
 )
 
 
 def run(p: Params, n: int, out: Path, swing: float | None = None, overwrite: bool = False,
-        search: bool = False, swing_guess: float | None = None) -> dict[str, Any]:
+        search: bool = False, swing_guess: float | None = None, progress: bool = False) -> dict[str, Any]:
     """The gait, n strides of every route and their comparison, written to ``out`` (the outputs appear
     only when complete); returns stride.json's document with the timings. ``swing``: skip the search
     and run the design's plan.phi0_deg, plan.dphi0 with this swing time [s]; ``swing_guess``: a swing
-    time [s] the solve tries first (a named gait's)."""
+    time [s] the solve tries first (a named gait's); ``progress``: a bar over the steps (on stderr)."""
     start = time.perf_counter()
+    bar = tqdm(total=7, desc="validate stride", unit="step", disable=not progress,
+               bar_format="{desc}: {n}/{total} {bar} {elapsed}{postfix}")
+    bar.set_postfix_str("the periodic gait (the stride map's fixed point)")
     # Everything is computed before the output folder is touched (bad input writes nothing).
     if swing is None:
         g = gait.find_gait(p, search=search, swing_guess=swing_guess)
@@ -46,19 +51,30 @@ def run(p: Params, n: int, out: Path, swing: float | None = None, overwrite: boo
     pd, sw = gait.design_params(p.replace(plan=g.plan), theta)
     ref = Reference(pd, sw)
     phi, dphi = float(np.deg2rad(theta[0])), float(theta[1])
+    bar.update()
+    bar.set_postfix_str(f"leglab, {n} strides, ideal servos")
     recs, note = analytic_strides(pd, ref, n, phi, dphi)
+    bar.update()
+    bar.set_postfix_str(f"leglab, {n} strides, the engines' servo law")
     servo_recs, servo_note = analytic_strides(pd, ref, n, phi, dphi, servo=(pd.sim.kp, pd.sim.kv))
+    bar.update()
+    bar.set_postfix_str(f"leglab, {n} strides, nudged by {NUDGE_RADPS:g} rad/s")
     nudged, _ = analytic_strides(pd, ref, n, phi, dphi + NUDGE_RADPS, servo=(pd.sim.kp, pd.sim.kv))
-    t_end = (n + TAIL_PERIODS) * ref.period
-    engines = {name: engine_run(name, pd, ref, phi, dphi, t_end, n) for name in ("mujoco", "drake")}
-    routes = {"analytic": route_strides(recs, ref, n), "analytic_servo": route_strides(servo_recs, ref, n),
+    bar.update()
+    engines = {}
+    for name in ("mujoco", "drake"):
+        bar.set_postfix_str(f"{'MuJoCo' if name == 'mujoco' else 'Drake'}, {n} strides")
+        engines[name] = engine_run(name, pd, ref, phi, dphi, n)
+        bar.update()
+    routes = {"analytic": route_strides(recs, ref, n, pd), "analytic_servo": route_strides(servo_recs, ref, n, pd),
               **{k: v["strides"] for k, v in engines.items()}}
     summary = gait.gait_summary(g)
+    lims = run_limits(pd, ref, routes)  # never silently outside the leg's limits: named in binding
     result = {
         "schema": 1, "parameters": pd.to_dict(), "design": {**summary["design"], **g.theta}, "period_s": ref.period,
         "fixed_point": summary["fixed_point"], "residual": summary["residual"], "periodic": summary["periodic"],
         "error": summary["error"], "eigenvalues": summary["eigenvalues"], "stable": summary["stable"],
-        "binding": summary["binding"],
+        "binding": summary["binding"] + lims["binding"], "limits": lims["margins"],
         "search": {"nfev": summary["nfev"], "ranges": summary["ranges"], "message": summary["message"]},
         "strides": routes, "impacts": [r.impact for r in recs],
         "friction_ratio_max": [r.max_friction_ratio for r in recs],
@@ -84,9 +100,12 @@ def run(p: Params, n: int, out: Path, swing: float | None = None, overwrite: boo
         write_json(stage / "stride.json", result)  # the same inputs give the same file
         write_json(stage / "timing.json", timing)
         (stage / "config.toml").write_text(to_toml(pd))
-        series = {"analytic": concat([r.traj["series"] for r in recs]),
-                  "analytic_servo": concat([r.traj["series"] for r in servo_recs]),
+        series = {"analytic": route_series(recs), "analytic_servo": route_series(servo_recs),
                   **{k: v["series"] for k, v in engines.items()}}
+        bar.set_postfix_str("stride_states.png, stride_grf.png, stride.rrd")
         write_figures(stage, pd, ref, series, routes)
-        write_recording(stage / "stride.rrd", pd, ref, recs, engines)
+        legs = {"analytic": analytic_series(pd, ref, recs), **{k: v["series"] for k, v in engines.items()}}
+        write_recording(stage / "stride.rrd", series, legs, routes, pd.body_weight)
+        bar.update()
+    bar.close()
     return {**result, **timing}

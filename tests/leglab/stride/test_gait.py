@@ -114,8 +114,9 @@ def test_the_named_gait_is_a_stable_fixed_point_of_the_physics():
 
 def test_the_engines_run_the_named_gait_as_leglab_does_with_their_servo_law():
     """MuJoCo and Drake, open-loop on the named gait's reference, against leglab's physics with the
-    engines' servo law, by one per-period definition (validate.stride.periods): the first two
-    strides' apex height and forward speed within the stride target, 2 %."""
+    engines' servo law, by one per-period definition (validate.stride.periods), each run until its
+    second flight has landed: the first two strides' apex height and forward speed within the
+    stride target, 2 %."""
     from leglab.stride.stride import Reference
     from validate.stride.engines import drake_strides, mujoco_strides
     from validate.stride.periods import per_period
@@ -127,9 +128,8 @@ def test_the_engines_run_the_named_gait_as_leglab_does_with_their_servo_law():
     recs, note = analytic_strides(p, ref, 2, phi, dphi, servo=(p.sim.kp, p.sim.kv))
     leg = route_strides(recs, ref, 2)
     assert len(leg) == 2 and not note
-    t_end = 2 * ref.period + 0.01
-    for run in (mujoco_strides, drake_strides):
-        eng = per_period(run(p, ref, phi, dphi, t_end), ref.period, 2)
+    for run in (mujoco_strides, drake_strides):  # until the second flight has landed (capped at 3 periods)
+        eng = per_period(run(p, ref, phi, dphi, 3 * ref.period, landed_after=2 * ref.period), ref.period, 2)
         assert len(eng) == 2, run.__name__
         for a, b in zip(leg, eng):
             assert abs(b["apex_z_m"] - a["apex_z_m"]) < 0.02 * a["apex_z_m"], run.__name__

@@ -185,8 +185,8 @@ def test_check_fails_on_perturbed_mujoco(tmp_path, monkeypatch, capsys):
     # weight: 0.22 kg * g against 2.843 kg * g), and --check must say so with a non-zero exit.
     build = mjmodel.build_spec
 
-    def heavier(p, ground=None):
-        spec = build(p, ground)
+    def heavier(p, ground=None, motor_limits=False):
+        spec = build(p, ground, motor_limits)
         spec.body("rack").mass *= 1.1
         return spec
 
