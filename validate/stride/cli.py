@@ -98,7 +98,9 @@ def main(args: argparse.Namespace) -> int:
         print(f"  binding: {b}")
     for name, rows in res["strides"].items():
         print(f"{name:<14} {len(rows)} strides" + (f"  ({res['notes'][name]})" if res["notes"][name] else ""))
-    parts = ", ".join(f"{k} {_parted(v, args.strides)}" for k, v in res["parts_at_stride"].items())
+    strides = res["strides"]
+    parts = ", ".join(f"{k} {_parted(v, min(len(strides[r]) for r in k.split('_vs_')))}"
+                      for k, v in res["parts_at_stride"].items())
     print(f"first stride where the routes part (> {PARTED_PCT} % in apex height or speed): {parts}; leglab from "
           f"itself after a {NUDGE_RADPS} rad/s nudge: {_parted(res['sensitivity']['parts_at'], args.strides)}")
     print(f"wrote {out}/ (stride.json, timing.json, stride_states.png, stride_grf.png, stride.rrd, config.toml)")

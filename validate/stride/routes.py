@@ -97,10 +97,10 @@ def parts_at(a: list[dict[str, float]], b: list[dict[str, float]]) -> dict[str, 
     """The first stride (1-based) where b parts from a: its apex height or its forward speed differs
     by more than PARTED_PCT of a's own value (relative to the quantity, no floor: a slow gait's
     speed is held to the same percentage as a fast one's), one has a flight and the other none, or
-    one route has stopped. None: they agree over all of a's strides."""
-    for i in range(len(a)):
-        if i >= len(b):
-            return {"stride": i + 1, "why": "stopped"}
+    one route has stopped before the other. None: they agree over all their strides (as many in each)."""
+    for i in range(max(len(a), len(b))):
+        if i >= len(a) or i >= len(b):
+            return {"stride": i + 1, "why": "stopped" if i >= len(b) else "the first route stopped"}
         x, y = a[i], b[i]
         if np.isnan(x["apex_z_m"]) != np.isnan(y["apex_z_m"]):
             return {"stride": i + 1, "why": "flight in one route only"}

@@ -83,6 +83,7 @@ def test_parts_at_compares_the_speed_relative_to_the_speed_itself():
     assert parts_at(a, [_row(0.55, 0.254)] * 3) is None
     assert parts_at(a, [_row(0.55 * 1.021, 0.25)] * 3) == {"stride": 1, "why": "apex height"}
     assert parts_at(a, a[:2]) == {"stride": 3, "why": "stopped"}
+    assert parts_at(a[:1], a) == {"stride": 2, "why": "the first route stopped"}  # not "agree" over one stride
 
 
 def test_leglab_and_mujoco_run_one_stride_until_its_late_landing():
