@@ -180,10 +180,21 @@ def planned_stances(p: Params) -> list[tuple[str, Params]]:
     (leglab.model.defaults.STANCES: consistent, from the design search) with p's other sections. A named
     stance was found for the Table I leg: it is replayed only when p's leg and spring are the defaults'."""
     plans = [(f, p.replace(plan={"formulation": f})) for f in FORMULATIONS]
-    d = default_params()
-    if dict(p.leg) != dict(d.leg) or dict(p.spring) != dict(d.spring):
+    if skipped_stances(p):
         return plans
     return plans + [(name, p.replace(plan=values)) for name, (values, _) in STANCES.items()]
+
+
+def skipped_stances(p: Params) -> dict[str, str]:
+    """The named stances a run of ``p`` does not replay, each with why (they were found for the default
+    leg and spring); empty when p's leg and spring are the defaults'."""
+    d = default_params()
+    changed = sorted(f"{sec}.{k}" for sec in ("leg", "spring") for k, v in dict(getattr(p, sec)).items()
+                     if dict(getattr(d, sec)).get(k) != v)
+    if not changed:
+        return {}
+    why = f"found for the default leg and spring; this run changes {', '.join(changed)}"
+    return {name: why for name in STANCES}
 
 
 def run_cases(p: Params, progress: bool = True) -> tuple[list[Case], dict[str, Stance]]:
@@ -193,6 +204,8 @@ def run_cases(p: Params, progress: bool = True) -> tuple[list[Case], dict[str, S
     plans = planned_stances(p)
     steps = [(name, pf, r, g) for name, pf in plans for r, g in REPLAYS]
     bar = tqdm(steps, desc="validate", unit="case", disable=not progress)
+    for name, why in skipped_stances(p).items():
+        bar.write(f"validate: the named stance '{name}' is not replayed: {why}")
     for name, pf, replay, ground in bar:
         bar.set_postfix_str(f"{name}/{replay}/{ground}")
         if name not in stances:
@@ -245,6 +258,8 @@ def write_outputs(out: Path, p: Params, cases: list[Case], elapsed: float, progr
     metrics = {"schema": 1, "parameters": p.to_dict(), "mujoco": settings, "drake": drake_settings(p),
                "cases": [case_record(c) for c in cases], "elapsed_s": elapsed,
                "units": "SI: N, N m, rad, m, s; max_rel_err = max_abs_err / scale"}
+    if skipped_stances(p):  # said, never dropped in silence (absent from a default run's metrics.json)
+        metrics["skipped_stances"] = skipped_stances(p)
     bar = tqdm(total=5, desc="writing", unit="output", disable=not progress)
     bar.set_postfix_str("metrics.json, config.toml")
     write_json(out / "metrics.json", metrics)
