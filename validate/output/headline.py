@@ -40,7 +40,9 @@ def worst(signals: dict[str, dict[str, Any]], case: Case) -> str:
     if not ratios:
         return "-"
     name = max(ratios, key=ratios.get)
-    return f"{name} {ratios[name]:.2g}"
+    r = ratios[name]
+    # two digits, three near the pass line: 1.005 (a fail) must not read as "1"
+    return f"{name} {r:.3f}" if abs(r - 1.0) < 0.05 else f"{name} {r:.2g}"
 
 
 def _mm(v: float | None) -> str:

@@ -27,6 +27,10 @@ def test_worst_signal_is_ranked_by_error_over_allowed():
     c = _case(Ff={"max_abs_err": 3.0, "scale": 30.0, "max_rel_err": 0.1, "tol_abs": 6.0, "tol_rel": 0.0, "pass": True},
               tau1={"max_abs_err": 0.02, "scale": 2.0, "max_rel_err": 0.01, "tol_abs": 0.01, "tol_rel": 0.0, "pass": False})
     assert worst(c.signals, c) == "tau1 2"
+    # just over the line: 1.005 of the allowed error is a fail and must not read as "1"
+    c.signals["tau1"] = {**c.signals["tau1"], "max_abs_err": 0.01005}
+    assert worst(c.signals, c) == "tau1 1.005"
+    c.signals["tau1"] = {**c.signals["tau1"], "max_abs_err": 0.02}
     assert "| tau1 2 |" in "\n".join(headline_table([c]))
 
 
