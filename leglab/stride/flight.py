@@ -7,6 +7,7 @@ ballistic. The flight's equations of motion are :mod:`leglab.contact.reference`'
 from __future__ import annotations
 
 import numpy as np
+from scipy.special import expit
 
 from leglab.model import kinematics
 from leglab.model.params import Params
@@ -32,6 +33,33 @@ def minimum_jerk(t, T: float, start, end) -> tuple[np.ndarray, np.ndarray, np.nd
     v = v0 + a0 * s + 3 * c3 * s**2 + 4 * c4 * s**3 + 5 * c5 * s**4
     a = a0 + 6 * c3 * s + 12 * c4 * s**2 + 20 * c5 * s**3
     return y, v, a
+
+
+def bounded_minimum_jerk(t, T: float, start, end, lo: float, hi: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`minimum_jerk` in u, with y = lo + (hi - lo) / (1 + exp(-u)): y stays strictly inside (lo, hi).
+
+    ``start``, ``end``: (y, y', y'') each, with y strictly inside (lo, hi). The same six boundary
+    values are met (the map is smooth and monotone, so y, y', y'' follow u's by the chain rule),
+    but no overshoot can leave the interval: the swing's return of the spring's stiffness stays
+    in the device's range (spring.k_min, spring.k_max), which the plain quintic does not when the
+    stance ends with a steep k' (it dips 7 kN/m below k_min on the paper's stance).
+    """
+    span = hi - lo
+
+    def to_u(y, v, a):
+        sig = (y - lo) / span
+        g1 = span * sig * (1 - sig)
+        g2 = g1 * (1 - 2 * sig)
+        u1 = v / g1
+        return np.log(sig / (1 - sig)), u1, (a - g2 * u1**2) / g1
+
+    for name, (y, _, _) in (("start", start), ("end", end)):
+        if not lo < y < hi:
+            raise ValueError(f"bounded_minimum_jerk: {name} value {y} is not inside ({lo}, {hi})")
+    u, u1, u2 = minimum_jerk(t, T, to_u(*start), to_u(*end))
+    sig = expit(u)
+    g1 = span * sig * (1 - sig)
+    return lo + span * sig, g1 * u1, g1 * (1 - 2 * sig) * u1**2 + g1 * u2
 
 
 def com_state(p: Params, toe, v_toe, q, qd) -> tuple[np.ndarray, np.ndarray]:

@@ -38,6 +38,24 @@ def test_minimum_jerk_meets_all_six_boundary_values():
         np.testing.assert_allclose(flight.minimum_jerk(tt, 0.17, start, end), ref, atol=1e-9)
 
 
+
+def test_bounded_minimum_jerk_meets_the_ends_and_stays_inside():
+    """The paper stance's k ends (N/m, N/m/s, N/m/s^2 as leglab.stride.stride takes them): the plain
+    quintic dips below the lower bound; the bounded one meets the same six values (checked against
+    the ends given) and never leaves [lo, hi); its rate is the derivative of its value (finite
+    differences of the returned y, an independent check of the chain rule)."""
+    start, end, T, lo, hi = (28874.0, -14132.0, 0.0), (27768.0, 88629.0, 0.0), 0.3, 27504.0, 30300.0
+    t = np.linspace(0.0, T, 3001)
+    assert flight.minimum_jerk(t, T, start, end)[0].min() < lo  # the case the bounded form exists for
+    y, v, a = flight.bounded_minimum_jerk(t, T, start, end, lo, hi)
+    assert lo <= y.min() and y.max() < hi  # lo itself where the path rests on the bound (sigmoid rounds to 0)
+    for i, ref in ((0, start), (-1, end)):
+        np.testing.assert_allclose((y[i], v[i], a[i]), ref, rtol=1e-9, atol=1e-3)  # a ~ 1e6 N/m/s^2 inside
+    np.testing.assert_allclose(np.gradient(y, t)[5:-5], v[5:-5], rtol=2e-3, atol=1.0)
+    np.testing.assert_allclose(np.gradient(v, t)[5:-5], a[5:-5], rtol=2e-2, atol=2e3)
+    with pytest.raises(ValueError, match="not inside"):
+        flight.bounded_minimum_jerk(t, T, (lo, 0.0, 0.0), end, lo, hi)
+
 def _kinetic(p, v_toe, q, qd):
     """Kinetic energy from the point velocities (rack, segment COMs) and the segment inertias."""
     pts = kinematics.points(p, q, qd)
