@@ -124,14 +124,49 @@ def _mark_table3(ax, kx: str, ky: str, rows) -> None:
             ax.plot(pt[kx], pt[ky], marker="x", ms=8, color="k", ls="")
 
 
+def phi2_peak_s(coeffs_deg, te: float) -> float | None:
+    """Time [s] of Eq. 11's phi2 maximum inside (0, te), or None when phi2 has none there.
+
+    For a cubic c0 t^3 + c1 t^2 + c2 t + c3 the maximum is the root of phi2' = 3 c0 t^2 + 2 c1 t + c2
+    where phi2'' = 6 c0 t + 2 c1 < 0 (closed form); other degrees use the roots of phi2'.
+    """
+    c = [float(x) for x in coeffs_deg]
+    d = np.polyder(np.asarray(c))
+    if len(c) == 4 and c[0] != 0.0:
+        a, b, cc = 3.0 * c[0], 2.0 * c[1], c[2]
+        disc = b * b - 4.0 * a * cc
+        roots = [] if disc < 0 else [(-b - np.sqrt(disc)) / (2 * a), (-b + np.sqrt(disc)) / (2 * a)]
+    else:
+        roots = [r.real for r in np.roots(d) if abs(r.imag) < 1e-12] if len(d) > 1 else []
+    dd = np.polyder(d)
+    peaks = sorted(float(r) for r in roots if 0.0 < r < te and np.polyval(dd, r) < 0)
+    return peaks[0] if peaks else None
+
+
 def phi2_extrapolation(best_values: dict[str, float], coeffs) -> dict[str, Any]:
-    """How far the stance runs Eq. 11's cubic past the paper's 0.2 s, and what phi2 does there."""
+    """How far the stance runs Eq. 11's cubic past the paper's 0.2 s, and what phi2 does there.
+
+    The coefficients are the stance's own when the search varied them (``plan.phi2_coeffs_deg[i]`` in
+    ``best_values``), else ``coeffs``; ``peak_s`` is where that cubic peaks inside the stance [s] (None: no peak).
+    """
+    coeffs = [best_values.get(f"plan.phi2_coeffs_deg[{i}]", c) for i, c in enumerate(coeffs)]
     te = best_values.get("plan.te", 0.2)
     t = np.linspace(0.0, te, 401)
     p2 = np.rad2deg(phi2_trajectory(coeffs, t)[0])
     return {"te": te, "beyond_fit_s": max(0.0, te - PHI2_FIT_END), "phi2_at_te_deg": float(p2[-1]),
             "phi2_at_fit_end_deg": float(np.rad2deg(phi2_trajectory(coeffs, min(te, PHI2_FIT_END))[0])),
-            "phi2_range_deg": [float(p2.min()), float(p2.max())]}
+            "phi2_range_deg": [float(p2.min()), float(p2.max())], "peak_s": phi2_peak_s(coeffs, te)}
+
+
+def phi2_extrapolation_text(ex: dict[str, Any]) -> str:
+    """design.md's sentence on a stance that runs Eq. 11's cubic past its fit (from the cubic actually used)."""
+    trend = "falls" if ex["phi2_at_te_deg"] < ex["phi2_at_fit_end_deg"] else "rises"
+    peak = ex.get("peak_s")
+    where = f"the cubic peaks at {peak:.3f} s" if peak is not None else "the cubic has no peak inside the stance"
+    return (f"Eq. 11's phi2 cubic was fitted over the paper's 0.2 s; the best stance's te = {ex['te']:.3f} s runs it "
+            f"{1e3 * ex['beyond_fit_s']:.0f} ms past that, where phi2 {trend} from {ex['phi2_at_fit_end_deg']:.1f} deg "
+            f"to {ex['phi2_at_te_deg']:.1f} deg ({where}): the knee moves on an extrapolated curve. "
+            "Fix te with `--space plan.te=0.12:0.2` to stay inside the fit.")
 
 
 def search_summary(result: SearchResult) -> dict[str, Any]:
@@ -223,10 +258,7 @@ def render_md(doc: dict[str, Any]) -> str:
         lines.append("")
     ex = doc.get("phi2_extrapolation")
     if ex and ex["beyond_fit_s"] > 0:
-        lines.append(f"Eq. 11's phi2 cubic was fitted over the paper's 0.2 s; the best stance's te = {ex['te']:.3f} s runs it "
-                     f"{1e3 * ex['beyond_fit_s']:.0f} ms past that, where phi2 falls from {ex['phi2_at_fit_end_deg']:.1f} deg "
-                     f"to {ex['phi2_at_te_deg']:.1f} deg (the cubic peaks at 0.160 s): the knee keeps extending on an "
-                     "extrapolated curve. Fix te with `--space plan.te=0.12:0.2` to stay inside the fit.")
+        lines.append(phi2_extrapolation_text(ex))
         lines.append("")
     if ver:
         lines += ["## Verified stances", "", "| label | plan margin (binding) | MuJoCo pinned | MuJoCo contact (binding) | max slip [mm] | physics |",

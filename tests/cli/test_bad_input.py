@@ -43,16 +43,64 @@ def _numeric_keys():
     return [(sec, key) for sec, rules in RULES.items() for key, rule in rules.items() if rule.kind in ("number", "integer")]
 
 
+def _inside(rule, v: float) -> bool:
+    """The key's own range as leglab/model/defaults.py RULES states it (bounds and whether each is open)."""
+    lo = rule.lo is None or (v > rule.lo if rule.lo_open else v >= rule.lo)
+    hi = rule.hi is None or (v < rule.hi if rule.hi_open else v <= rule.hi)
+    return lo and hi
+
+
+def _bounds_text(rule, key: str) -> str:
+    lo = "" if rule.lo is None else f"{rule.lo:g} {'<' if rule.lo_open else '<='} "
+    hi = "" if rule.hi is None else f" {'<' if rule.hi_open else '<='} {rule.hi:g}"
+    return f"{lo}{key}{hi}"
+
+
+# The cross-key rules a value inside its own range can still break (the README's "ls1 < l1"; a radius of
+# gyration no longer than its link; the four-bar's crank shorter than the shank), with Table I's numbers:
+# key -> (is the value refused, the allowed text the message must give).
+_TABLE_I = default_params().leg
+RELATION_ALLOWED = {
+    **{f"leg.ls{i}": (lambda v, i=i: v >= getattr(_TABLE_I, f"l{i}"),
+                      f"0 < ls{i} < l{i} = {getattr(_TABLE_I, f'l{i}')} m") for i in (1, 2, 3)},
+    **{f"leg.J{i}": (lambda v, i=i: v > getattr(_TABLE_I, f"m{i}") * getattr(_TABLE_I, f"l{i}") ** 2,
+                     (f"0 <= J{i} <= m{i} l{i}^2 = {getattr(_TABLE_I, f'm{i}') * getattr(_TABLE_I, f'l{i}') ** 2:.6g} "
+                      "kg m^2 (a radius of gyration longer than the link is not a link)")) for i in (1, 2, 3)},
+    "sim.crank_length": (lambda v: v >= _TABLE_I.l2,
+                         f"1 mm <= crank_length < l2 = {_TABLE_I.l2} m (the crank is parallel to the shank)"),
+}
+
+
+def _expected_refusal(sec: str, key: str, value: str) -> str | None:
+    """The one message (its text after the value) the rules give for ``sec.key = value``, or None if accepted."""
+    rule, name, v = RULES[sec][key], f"{sec}.{key}", float(value)
+    if rule.kind == "integer" and not value.lstrip("-").isdigit():  # "1e308" is TOML's float, not an integer
+        return f"not an integer; allowed: an integer, {_bounds_text(rule, key)}"
+    if not _inside(rule, v):
+        return f"out of range; allowed: {_bounds_text(rule, key)}"  # then the unit and "(reason)"
+    refused, allowed = RELATION_ALLOWED.get(name, (lambda v: False, ""))
+    return f"out of range; allowed: {allowed}" if refused(v) else None
+
+
 @pytest.mark.parametrize("sec, key", _numeric_keys())
 @pytest.mark.parametrize("value", ["1e308", "-1e308", "1e-308", "-1e-308", "0"])
 def test_every_numeric_key_at_extremes_is_refused_or_plans(sec, key, value):
-    """Every kind of number: an extreme value is a ConfigError, or it is accepted and the plan is
-    finite and possible or a PlanError (never another exception, never a non-finite plan)."""
-    try:
-        p = load_params(sets=[f"{sec}.{key}={value}"])
-    except ConfigError as exc:
-        assert str(exc).startswith(f"{sec}.{key}") or "n_samples" in str(exc) or "timestep" in str(exc)
+    """Every kind of number at an extreme: exactly the error its rule gives (expected from RULES' bounds and
+    reason and the cross-key rules above: the key, the value as given, what is allowed), or, inside every rule,
+    accepted with a finite plan or a PlanError (never another exception, never a non-finite plan)."""
+    expected, rule = _expected_refusal(sec, key, value), RULES[sec][key]
+    if expected is not None:
+        with pytest.raises(ConfigError) as err:
+            load_params(sets=[f"{sec}.{key}={value}"])
+        msg = str(err.value)
+        head, _, rest = msg.partition(": ")
+        assert head.startswith(f"{sec}.{key} = ") and float(head.split(" = ")[1]) == float(value), msg
+        assert rest.startswith(expected), (msg, expected)
+        if expected.startswith("out of range") and not _inside(rule, float(value)):
+            assert rest.endswith(f"({rule.reason})"), msg
         return
+    p = load_params(sets=[f"{sec}.{key}={value}"])
+    assert getattr(getattr(p, sec), key) == float(value)
     try:
         stance = plan_stance(p)
     except PlanError:

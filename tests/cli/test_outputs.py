@@ -34,10 +34,26 @@ def test_non_empty_out_is_refused_unless_overwrite(tmp_path: Path, capsys) -> No
 
 
 def test_a_previous_output_of_the_same_command_is_replaced(tmp_path: Path) -> None:
+    """README "Output folders": a folder holding only a previous output of the same command is replaced (those
+    names rewritten, stale names of its manifest removed); another command's folder is refused and left as is.
+    Expected: the second run's own setting (81 samples: 81 rows + a header in plan.csv), not the first's 61."""
+    import json
+
     out = tmp_path / "out"
     assert leglab_main(["plan", "--out", str(out), *FAST]) == 0
-    assert leglab_main(["plan", "--out", str(out), *FAST]) == 0  # e.g. `make plan` twice
+    manifest = json.loads((out / MANIFEST).read_text())
+    assert manifest["command"] == "leglab plan" and sorted(manifest["files"]) == ["plan.csv", "plan.json"]
+    assert len((out / "plan.csv").read_text().splitlines()) == 1 + 61
+    # an output of an earlier version of the command: listed in its manifest, not written any more
+    (out / "plan_old.csv").write_text("stale")
+    (out / MANIFEST).write_text(json.dumps({**manifest, "files": manifest["files"] + ["plan_old.csv"]}))
+    assert leglab_main(["plan", "--out", str(out), "--set", "plan.n_samples=81"]) == 0  # e.g. `make plan` twice
+    assert len((out / "plan.csv").read_text().splitlines()) == 1 + 81  # the new plan, not the old one
+    assert json.loads((out / "plan.json").read_text())["parameters"]["plan"]["n_samples"] == 81
+    assert sorted(p.name for p in out.iterdir()) == sorted([MANIFEST, "plan.csv", "plan.json"])  # the stale name is gone
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
     assert validate_main(["--out", str(out), "--quiet"]) == 2  # another command's folder
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
 
 
 def test_a_runtime_failure_leaves_no_folder(tmp_path: Path, capsys) -> None:

@@ -48,8 +48,10 @@ def reference_errors(p: Params, ref: Any, out: dict[str, np.ndarray]) -> dict[st
 
 
 def _reference(p: Params, stance: Any, t: np.ndarray) -> contact.ContactResult:
-    """The analytic contact reference of the plan (ideal servos) on the samples ``t``."""
-    return contact.simulate(p, stance, t_eval=t)
+    """The analytic contact reference of the plan on the samples ``t``, with the engines' servo law
+    (p.sim's kp, kv and feed-forward: what Drake runs; with ideal servos the reference rings ~20 ms
+    differently after the stick, models/README.md "Frictional ground")."""
+    return contact.simulate(p, stance, t_eval=t, servo=(p.sim.kp, p.sim.kv))
 
 
 def _fmt(v: Any, scale: float = 1.0, digits: int = 3) -> str:

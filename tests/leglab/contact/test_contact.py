@@ -134,19 +134,47 @@ def test_large_mu_is_the_pinned_toe(law):
     assert 1e-5 < off < (3e-4 if law == "torsional" else 5e-3)
 
 
+def _in_event_tolerance(key: str, value, expected) -> bool:
+    """validate/judge/tolerances.py CONTACT_EVENTS: within max(tol_abs, tol_rel |expected|); None only with None."""
+    from validate.judge.tolerances import CONTACT_EVENTS
+
+    if value is None or expected is None:
+        return value is None and expected is None
+    tol_abs, tol_rel = CONTACT_EVENTS[key]
+    return abs(value - expected) <= max(tol_abs, tol_rel * abs(expected))
+
+
 def test_default_slides_then_sticks(default_run):
-    """Default plan at mu 0.6: |Ff|/Fn = 0.74 at touch-down, so it slides from t = 0 and sticks again."""
+    """Default plan at mu 0.6: |Ff|/Fn = 0.74 at touch-down, so it slides from t = 0 and sticks again.
+
+    The slip's figures (0.5 mm onset, end of sliding, final slip, no lift-off) are held to an independent
+    route computed here: MuJoCo's forward replay of the same plan on its frictional ground (its own contact
+    solver), against the reference run with the same servo law, within the contact events' tolerances."""
+    from validate.engines import contact_summary
+    from validate.judge.contact_metrics import reference_metrics
+    from validate.mujoco.replay import forward_replay, sim_times
+
     p, stance, r = default_run
     assert r.mode[0] == contact.SLIDE_FWD and r.mode[-1] == contact.STICK
     assert [(a, b) for _, a, b in r.transitions] == [("slide+", "stick")]
-    moved = np.abs(r.toe_x) > 5e-4
-    assert 0.005 < r.t[np.argmax(moved)] < 0.012  # MuJoCo and Drake: about 8 ms
-    assert 0.004 < r.toe_x[-1] < 0.007  # both engines: about 5.6 mm
     assert np.all(r.toe_z == 0.0)
+    # the plan asks more than mu_s at touch-down (its own Eq. 10 ratio): sliding from t = 0 is the only mode
+    assert abs(stance.Ff[0]) / stance.Fn[0] > p.plan.mu_s
     # Coulomb's law holds in every sample: |Ff| <= mu_s Fn, equality while sliding
     sliding = np.abs(r.mode) == 1
     np.testing.assert_allclose(np.abs(r.Ff[sliding]), p.plan.mu_k * r.Fn[sliding], rtol=1e-12)
     assert np.all(np.abs(r.Ff) <= p.plan.mu_s * r.Fn * (1 + 1e-12))
+    t = sim_times(p)
+    on_steps = planner.plan_stance(p, t_eval=t)
+    servo = contact.simulate(p, on_steps, t_eval=t, servo=(p.sim.kp, p.sim.kv))
+    ref = reference_metrics(servo, p.plan.te)
+    engine = contact_summary(forward_replay(p, on_steps, "contact"))
+    for key in ("slip_onset_s", "slip_end_s", "slip_final_m", "liftoff_s"):
+        assert _in_event_tolerance(key, ref[key], engine[key]), (key, ref[key], engine[key])
+    # the ideal servos' reference (the fixture) slips the same way, as far as the events can tell
+    ideal = reference_metrics(r, p.plan.te)
+    for key in ("slip_onset_s", "slip_final_m", "liftoff_s"):
+        assert _in_event_tolerance(key, ideal[key], engine[key]), (key, ideal[key], engine[key])
 
 
 def _event_value(p, r, before, after):

@@ -3,8 +3,9 @@
 Expected values: the planned stance (the reference must equal it on [0, te]); the reference's
 continuity at the period boundary (C2 by the minimum-jerk swing's six boundary values); the knee
 bump's definition 64 D tau^3 (1 - tau)^3; physics: Coulomb's law in stance (|Ff| <= mu_s Fn, the
-toe at rest while it sticks), the COM ballistic in flight (z + g t^2 / 2 linear in t, so the
-apex from the lift-off state is exact), the toe on the ground at touch-down and above it between.
+toe at rest while it sticks), the slip against MuJoCo's replay of the plan, the COM ballistic in flight
+(z + g t^2 / 2 linear in t, so the apex from the lift-off state is exact), the toe on the ground at
+touch-down and above it between; the engines' first flight against leglab's with their servo law.
 """
 
 from __future__ import annotations
@@ -70,7 +71,16 @@ def test_stance_obeys_coulomb_and_the_stuck_toe_rests():
     runs = np.split(tr["toe_x_stance"][stuck], np.flatnonzero(np.diff(np.flatnonzero(stuck)) > 1) + 1)
     for x in runs:
         assert np.ptp(x) < 1e-12  # m: a sticking toe does not move
-    assert rec.slip_m > 1e-3  # the default stance does slide (leglab.contact.reference: 5.65 mm in its first 41 ms)
+    # The slip against an independent route: MuJoCo's forward replay of the same plan on its frictional ground
+    # (the toe sticks from ~41 ms to lift-off, so the stance's slip is the replay's slip at te), within the
+    # contact events' final-slip tolerance (validate/judge/tolerances.py: 5 % or 0.2 mm).
+    from validate.engines import contact_summary
+    from validate.judge.tolerances import CONTACT_EVENTS
+    from validate.mujoco.replay import forward_replay, sim_times
+
+    engine = contact_summary(forward_replay(p, plan_stance(p, t_eval=sim_times(p)), "contact"))["slip_final_m"]
+    tol_abs, tol_rel = CONTACT_EVENTS["slip_final_m"]
+    assert abs(rec.slip_m - engine) <= max(tol_abs, tol_rel * engine), (rec.slip_m, engine)
 
 
 def test_flight_is_ballistic_and_lands_on_the_ground():
@@ -103,25 +113,38 @@ def _engines():
     servo = stride(p, ref, 0.0, 0.0, 0.0, servo=(p.sim.kp, p.sim.kv), with_series=True)
     t_end = servo.touchdown_s + 0.005
     series = {"mujoco": mujoco_strides(p, ref, 0.0, 0.0, t_end), "drake": drake_strides(p, ref, 0.0, 0.0, t_end)}
-    first = {k: flights(v)[0] for k, v in series.items()}
-    first["leglab"] = flights(servo.traj["series"])[0]
+    series["leglab"] = servo.traj["series"]
+    first = {k: {**flights(v)[0], "hop_m": _hop(v, flights(v)[0])} for k, v in series.items()}
     return p, rec, servo, first
+
+
+def _hop(series, flight) -> float:
+    """How far the COM rises in a flight above its height at the lift-off [m] (apex - z at lift-off)."""
+    t, com = np.asarray(series["t"]), np.asarray(series["com"])
+    return flight["apex_z_m"] - float(com[np.searchsorted(t, flight["liftoff_s"]), 1])
+
+
+# The apex height is compared on the hop itself, not on the COM's height (2 % of 0.30 m is 6 mm, over three
+# times this 12 ms hop of ~1.8 mm): in flight h = vz^2 / (2 g) (ballistic), so the stride target's 2 % on a
+# speed (the take-off's vz) is 4 % on the hop.
+HOP_REL = 2 * 0.02
 
 
 def test_engines_follow_leglab_with_their_servo_law_on_the_first_flight():
     """The reference open-loop in MuJoCo and Drake (PD servos kp, kv with their own feed-forward,
     their own frictional contact) vs leglab's contact physics with the same servo law, each route's
     first flight by one definition (validate.stride.periods.flights): the contact target for
-    lift-off (2 ms); touch-down within 2 ms; apex height within 2 % (the stride target); the forward
-    speed, near 0 here, within 0.02 m/s."""
+    lift-off (2 ms); touch-down within 2 ms; the hop (apex above the lift-off height) within HOP_REL; the
+    forward speed, near 0 here, within 0.02 m/s."""
     p, _, servo, first = _engines()
     ref = first["leglab"]
     assert 0 <= ref["liftoff_s"] - servo.liftoff_s < 3e-3  # the toe crosses the 0.1 mm clearance after it leaves
+    assert ref["hop_m"] > 0  # a flight that rises
     for name in ("mujoco", "drake"):
         e = first[name]
         assert abs(e["liftoff_s"] - ref["liftoff_s"]) < 2e-3, name
         assert abs(e["touchdown_s"] - ref["touchdown_s"]) < 2e-3, name
-        assert abs(e["apex_z_m"] - ref["apex_z_m"]) < 0.02 * ref["apex_z_m"], name
+        assert abs(e["hop_m"] - ref["hop_m"]) < HOP_REL * ref["hop_m"], (name, e["hop_m"], ref["hop_m"])
         assert abs(e["apex_dx_mps"] - ref["apex_dx_mps"]) < 0.02, name
 
 
@@ -141,6 +164,7 @@ def test_mujoco_and_drake_agree_on_the_first_flight():
     assert abs(a["liftoff_s"] - b["liftoff_s"]) < 1e-3  # s
     assert abs(a["touchdown_s"] - b["touchdown_s"]) < 2e-3
     assert abs(a["apex_z_m"] - b["apex_z_m"]) < 1e-3  # m
+    assert abs(a["hop_m"] - b["hop_m"]) < HOP_REL * b["hop_m"]
     assert abs(a["apex_dx_mps"] - b["apex_dx_mps"]) < 0.01  # m/s
 
 

@@ -2,8 +2,8 @@
 
 Expected values: leglab's analytic model (an independent route: closed-form Lagrangian vs Drake's
 rigid-body algorithms), the plan itself, the agreement targets (validate/judge/tolerances.py), rolling
-kinematics, and for the sliding toe the figures of an independent stick-slip computation (onset about
-8 ms, about 5.6 mm of slip, the toe on the floor throughout).
+kinematics, and for the sliding toe the figures of an independent stick-slip computation run in the test
+(leglab.contact.reference), within validate/judge/tolerances.py's contact events.
 """
 
 from __future__ import annotations
@@ -125,14 +125,25 @@ def test_contact_with_large_friction_sticks() -> None:
 
 
 def test_contact_of_the_default_plan_slides_on_the_floor() -> None:
-    """Onset about 8 ms, about 5.6 mm of slip (measured by an independent stick-slip computation, MuJoCo
-    within 3 % of it), the toe on the floor after touch-down and Fn without spikes."""
-    p, _ = _plan()
+    """Drake's slip of the default plan (onset, end of sliding, final slip, no lift-off) against the analytic
+    contact reference of the same plan computed here (leglab.contact.reference with the engines' servo law: an
+    independent stick-slip computation), within the contact events' tolerances (validate/judge/tolerances.py
+    CONTACT_EVENTS); the toe on the floor after touch-down and Fn without spikes."""
+    from leglab.contact import reference as contact
+    from validate.judge.contact_metrics import reference_metrics
+    from validate.judge.tolerances import CONTACT_EVENTS
+
+    p, stance = _plan()
     f = _forward((), "contact")
     s = contact_summary(f)
-    assert 0.006 < s["slip_onset_s"] < 0.010
-    assert s["slip_final_m"] == pytest.approx(5.6e-3, rel=0.05)
-    assert s["liftoff_s"] is None and s["steps_off_floor"] == 0
+    ref = reference_metrics(contact.simulate(p, stance, t_eval=sim_times(p), servo=(p.sim.kp, p.sim.kv)), p.plan.te)
+    assert ref["slip_onset_s"] is not None and ref["liftoff_s"] is None  # it slides, and stays down to te
+    for key, (tol_abs, tol_rel) in CONTACT_EVENTS.items():
+        if ref[key] is None:
+            assert s[key] is None, (key, s[key])
+        else:
+            assert abs(s[key] - ref[key]) <= max(tol_abs, tol_rel * abs(ref[key])), (key, s[key], ref[key])
+    assert s["steps_off_floor"] == 0
     after = f["t"] >= 0.005
     assert f["Fn"][after].min() > 0
     # A rigid toe's Fn is continuous; MuJoCo's chatter jumps by more than a body weight per step.

@@ -17,7 +17,7 @@ from leglab.model.params import default_params
 from leglab.stance import planner
 from validate.judge.contact import judge_engine, reference, reference_signal_metrics
 from validate.judge.contact_metrics import reference_metrics
-from validate.judge.tolerances import CONTACT_REFERENCE_SETTLE
+from validate.judge.tolerances import CONTACT_REFERENCE_SETTLE, TOE_SLIP_LIMIT
 from validate.mujoco.replay import sim_times
 
 
@@ -31,11 +31,16 @@ def default_reference():
 
 
 def test_reference_default_plan(default_reference):
-    """What the engines are held to: slides from touch-down, 0.5 mm by ~8 ms, sticks at ~41 ms, ~5.6 mm."""
-    _, _, _, ref, fig = default_reference
-    assert fig["slip_onset_s"] == pytest.approx(0.008, abs=1e-3)
-    assert fig["slip_end_s"] == pytest.approx(0.041, abs=1e-3)
-    assert fig["slip_final_m"] == pytest.approx(0.0056, abs=2e-4)
+    """What the engines are held to, by what decides it: the plan asks |Ff|/Fn above mu_s at touch-down (its own
+    Eq. 10 ratio, from the planner, not the hybrid integration), so the reference slides from t = 0, passes the
+    0.5 mm slip limit before it sticks again, and stays on the floor. Its numbers (onset, end, final slip) are
+    held to MuJoCo's and Drake's, computed in the next test, not to typed readings."""
+    p, _, stance, ref, fig = default_reference
+    assert abs(stance.Ff[0]) / stance.Fn[0] > p.plan.mu_s
+    assert abs(ref.mode[0]) == 1 and [(a, b) for _, a, b in ref.transitions][:1] == [("slide+", "stick")]
+    stick = ref.transitions[0][0]
+    assert 0.0 < fig["slip_onset_s"] < stick and fig["slip_end_s"] == pytest.approx(stick, abs=1e-12)
+    assert fig["slip_final_m"] > TOE_SLIP_LIMIT
     assert fig["liftoff_s"] is None
     assert np.all(ref.toe_z == 0.0)
 

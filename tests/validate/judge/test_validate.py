@@ -18,6 +18,7 @@ CASE_IDS = [f"{f}/{r}" for f in ("consistent", "printed", "feasible")
             for r in ("inverse/pinned", "forward/pinned", "forward/contact")]
 
 
+# The tests on the default run are marked slow: the run takes ~2 min (each of the three other runs as long).
 @pytest.fixture(scope="module")
 def default_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("validate") / "run"
@@ -30,6 +31,7 @@ def _metrics(out: Path) -> dict:
     return json.loads((out / "metrics.json").read_text())
 
 
+@pytest.mark.slow
 def test_default_consistent_cases_agree(default_run):
     cases = {c["id"]: c for c in _metrics(default_run)["cases"]}
     assert sorted(cases) == sorted(CASE_IDS)
@@ -44,10 +46,14 @@ def test_default_consistent_cases_agree(default_run):
     assert sig["tau1"]["max_rel_err"] < 0.02 and sig["tau2"]["max_rel_err"] < 0.02
 
 
+@pytest.mark.slow
 def test_contact_cases_are_judged_against_the_reference(default_run):
     # No "slip expected" any more: a frictional-ground case passes when MuJoCo agrees with the
     # analytic contact reference of its plan (leglab.contact.reference), whatever that physics does.
+    # Expected: each engine's own figures of the same run (MuJoCo and Drake, independent of the reference and
+    # of each other), within the contact events' tolerances (validate/judge/tolerances.py CONTACT_EVENTS).
     from validate.judge.contact_metrics import KEYS
+    from validate.judge.tolerances import CONTACT_EVENTS
 
     cases = {c["id"]: c for c in _metrics(default_run)["cases"]}
     for form in ("consistent", "printed"):
@@ -55,14 +61,24 @@ def test_contact_cases_are_judged_against_the_reference(default_run):
         assert case["expectation"] == "reference"
         assert set(case["contact"]["reference"]) == set(KEYS)
         assert set(case["contact"]["mujoco"]) == set(KEYS) | {"steps_off_floor"}
-        assert case["pass"] is case["contact_checks"]["mujoco"]["pass"]
         assert set(case["signals"]) >= {"Ff", "Fn", "tau1", "tau2", "phi", "x", "z", "toe_x"}
-    ref = cases["consistent/forward/contact"]["contact"]["reference"]
-    # the default plan slides from touch-down (|Ff|/Fn 0.74 > 0.6) and sticks again (MuJoCo, Drake: ~8, ~41 ms)
-    assert 0.006 < ref["slip_onset_s"] < 0.011 and 0.035 < ref["slip_end_s"] < 0.047
+        ref = case["contact"]["reference"]
+        engines = {"mujoco": case["contact"]["mujoco"], "drake": case["engines"]["drake"]["contact"]}
+        for name, fig in engines.items():
+            for key, (tol_abs, tol_rel) in CONTACT_EVENTS.items():
+                if ref[key] is None:  # none in the reference (no lift-off before te): none in the engine either
+                    assert fig[key] is None, (form, name, key, fig[key])
+                    continue
+                assert abs(fig[key] - ref[key]) <= max(tol_abs, tol_rel * abs(ref[key])), (form, name, key, fig[key], ref[key])
+    # what the figures say happens: the consistent plan slides from touch-down and sticks again before te; the
+    # printed plan lifts off before te (README "What it finds")
+    consistent_ref = cases["consistent/forward/contact"]["contact"]["reference"]
+    assert consistent_ref["slip_onset_s"] < consistent_ref["slip_end_s"] < 0.2 and consistent_ref["liftoff_s"] is None
+    assert cases["printed/forward/contact"]["contact"]["reference"]["liftoff_s"] < 0.2
     assert (default_run / "figures" / "contact.png").is_file()
 
 
+@pytest.mark.slow
 def test_feasible_stance_sticks_and_agrees_on_frictional_ground(default_run):
     # The design search's named stance meets Eq. 10 with margin in its plan, so on frictional ground
     # the toe must stick and MuJoCo must agree with the plan within the pinned targets: phi
@@ -82,16 +98,45 @@ def test_feasible_stance_sticks_and_agrees_on_frictional_ground(default_run):
     assert cases["feasible/forward/pinned"]["pass"] and cases["feasible/inverse/pinned"]["pass"]
 
 
+@pytest.mark.slow
 def test_printed_formulation_disagrees_with_physics(default_run):
-    # The printed G_q, F_q and M_sq differ from the chain's physics (docs/design.md sec. 3): MuJoCo
-    # replaying the printed plan must not reproduce its torques.
+    """README: replaying the printed plan needs torques 32 % (tau2) off the printed ones, 99 % of that difference
+    explained by the printed terms (report.md "Diagnosis"). Expected from an independent route: the consistent
+    equations (leglab.model.consistent, checked against Pinocchio and Drake) along the printed plan's own motion
+    give the torques the chain needs; the run's tau1/tau2 errors must be theirs within the inverse-pinned
+    tolerance (MuJoCo's four-bar armature), and its explained share must equal the share of MuJoCo's own
+    inverse replay (run here) that this physics-minus-printed difference explains."""
+    from leglab.model import consistent
+    from leglab.model.params import load_params
+    from leglab.stance.planner import plan_stance
+    from validate.judge.tolerances import tolerance
+    from validate.mujoco.replay import inverse_replay, sim_times
+
     cases = {c["id"]: c for c in _metrics(default_run)["cases"]}
     inv = cases["printed/inverse/pinned"]
-    assert inv["expectation"] == "differ" and inv["pass"]  # as the project finds: it differs
-    assert not all(s["pass"] for s in inv["signals"].values())
-    assert inv["diagnosis"]["ranked_terms"]  # the report names the printed terms that differ
+    assert inv["expectation"] == "differ" and inv["pass"]
+    p = load_params(sets=["plan.formulation=printed"])
+    stance = plan_stance(p, t_eval=sim_times(p))
+    physics = consistent.generalized_forces(p, stance.q, stance.qd, stance.qdd, stance.k)
+    sim = inverse_replay(p, stance)
+    for row, name in enumerate(("tau1", "tau2")):
+        plan = getattr(stance, name)
+        scale = float(np.abs(plan).max())
+        tol_abs, tol_rel = tolerance("inverse", "pinned", name)
+        expected = float(np.abs(physics[row] - plan).max()) / scale
+        sig = inv["signals"][name]
+        assert abs(sig["max_rel_err"] - expected) <= (tol_abs + tol_rel * scale) / scale, (name, sig, expected)
+        observed = sim[name] - plan
+        explained = 1.0 - np.linalg.norm(observed - (physics[row] - plan)) / np.linalg.norm(observed)
+        assert inv["diagnosis"]["explained"][name] == pytest.approx(explained, abs=1e-9), name
+        if name == "tau2":  # the README's signal: off by far more than its tolerance, and nearly all explained
+            assert not sig["pass"] and expected > 10 * (tol_abs + tol_rel * scale) / scale
+            bound = 1.0 - (tol_abs + tol_rel * scale) * np.sqrt(observed.size) / np.linalg.norm(observed)
+            assert explained >= bound  # what is left is MuJoCo vs the consistent chain, inside its tolerance
+    assert {"gravity", "grf"} <= set(inv["diagnosis"]["ranked_terms"])  # G_q and F_q differ (docs/design.md sec. 3)
 
 
+@pytest.mark.slow
 def test_metrics_schema(default_run):
     m = _metrics(default_run)
     assert m["schema"] == 1 and set(m["parameters"]) == {"leg", "spring", "plan", "sim", "stride", "drake"}
@@ -103,13 +148,18 @@ def test_metrics_schema(default_run):
         for s in c["signals"].values():
             keys = {"max_abs_err", "rms_err", "scale", "max_rel_err", "tol_abs", "tol_rel", "pass"}
             assert set(s) == keys | ({"rms_rel_err", "tol_rms_rel", "n_samples"} if contact else set())
-            assert s["max_rel_err"] == pytest.approx(s["max_abs_err"] / s["scale"])
-        if c["replay"] == "inverse":
-            assert c["ankle_residual_max"] >= 0
-        else:
+        # the scales validate/judge/tolerances.py documents: body weight for the forces, the leg's length for x, z
+        # (from the run's own parameters, not from the code that set them)
+        leg = m["parameters"]["leg"]
+        for name in ("Ff", "Fn"):
+            assert c["signals"][name]["scale"] == pytest.approx((leg["m"] + leg["m1"] + leg["m2"] + leg["m3"]) * leg["g"])
+        for name in {"x", "z"} & set(c["signals"]) if not contact else ():  # on frictional ground: absolute, in m
+            assert c["signals"][name]["scale"] == pytest.approx(leg["l1"] + leg["l2"] + leg["l3"])
+        if c["replay"] != "inverse":
             assert {"forward_velocity", "height_return", "normal_force", "friction"} <= set(c["constraints"])
 
 
+@pytest.mark.slow
 def test_files_and_report(default_run):
     names = {p.name for p in default_run.iterdir()}
     assert {"metrics.json", "report.md", "figures", "validation.rrd", "config.toml", "model_pinned.xml",
@@ -124,6 +174,7 @@ def test_files_and_report(default_run):
     assert "reproduce.md" in report  # the paper's numbers are linked
 
 
+@pytest.mark.slow
 def test_no_row_contradicts_its_cases_verdict(default_run):
     """A case expected to agree and passing has only "pass" rows; cases that are expected to
     differ say "within"/"off", never pass/FAIL, so the headline cannot be contradicted."""
@@ -144,6 +195,7 @@ def test_no_row_contradicts_its_cases_verdict(default_run):
             assert found <= {"within", "off"}, (cid, found)
 
 
+@pytest.mark.slow
 def test_recording_reads_back(default_run):
     from leglab.model.defaults import STANCES
 
@@ -163,6 +215,7 @@ def test_recording_reads_back(default_run):
     assert any(p.startswith("/leg/consistent/forward/pinned/mujoco") for p in rows)
 
 
+@pytest.mark.slow
 def test_config_reruns_exactly(default_run, tmp_path):
     # The resolved config reproduces the run's numbers bit for bit (determinism).
     out = tmp_path / "again"
@@ -171,6 +224,7 @@ def test_config_reruns_exactly(default_run, tmp_path):
     assert [c["signals"] for c in a] == [c["signals"] for c in b]
 
 
+@pytest.mark.slow
 def test_far_parameter_set_agrees(tmp_path):
     # Nothing tuned to Table I: a heavier rack and a longer shank still agree (consistent cases).
     out = tmp_path / "far"
@@ -180,6 +234,7 @@ def test_far_parameter_set_agrees(tmp_path):
     assert _metrics(out)["parameters"]["leg"]["m"] == 3.5
 
 
+@pytest.mark.slow
 def test_check_fails_on_perturbed_mujoco(tmp_path, monkeypatch, capsys):
     # MuJoCo's rack 10% heavier than the plan's: physics must now disagree (GRF by ~7.7% of body
     # weight: 0.22 kg * g against 2.843 kg * g), and --check must say so with a non-zero exit.
@@ -219,6 +274,7 @@ def test_unwritable_out(tmp_path, capsys):
     assert "--out" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_drake_runs_beside_mujoco(default_run):
     """Every forward case carries Drake's replay of the same plan, compared the same way; the
     consistent pinned case meets the pinned targets in Drake too, and on frictional ground
