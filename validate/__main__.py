@@ -22,6 +22,7 @@ def _add_config_args(parser: argparse.ArgumentParser) -> None:
 
 def _cmd_run(args: argparse.Namespace) -> int:
     from leglab.model.params import explicit_keys, load_params, refuse_ignored
+    from validate.judge.tolerances import EXPECTED_TO_AGREE
     from validate.run import IGNORED_BY_RUN, check_failures, diverged_cases, run
 
     params = load_params(args.config, args.sets)
@@ -54,6 +55,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if diverged:
         print(f"diverged: {', '.join(diverged)} (recorded in metrics.json and report.md as failures)", file=sys.stderr)
         return EXIT_DIVERGED
+    # A plan expected to agree that the planner refuses is an impossible input, as a divergence is (exit 3,
+    # the whole run recorded); the printed formulation's is a finding about that formulation (exit 0).
+    refused = [c.id for c in cases if c.impossible and c.formulation in EXPECTED_TO_AGREE]
+    if refused:
+        print(f"impossible plan: {', '.join(refused)} (recorded in metrics.json and report.md as failures)",
+              file=sys.stderr)
+        return EXIT_DIVERGED
     if args.check and failed:
         print(f"check failed: cases expected to agree fall outside tolerance: {', '.join(failed)}", file=sys.stderr)
         return 1
@@ -64,6 +72,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 # each loads MuJoCo (and its command's own modules), which `python -m validate --help` need not wait for.
 SUBCOMMANDS = {"sweep": "validate.sweep.cli", "stride": "validate.stride.cli", "design": "validate.design.cli"}
 SUBCOMMANDS["gait"] = "validate.gait.cli"  # the gait search
+SUBCOMMANDS["claims"] = "validate.claims.cli"  # the README's numbers against their commands
 
 
 def build_parser(command: str | None = None) -> argparse.ArgumentParser:

@@ -171,6 +171,35 @@ def _guard(replay: Callable[..., dict], t: np.ndarray, record: list) -> Callable
     return call
 
 
+def impossible_plan(exc: PlanError) -> dict[str, Any]:
+    """What a PlanError says: the message, and the quantity, value [SI] and time [s] it names when it
+    names one (e.g. "k = -5.9e+07 N/m at t = 0.35 s"; None each where the message has none)."""
+    text = str(exc)
+    named = re.search(r"\b(\w+) = ([-+0-9.eE]+|nan|inf)(?: ([^\s,;()]+))? at t = ([-+0-9.eE]+) s", text)
+    if named is None:
+        return {"message": text, "quantity": None, "value": None, "unit": None, "t_s": None}
+    unit = named.group(3)  # None when the value has none
+    return {"message": text, "quantity": named.group(1), "value": float(named.group(2)), "unit": unit,
+            "t_s": float(named.group(4))}
+
+
+def expectation_of(name: str, replay: str, ground: str) -> str:
+    """What a case of plan ``name`` is expected to do (as :func:`_forward_case` / :func:`_judge` set it):
+    "reference" on frictional ground, else "agree" for the plans of EXPECTED_TO_AGREE and "differ"."""
+    if replay == "forward" and ground == "contact":
+        return "reference"
+    return "agree" if name in EXPECTED_TO_AGREE else "differ"
+
+
+def _impossible_case(name: str, pf: Params, replay: str, ground: str, why: dict[str, Any]) -> Case:
+    """A case whose plan the planner refused: no replay, no signals, the PlanError as its result."""
+    case = Case(name, replay, ground, time_grid(pf), plan={}, mujoco={})
+    case.expectation = expectation_of(name, replay, ground)
+    case.impossible, case.passed = why, False
+    case.diagnosis = {"notes": [f"impossible plan: {why['message']}"]}
+    return case
+
+
 def _first(t: np.ndarray, bad: np.ndarray) -> float | None:
     return float(t[np.argmax(bad)]) if bad.any() else None
 
@@ -206,10 +235,18 @@ def run_cases(p: Params, progress: bool = True) -> tuple[list[Case], dict[str, S
     bar = tqdm(steps, desc="validate", unit="case", disable=not progress)
     for name, why in skipped_stances(p).items():
         bar.write(f"validate: the named stance '{name}' is not replayed: {why}")
+    refused: dict[str, dict[str, Any]] = {}  # plan name -> its PlanError (impossible_plan)
     for name, pf, replay, ground in bar:
         bar.set_postfix_str(f"{name}/{replay}/{ground}")
-        if name not in stances:
-            stances[name] = plan_stance(pf, t_eval=time_grid(pf))
+        if name not in stances and name not in refused:
+            try:
+                stances[name] = plan_stance(pf, t_eval=time_grid(pf))
+            except PlanError as exc:  # one plan's answer; the other plans are still replayed
+                refused[name] = impossible_plan(exc)
+                bar.write(f"validate: the {name} plan is impossible: {exc}")
+        if name in refused:
+            cases.append(_impossible_case(name, pf, replay, ground, refused[name]))
+            continue
         stance = stances[name]
         t = stance.t
         record: list[dict[str, Any]] = []
@@ -232,7 +269,7 @@ def case_record(c: Case) -> dict[str, Any]:
     return {"id": c.id, "formulation": c.formulation, "replay": c.replay, "ground": c.ground,
             "signals": c.signals, "ankle_residual_max": c.ankle_residual_max, "constraints": c.constraints,
             "plan_constraints": c.plan_constraints, "expectation": c.expectation, "pass": c.passed,
-            "diverged": c.diverged,
+            "diverged": c.diverged, "impossible": c.impossible,
             "diagnosis": {k: v for k, v in c.diagnosis.items()} if c.diagnosis else None,
             "engines": {name: {k: v for k, v in rec.items() if k != "series"} for name, rec in c.engines.items()},
             **({"contact": c.contact, "contact_checks": c.contact_checks, "contact_reference": c.contact_meta,
@@ -270,14 +307,14 @@ def write_outputs(out: Path, p: Params, cases: list[Case], elapsed: float, progr
         save_xml(p, out / f"model_{ground}.xml", ground)
     bar.update()
     bar.set_postfix_str("figures/*.png")
-    figures = write_figures(cases, out)
+    figures = write_figures(cases, out)  # an impossible plan's cases: a row of the verdicts, no curves
     bar.update()
     bar.set_postfix_str("report.md")
     report = render(p, cases, settings, [f.relative_to(out) for f in figures], {})
     (out / "report.md").write_text(report)
     bar.update()
     bar.set_postfix_str("validation.rrd")
-    write_recording(out / "validation.rrd", cases, report, figures=figures)
+    write_recording(out / "validation.rrd", replayed(cases), report, figures=figures)
     bar.update()
     bar.close()
     return metrics
@@ -292,6 +329,17 @@ def run(p: Params, out: Path, progress: bool = True, overwrite: bool = False) ->
     return cases, metrics
 
 
+def replayed(cases: list[Case]) -> list[Case]:
+    """The cases with a plan that was replayed (the recording draws these; an impossible plan's cases
+    are in metrics.json, report.md and the figures)."""
+    return [c for c in cases if not c.impossible]
+
+
+def impossible_cases(cases: list[Case]) -> list[str]:
+    """Cases whose plan the planner refused (PlanError)."""
+    return [c.id for c in cases if c.impossible]
+
+
 def diverged_cases(cases: list[Case]) -> list[str]:
     """Cases whose MuJoCo replay diverged."""
     return [c.id for c in cases if c.diverged]
@@ -299,8 +347,9 @@ def diverged_cases(cases: list[Case]) -> list[str]:
 
 def check_failures(cases: list[Case]) -> list[str]:
     """Cases of the consistent formulation (expected to agree with the plan, toe pinned, or with the
-    contact reference, frictional ground) that did not turn out as expected."""
+    contact reference, frictional ground) that did not turn out as expected: outside tolerance,
+    diverged, or with an impossible plan."""
     return [c.id for c in cases if c.formulation in EXPECTED_TO_AGREE and not c.passed]
 
 
-__all__ = ["run", "run_cases", "check_failures", "time_grid"]
+__all__ = ["check_failures", "impossible_cases", "run", "run_cases", "time_grid"]

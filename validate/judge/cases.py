@@ -59,6 +59,9 @@ class Case:
     plan_signals: dict[str, dict[str, Any]] = field(default_factory=dict)  # frictional ground: vs the plan, for information
     # A replay that diverged is a result: its message, time [s] and quantity (signals are then NaN).
     diverged: dict[str, Any] | None = None
+    # A plan the planner refuses (PlanError) is a result too: its message, the quantity, value and time
+    # it names; nothing is replayed (no signals).
+    impossible: dict[str, Any] | None = None
 
     @property
     def id(self) -> str:

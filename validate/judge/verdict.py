@@ -12,6 +12,11 @@ Expectations (what the project finds, set by :mod:`validate.run`):
 
 ``case.passed`` is "turned out as expected". A signal row's status says whether it is within its
 tolerance: "pass"/"FAIL" where agreement is expected, "within"/"off" where it is not.
+
+A plan the planner refuses (``case.impossible``: a PlanError, e.g. a spring stiffness k <= 0) is the
+verdict "impossible plan" of each of its cases; nothing is replayed. It fails ``--check`` where
+agreement is expected (``validate.run.check_failures``); a printed plan's is a finding about the printed
+equations, as its difference from MuJoCo is.
 """
 
 from __future__ import annotations
@@ -27,6 +32,8 @@ EXPECTATION_TEXT = {
 
 def short(c: Case) -> str:
     """A few words, e.g. ``agrees: pass``, ``matches the reference``, ``differs as expected``."""
+    if c.impossible:
+        return "impossible plan"
     if c.expectation == "agree":
         return "agrees: pass" if c.passed else "FAIL: outside tolerance"
     if c.expectation == "reference":

@@ -35,7 +35,10 @@ def _with(case: Case, signals: dict[str, dict[str, Any]]) -> Case:
 
 
 def worst(signals: dict[str, dict[str, Any]], case: Case) -> str:
-    """"phi 0.25" (the largest error / allowed), "-" without tolerances."""
+    """"phi 0.25" (the largest error / allowed), "-" without tolerances; an impossible plan's case (no
+    signals): the planner's message."""
+    if case.impossible and not signals:
+        return str(case.impossible["message"])
     ratios = error_ratios(signals, case)
     if not ratios:
         return "-"
@@ -72,6 +75,8 @@ def eq10_text(c: Case) -> str:
 
 
 def note(c: Case) -> str:
+    if c.impossible:
+        return f"impossible plan (nothing replayed): {c.impossible['message']}"
     if c.diverged:
         return f"MuJoCo diverged: {c.diverged['message']}"
     if c.expectation == "differ" and c.diagnosis.get("explained"):
@@ -93,7 +98,7 @@ def headline_table(cases: Sequence[Case]) -> list[str]:
             drake_text = "-"
         slips = ["-"] if not c.contact else [f"{who} {slip_text(c.contact[who])}" for who in ("reference", "mujoco", "drake")
                                              if who in c.contact]
-        rows.append([f"`{c.id}`", c.expectation, f"**{short(c)}**", "-" if c.diverged else worst(c.signals, c),
+        rows.append([f"`{c.id}`", c.expectation, f"**{short(c)}**", "-" if c.diverged or c.impossible else worst(c.signals, c),
                      eq10_text(c), "; ".join(slips), drake_text, note(c)])
     header = ["case", "expected", "verdict", "worst signal (error / allowed)", "Eq. 10 in MuJoCo",
               "toe slip on the ground (frictional ground)", "Drake (verdict, worst)", "note"]

@@ -90,6 +90,26 @@ def _on_the_ground(c: Case, name: str, r: dict[str, Any]) -> dict[str, Any]:
             "pass": value < float(r["limit"]), "first_violation_t": r.get("first_violation_t") if value >= r["limit"] else None}
 
 
+def impossible_lines(cases: Sequence[Case]) -> list[str]:
+    """The plans the planner refused (a PlanError), once per plan: what it says, and which cases it ends."""
+    by_plan: dict[str, list[Case]] = {}
+    for c in cases:
+        if c.impossible:
+            by_plan.setdefault(c.formulation, []).append(c)
+    if not by_plan:
+        return []
+    out = ["### Impossible plans", "",
+           ("The planner refused these plans (no spring, or no leg above the ground, realizes them), so their cases "
+            "have no replay and no signals; every other plan was replayed. A refused plan fails `--check` where its "
+            "cases are expected to agree (the consistent formulation, a named stance)."), ""]
+    rows = []
+    for name, mine in by_plan.items():
+        why = mine[0].impossible
+        named = "-" if why.get("quantity") is None else f"{why['quantity']} = {why['value']:.6g} {why.get('unit') or ''}".rstrip()
+        rows.append([name, ", ".join(f"`{c.id}`" for c in mine), named, why.get("t_s"), why["message"]])
+    return out + table(["plan", "cases", "quantity", "at t [s]", "the planner's message"], rows) + [""]
+
+
 def parameters_table(p: Params) -> list[str]:
     src = sources()
     rows = []
@@ -155,6 +175,7 @@ def render(p: Params, cases: Sequence[Case], settings: dict[str, Any], figures: 
             "(metrics.json: SI, rad).", ""]
     out += agreement_table(cases, p)
     out += ["", "Case verdicts: " + ", ".join(f"`{c.id}` {short(c)}" for c in cases), ""]
+    out += impossible_lines(cases)
     res_rows = [[f"`{c.id}`", c.ankle_residual_max] for c in cases if c.ankle_residual_max is not None]
     if res_rows:
         out += ["### Passive-ankle residual (inverse replay)", "",

@@ -17,11 +17,12 @@ VERDICT_FIGURE = "verdicts.png"
 
 
 def verdict_figure(cases: Sequence[Case]) -> Figure | None:
-    """Rows: the judged cases; columns: their signals; colour: log10 of error / allowed. None if none is judged."""
-    judged = [c for c in cases if c.signals]
+    """Rows: the judged cases and those of an impossible plan (no cells: nothing was replayed); columns:
+    their signals; colour: log10 of error / allowed. None if no case is either."""
+    judged = [c for c in cases if c.signals or c.impossible]
     if not judged:
         return None
-    signals = compared_signals(judged)
+    signals = compared_signals([c for c in judged if c.signals]) or ["-"]
     ratio = np.full((len(judged), len(signals)), np.nan)
     for i, c in enumerate(judged):
         for j, sig in enumerate(signals):
@@ -38,6 +39,9 @@ def verdict_figure(cases: Sequence[Case]) -> Figure | None:
         for j in range(len(signals)):
             if np.isfinite(ratio[i, j]):
                 ax.text(j, i, f"{ratio[i, j]:.2g}", ha="center", va="center", fontsize=8)
+        if judged[i].impossible:  # one line across the row: why there is nothing to compare
+            ax.text((len(signals) - 1) / 2, i, "impossible plan: " + judged[i].impossible["message"].split(";")[0], ha="center",
+                    va="center", fontsize=6.5, color="0.25")
     ax.set_xticks(range(len(signals)), signals)
     ax.set_yticks(range(len(judged)), [f"{c.id} (expected: {c.expectation})\n{short(c)}" for c in judged], fontsize=8)
     ax.tick_params(top=True, labeltop=True, bottom=False, labelbottom=False)
