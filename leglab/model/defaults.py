@@ -126,7 +126,7 @@ STANCES: dict[str, tuple[dict[str, Any], str]] = {
          "phi_m_deg": 2.955},
         "best stance of `python -m validate design --seed 0` (default space, objective margin; 104,420 candidates), "
         "rounded to 4 significant digits: plan margin +0.294 (friction binds at 34 ms), MuJoCo on frictional ground "
-        "+0.293, toe slip 0.07 mm; te 0.35 s runs Eq. 11's cubic 150 ms past the paper's 0.2 s"),
+        "+0.293 (`python -m validate`: toe slip 0.004 mm in MuJoCo, 0.08 mm in Drake); te 0.35 s runs Eq. 11's cubic 150 ms past the paper's 0.2 s"),
 }
 
 # Named periodic gaits: overrides of the defaults by section, the swing time [s], and the source.
@@ -138,7 +138,7 @@ GAITS: dict[str, tuple[dict[str, dict[str, Any]], float, str]] = {
          "spring": {"damping": 0.029872}, "stride": {"retract_deg": 0.0}},
         0.22309999142180958,
         "a fixed point of the touch-down-to-touch-down map in leglab.contact.reference's physics at mu 0.6 (scaled residual "
-        "1.9e-7): a Sobol screen of 2048 stance designs (phi10, dphi10, Td, te, s, phi_m, Eq. 11's coefficients x "
+        "5e-8 in `python -m validate stride --gait periodic`, stride.json): a Sobol screen of 2048 stance designs (phi10, dphi10, Td, te, s, phi_m, Eq. 11's coefficients x "
         "0.5-1.5, spring.damping 0-0.1) run in the physics, the knee kept in 60-170 deg over the period, then the "
         "nested solve and Newton on (phi0, dphi0, swing); the swing is the minimum-jerk family. Re-found by "
         "`python -m validate gait --gait periodic --set spring.k_min=10000 --space <each axis at its value, swing_s "

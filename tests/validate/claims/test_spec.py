@@ -1,0 +1,113 @@
+"""The claims list against README.md: every claim's text is there verbatim, every number of the README's
+"What it finds" section is some claim's value, and a malformed claims file is refused by name."""
+
+from __future__ import annotations
+
+import re
+import tomllib
+from pathlib import Path
+
+import pytest
+
+from leglab.errors import ConfigError
+from validate.claims import spec
+
+README = Path(__file__).resolve().parents[3] / "README.md"
+NUMBER = re.compile(r"(?<![\w.^])[-+]?(?:\d{1,3}(?:,\d{3})+|\d+)(?:\.\d+)?(?:e[-+]?\d+)?(?![\w])")
+# Numbers that are names, not measurements: equations, tables, sections, figures, rows of the equations,
+# the motors, exponents and the equation phi(te) = 0 that names a root.
+EXEMPT = re.compile(r"Eqs?\. \d+|Tables? [IV]+|Sec\. \d+(\.\d+)?|Figs?\. \d+(-\d+)?|row[- ]3|motor [12]\b|\^\d|phi\(te\) = 0")
+CHECKED_SECTIONS = ("## What it finds",)
+
+
+def section(text: str, title: str) -> str:
+    """The README section that starts with ``title`` (up to the next ``## ``)."""
+    start = text.index(title)
+    end = text.find("\n## ", start + 1)
+    return text[start:end if end > 0 else len(text)]
+
+
+def test_every_claim_text_is_in_the_readme_verbatim() -> None:
+    readme = README.read_text()
+    missing = [c.id for c in spec.load().claims if c.text not in readme]
+    assert not missing, f"claims whose text README.md no longer holds: {missing}"
+
+
+def test_every_number_of_what_it_finds_is_a_claim() -> None:
+    """A number typed into the section without a claim fails here (covered: it is a claim's value, found
+    inside that claim's text where the text stands in the section)."""
+    claims = spec.load().claims
+    for title in CHECKED_SECTIONS:
+        text = section(README.read_text(), title)
+        covered: set[int] = set()
+        for m in EXEMPT.finditer(text):
+            covered.update(range(m.start(), m.end()))
+        for c in claims:
+            at = text.find(c.text)
+            while at >= 0:
+                for m in NUMBER.finditer(c.text):
+                    if m.group().lstrip("+-") == c.value.lstrip("+-"):
+                        covered.add(at + m.start())
+                at = text.find(c.text, at + 1)
+        loose = [(m.group(), text[max(0, m.start() - 30):m.end() + 10].replace("\n", " "))
+                 for m in NUMBER.finditer(text) if m.start() not in covered and m.start() + (m.group()[0] in "+-") not in covered]
+        assert not loose, f"{title}: {len(loose)} numbers no claim produces: {loose[:12]}"
+
+
+def test_each_value_is_one_number_of_its_text() -> None:
+    for c in spec.load().claims:
+        found = [m.group() for m in NUMBER.finditer(c.text)]
+        assert c.value in found, f"{c.id}: value {c.value!r} is not a number of its text {c.text!r} ({found})"
+
+
+def test_default_tolerance_is_half_the_last_digit() -> None:
+    # by the rounding rule: "0.47" stands for [0.465, 0.475]
+    assert spec.half_unit("0.47") == pytest.approx(0.005)
+    assert spec.half_unit("1.006e-3") == pytest.approx(5e-7)
+    assert spec.half_unit("6,622") == pytest.approx(0.5)
+    assert spec.half_unit("32") == pytest.approx(0.5)
+
+
+def _doc() -> dict:
+    return tomllib.loads(spec.SPEC_PATH.read_text())
+
+
+@pytest.mark.parametrize("drop", ["text", "command", "file", "value", "unit", "id"])
+def test_a_claim_without_a_key_is_refused_by_name(drop: str) -> None:
+    doc = _doc()
+    del doc["claims"][0][drop]
+    with pytest.raises(ConfigError, match=f"missing key '{drop}'"):
+        spec.parse(doc)
+
+
+def test_an_unknown_command_is_refused_with_the_allowed_ones() -> None:
+    doc = _doc()
+    doc["claims"][0]["command"] = "validate_nonesuch"
+    with pytest.raises(ConfigError, match=r"command = 'validate_nonesuch': unknown; allowed: .*validate"):
+        spec.parse(doc)
+
+
+@pytest.mark.parametrize("field, value, message", [
+    ("value", "about 3", "not a number as written"),
+    ("value", "99.99", "is not in its text"),
+    ("scale", "furlongs", "scale = 'furlongs'"),
+    ("compare", "near", "compare = 'near'"),
+    ("file", "nonesuch.json", "is not among"),
+    ("colour", "red", "unknown key 'colour'"),
+])
+def test_a_malformed_claim_is_refused(field: str, value: str, message: str) -> None:
+    doc = _doc()
+    doc["claims"][0][field] = value
+    with pytest.raises(ConfigError, match=re.escape(message)):
+        spec.parse(doc)
+
+
+def test_a_duplicate_id_and_a_bad_speed_are_refused() -> None:
+    doc = _doc()
+    doc["claims"].append(dict(doc["claims"][0]))
+    with pytest.raises(ConfigError, match="given twice"):
+        spec.parse(doc)
+    doc = _doc()
+    doc["commands"]["validate"]["speed"] = "medium"
+    with pytest.raises(ConfigError, match="speed = 'medium'; allowed: fast, slow"):
+        spec.parse(doc)
