@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 from scipy.integrate import trapezoid
 
+from leglab.model.defaults import STANCES
 from leglab.model.params import default_params
 from leglab.stance import margins, planner
 
@@ -43,3 +44,16 @@ def test_stiffness_excess_outside_the_range(planned):
     expected = max(lo - 0.8 * st.k.min(), 0.8 * st.k.max() - hi, 0.0) / (hi - lo)
     assert expected > 0
     assert float(out["stiffness_excess"]) == pytest.approx(expected, rel=1e-12)
+
+
+@pytest.mark.parametrize("scale", [0.0, -1.0])
+def test_a_stiffness_that_reaches_zero_caps_the_margin_below_zero(scale):
+    """README "Design search": k(t) <= 0 anywhere caps the margin below 0 (no spring realizes it), whatever
+    the Eq. 10 margins; k(t) = 0 itself counts (scale 0)."""
+    p = default_params().replace(plan=STANCES["feasible"][0])  # the stance whose Eq. 10 margins are all > 0
+    st = planner.plan_stance(p)
+    out = margins.stance_metrics(p, st, p.plan.mu_s, k_scale=scale)
+    assert all(float(out[f"margin_{n}"]) > 0 for n in margins.PREDICATES)
+    assert float(out["margin"]) < 0 and str(out["binding"]) == "k_positive" and not bool(out["k_positive"])
+    ok = margins.stance_metrics(p, st, p.plan.mu_s)
+    assert bool(ok["k_positive"]) and float(ok["margin"]) > 0 and float(ok["margin"]) == min(float(ok[f"margin_{n}"]) for n in margins.PREDICATES)
