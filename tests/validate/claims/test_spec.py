@@ -1,5 +1,5 @@
 """The claims list against README.md: every claim's text is there verbatim, every number of the README's
-"What it finds" section is some claim's value, and a malformed claims file is refused by name."""
+checked sections (CHECKED_SECTIONS) is some claim's value, and a malformed claims file is refused by name."""
 
 from __future__ import annotations
 
@@ -15,9 +15,15 @@ from validate.claims import spec
 README = Path(__file__).resolve().parents[3] / "README.md"
 NUMBER = re.compile(r"(?<![\w.^])[-+]?(?:\d{1,3}(?:,\d{3})+|\d+)(?:\.\d+)?(?:e[-+]?\d+)?(?![\w])")
 # Numbers that are names, not measurements: equations, tables, sections, figures, rows of the equations,
-# the motors, exponents and the equation phi(te) = 0 that names a root.
-EXEMPT = re.compile(r"Eqs?\. \d+|Tables? [IV]+|Sec\. \d+(\.\d+)?|Figs?\. \d+(-\d+)?|row[- ]3|motor [12]\b|\^\d|phi\(te\) = 0")
-CHECKED_SECTIONS = ("## What it finds",)
+# the motors, exponents, the equation phi(te) = 0 that names a root, a signal at t = 0 (z(0)), exit statuses,
+# SHA-256 and an option's value written as the command line takes it (`--workers 0`).
+EXEMPT = re.compile(r"Eqs?\. \d+|Tables? [IV]+|Sec\. \d+(\.\d+)?|Figs?\. \d+(-\d+)?|row[- ]3|motor [12]\b|\^\d|phi\(te\) = 0"
+                    r"|\b[a-z]\(0\)|exit \d\b|SHA-256|`--[a-z][\w-]* \d+`")
+CHECKED_SECTIONS = ("## What it finds", "## Design search: stances that meet Eq. 10", "## Speed")
+# A number the README attributes to a test ("`tests/x.py` asks 1e-12"): covered when that file holds it as written.
+CITED = re.compile(r"`(tests/[\w/]+\.py)` (?:asks|checks [\w ]*?to) ([-+]?\d[\d.]*(?:e[-+]?\d+)?)")
+# The run-to-run variation the README states for the bench's figures: the relative tol of every bench claim.
+VARIATION = re.compile(r"vary by ~(\d+) % between runs")
 
 
 def section(text: str, title: str) -> str:
@@ -33,15 +39,24 @@ def test_every_claim_text_is_in_the_readme_verbatim() -> None:
     assert not missing, f"claims whose text README.md no longer holds: {missing}"
 
 
-def test_every_number_of_what_it_finds_is_a_claim() -> None:
-    """A number typed into the section without a claim fails here (covered: it is a claim's value, found
-    inside that claim's text where the text stands in the section)."""
+def test_every_number_of_the_checked_sections_is_a_claim() -> None:
+    """A number typed into a checked section without a claim fails here (covered: it is a claim's value, found
+    inside that claim's text where the text stands in the section; a number a cited test file holds as written;
+    the stated run-to-run variation when it is the stated tolerance of every bench claim that states one)."""
     claims = spec.load().claims
     for title in CHECKED_SECTIONS:
         text = section(README.read_text(), title)
         covered: set[int] = set()
         for m in EXEMPT.finditer(text):
             covered.update(range(m.start(), m.end()))
+        for m in CITED.finditer(text):
+            cited = README.parent / m.group(1)
+            if cited.is_file() and m.group(2) in cited.read_text():
+                covered.add(m.start(2))
+        for m in VARIATION.finditer(text):
+            stated = {c.tol for c in claims if c.command == "bench" and c.tol}  # 0 / unstated: an exact count or goal
+            if stated == {int(m.group(1)) / 100}:
+                covered.add(m.start(1))
         for c in claims:
             at = text.find(c.text)
             while at >= 0:
