@@ -85,12 +85,14 @@ class Reference:
         sw[1] = tuple(a + b for a, b in zip(sw[1], knee_bump(ts, swing_s, np.deg2rad(p.stride.retract_deg))))
         kend, kstart = (k[-1], kd[-1], kdd[-1]), (k[0], kd[0], kdd[0])
         lo, hi = p.spring.k_min, p.spring.k_max
-        if lo < min(k[0], k[-1]) and max(k[0], k[-1]) < hi:
-            # kept at least halfway from the ends to each bound: the device is never driven onto its stop
+        ksw = flight.minimum_jerk(ts, swing_s, kend, kstart)
+        leaves = ksw[0].min() < lo or ksw[0].max() > hi
+        if leaves and lo < min(k[0], k[-1]) and max(k[0], k[-1]) < hi:
+            # the quintic overshoots the spring's range: the bounded form instead, kept at least halfway from
+            # the ends to each bound (the device is never driven onto its stop). A stance ending outside the
+            # range is refused on its own k and keeps the plain quintic.
             guard = (0.5 * (lo + min(k[0], k[-1])), 0.5 * (hi + max(k[0], k[-1])))
             ksw = flight.bounded_minimum_jerk(ts, swing_s, kend, kstart, *guard)
-        else:  # a stance ending outside the spring's range is refused on its own k; its swing is the plain quintic
-            ksw = flight.minimum_jerk(ts, swing_s, kend, kstart)
         tt = np.concatenate([t, te + ts])
         y = np.array([np.concatenate([st.q[0], sw[0][0]]), np.concatenate([st.q[1], sw[1][0]]),
                       np.concatenate([st.qd[0], sw[0][1]]), np.concatenate([st.qd[1], sw[1][1]]),
