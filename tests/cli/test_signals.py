@@ -17,6 +17,14 @@ from tests import REPO as ROOT
 
 ENV = {**os.environ, "PYTHONPATH": str(ROOT)}
 
+
+def _as_from_a_terminal() -> None:
+    """The child's SIGINT and SIGTERM at their defaults, as a shell's foreground command has them: a
+    runner that started the suite in the background (SIGINT ignored, inherited through exec) would
+    otherwise give a child that cannot be interrupted."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
 # A parent running slow jobs on 2 pool workers; prints the worker pids, records each kept job.
 _POOL = """
 import os, sys, time
@@ -60,6 +68,7 @@ def _alive(pid: int) -> bool:
 def _start(tmp_path: Path, sleep: float):
     log = tmp_path / "kept.txt"
     proc = subprocess.Popen([sys.executable, "-c", _POOL, str(log), str(sleep)], env=ENV, cwd=tmp_path,
+                            preexec_fn=_as_from_a_terminal,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.time() + 30
     workers: list[int] = []
@@ -100,6 +109,7 @@ def test_an_interrupt_keeps_the_running_jobs_and_says_so(tmp_path: Path, sig) ->
 def test_sigterm_of_a_validate_run_leaves_no_folder(tmp_path: Path) -> None:
     out = tmp_path / "run"
     proc = subprocess.Popen([sys.executable, "-m", "validate", "--out", str(out), "--quiet"], env=ENV, cwd=tmp_path,
+                            preexec_fn=_as_from_a_terminal,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.time() + 30
     while time.time() < deadline and not out.exists():  # the staging folder appears once the run started
