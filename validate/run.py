@@ -4,7 +4,6 @@ recording, the resolved config and the compiled MJCF."""
 
 from __future__ import annotations
 
-import re
 import time
 from importlib.metadata import version
 from pathlib import Path
@@ -57,6 +56,15 @@ def plan_points(p: Params, stance: Stance) -> dict[str, np.ndarray]:
     return {name: kinematics.point(coeffs[name], stance.q)[0].T for name in PLAN_POINTS}
 
 
+def expectation_of(name: str, replay: str, ground: str) -> str:
+    """What a case of plan ``name`` (a formulation or a named stance) is expected to do, the one rule of
+    every case: "reference" (judged against the contact reference) on frictional ground, else "agree"
+    for the plans of EXPECTED_TO_AGREE and "differ" for the others."""
+    if replay == "forward" and ground == "contact":
+        return "reference"
+    return "agree" if name in EXPECTED_TO_AGREE else "differ"
+
+
 def _plan_signals(stance: Stance) -> dict[str, np.ndarray]:
     return {k: v for k, v in stance.columns().items() if k != "t"}
 
@@ -64,7 +72,8 @@ def _plan_signals(stance: Stance) -> dict[str, np.ndarray]:
 def _inverse_case(p: Params, stance: Stance, replay: Callable[..., dict]) -> Case:
     sim = replay(p, stance)
     case = Case(p.plan.formulation, "inverse", "pinned", stance.t, plan=_plan_signals(stance),
-                mujoco={k: np.asarray(v) for k, v in sim.items() if k not in ("t",)})
+                mujoco={k: np.asarray(v) for k, v in sim.items() if k not in ("t",)},
+                expectation=expectation_of(p.plan.formulation, "inverse", "pinned"))
     case.ankle_residual_max = float(np.max(np.abs(sim["ankle_residual"])))
     case.plan_constraints = eq10.evaluate_stance(stance, p.plan.mu_s)
     if p.plan.formulation == "printed":
@@ -78,7 +87,8 @@ def _forward_case(p: Params, stance: Stance, ground: str, replay: Callable[..., 
     points = {k[len("xz_"):]: np.asarray(v) for k, v in sim.items() if k.startswith("xz_")}
     case = Case(p.plan.formulation, "forward", ground, stance.t, plan=_plan_signals(stance), mujoco=mujoco,
                 points_plan=plan_points(p, stance), points_mujoco=points,
-                extras={k: mujoco[k] for k in EXTRAS if k in mujoco})
+                extras={k: mujoco[k] for k in EXTRAS if k in mujoco},
+                expectation=expectation_of(p.plan.formulation, "forward", ground))
     case.plan_constraints = eq10.evaluate_stance(stance, p.plan.mu_s)
     case.constraints = eq10.evaluate(stance.t, mujoco["dx"], mujoco["z"], mujoco["Ff"], mujoco["Fn"], p.plan.mu_s)
     if ground == "contact":
@@ -90,10 +100,9 @@ def _forward_case(p: Params, stance: Stance, ground: str, replay: Callable[..., 
         case.constraints["toe_contact"] = {"rule": "the toe presses on the floor throughout", "value": float(lifted.mean()),
                                            "limit": 0.0, "pass": not bool(lifted.any()),
                                            "first_violation_t": _first(stance.t, lifted)}
-        case.expectation = "reference"
     fill_metrics(case, p)
     case.engines["drake"] = engine_record(p, stance, case, "drake")  # beside MuJoCo, same comparison
-    if p.plan.formulation not in EXPECTED_TO_AGREE and ground != "contact":
+    if case.expectation == "differ":
         phi_dev = float(np.degrees(np.max(np.abs(mujoco["phi"] - stance.phi))))
         case.diagnosis.setdefault("notes", []).append(
             "The servos' feed-forward is MuJoCo's inverse dynamics of the planned motion, including the planned phi3; "
@@ -121,10 +130,9 @@ def _forward_case(p: Params, stance: Stance, ground: str, replay: Callable[..., 
 
 
 def _judge(case: Case) -> Case:
-    """A formulation that is not the chain's physics is expected to differ from MuJoCo
-    (validate/judge/verdict.py): its case is as expected when some signal is outside tolerance."""
-    if case.formulation not in EXPECTED_TO_AGREE and case.expectation == "agree":
-        case.expectation = "differ"
+    """A case expected to differ from MuJoCo (:func:`expectation_of`: a formulation that is not the chain's
+    physics, validate/judge/verdict.py) is as expected when some signal is outside tolerance."""
+    if case.expectation == "differ":
         case.passed = not all(s["pass"] for s in case.signals.values())
     return case
 
@@ -146,11 +154,10 @@ def _drake_contact(p: Params, stance: Stance, case: Case) -> dict[str, np.ndarra
 
 
 def _diverged(exc: SimulationError) -> dict[str, Any]:
-    """What a SimulationError says: the message, the time [s] and the quantity (parsed from it)."""
-    text = str(exc)
-    t = re.search(r"t = ([-+0-9.eE]+) s", text)
-    q = re.search(r"diverged, (.+)$", text)
-    return {"message": text, "t_s": float(t.group(1)) if t else None, "quantity": q.group(1) if q else None}
+    """What a SimulationError says: the message, the time [s] and the quantity with its value as the
+    message writes them (e.g. "qvel[knee] = 1140.62"), from its fields (None each where it names none)."""
+    quantity = exc.quantity if exc.quantity is None or exc.value is None else f"{exc.quantity} = {exc.value:.6g}"
+    return {"message": str(exc), "t_s": exc.time_s, "quantity": quantity}
 
 
 def _guard(replay: Callable[..., dict], t: np.ndarray, record: list) -> Callable[..., dict]:
@@ -172,23 +179,9 @@ def _guard(replay: Callable[..., dict], t: np.ndarray, record: list) -> Callable
 
 
 def impossible_plan(exc: PlanError) -> dict[str, Any]:
-    """What a PlanError says: the message, and the quantity, value [SI] and time [s] it names when it
-    names one (e.g. "k = -5.9e+07 N/m at t = 0.35 s"; None each where the message has none)."""
-    text = str(exc)
-    named = re.search(r"\b(\w+) = ([-+0-9.eE]+|nan|inf)(?: ([^\s,;()]+))? at t = ([-+0-9.eE]+) s", text)
-    if named is None:
-        return {"message": text, "quantity": None, "value": None, "unit": None, "t_s": None}
-    unit = named.group(3)  # None when the value has none
-    return {"message": text, "quantity": named.group(1), "value": float(named.group(2)), "unit": unit,
-            "t_s": float(named.group(4))}
-
-
-def expectation_of(name: str, replay: str, ground: str) -> str:
-    """What a case of plan ``name`` is expected to do (as :func:`_forward_case` / :func:`_judge` set it):
-    "reference" on frictional ground, else "agree" for the plans of EXPECTED_TO_AGREE and "differ"."""
-    if replay == "forward" and ground == "contact":
-        return "reference"
-    return "agree" if name in EXPECTED_TO_AGREE else "differ"
+    """What a PlanError says: the message, and the quantity, value [SI], unit and time [s] it names when it
+    names one (e.g. "k = -5.9e+07 N/m at t = 0.35 s"), from its fields (None each where it names none)."""
+    return {"message": str(exc), "quantity": exc.quantity, "value": exc.value, "unit": exc.unit, "t_s": exc.time_s}
 
 
 def _impossible_case(name: str, pf: Params, replay: str, ground: str, why: dict[str, Any]) -> Case:

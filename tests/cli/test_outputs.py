@@ -138,7 +138,8 @@ def test_a_diverged_case_is_recorded_and_the_run_goes_on(monkeypatch) -> None:
     from validate import run
 
     def diverging(*args, **kwargs):
-        raise SimulationError("t = 0.270000 s: diverged, qvel[knee] = 1140.62")
+        raise SimulationError("t = 0.270000 s: diverged, qvel[knee] = 1140.62", quantity="qvel[knee]", value=1140.62,
+                              unit="rad/s", time_s=0.27)
 
     import numpy as np
 

@@ -62,7 +62,7 @@ def _inverse(leg: dm.DrakeLeg, p: Params, ref: Any) -> np.ndarray:
         out[3:, i] = tau[leg.slide_v]
     if not np.all(np.isfinite(out)):
         bad = int(np.argmax(~np.all(np.isfinite(out), axis=0)))
-        raise SimulationError(f"Drake inverse replay: non-finite result at t = {ref.t[bad]:.6f} s")
+        raise SimulationError(f"Drake inverse replay: non-finite result at t = {ref.t[bad]:.6f} s", time_s=ref.t[bad])
     return out
 
 

@@ -36,8 +36,13 @@ def check_state(leg: dm.DrakeLeg, pos: np.ndarray, vel: np.ndarray, t: float) ->
         bad = ~np.isfinite(arr) | (np.abs(arr) > VEL_LIMIT)
         if bad.any():
             j = int(np.argmax(bad))
+            hinge, slide = (leg.hinge_q, leg.slide_q) if what == "q" else (leg.hinge_v, leg.slide_v)
+            unit = ("rad" if j in hinge else "m" if j in slide else None)
+            if unit and what == "v":
+                unit += "/s"
             raise SimulationError(f"t = {t:.6f} s: Drake diverged, {what}[{j}] = {arr[j]:.6g} "
-                                  f"(coordinate {_coordinate(leg, what, j)}); try a smaller drake.time_step")
+                                  f"(coordinate {_coordinate(leg, what, j)}); try a smaller drake.time_step",
+                                  quantity=f"{what}[{j}]", value=arr[j], unit=unit, time_s=t)
 
 
 def _coordinate(leg: dm.DrakeLeg, what: str, j: int) -> str:

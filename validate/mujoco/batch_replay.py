@@ -260,24 +260,29 @@ class BatchReplay:
         if not bad.any():
             return
         points = np.flatnonzero(bad.any(axis=1))
-        messages = []
+        messages, first = [], {}  # per diverged point its message; what the first one names (SimulationError's fields)
         for gi in points:
             si = int(np.argmax(bad[gi]))
             when = float(state0[gi, 0] + dt * (si + 1))
-            what = ""
+            what, fields = "", {"time_s": when}
             for arr, label, adr in ((bad_q, "qpos", m.jnt_qposadr), (bad_v, "qvel", m.jnt_dofadr)):
                 if arr[gi, si].any():
                     j = int(np.argmax(arr[gi, si]))
-                    jname = next((m.joint(i).name for i in range(m.njnt) if adr[i] == j), str(j))
+                    n = next((i for i in range(m.njnt) if adr[i] == j), None)
+                    jname = str(j) if n is None else m.joint(n).name
                     val = (qpos if label == "qpos" else qvel)[gi, si, j]
                     what = f"diverged, {label}[{jname}] = {val:.6g}"
+                    unit = None if n is None else servo.JOINT_UNITS.get(int(m.jnt_type[n]))
+                    fields.update(quantity=f"{label}[{jname}]", value=val,
+                                  unit=unit and unit + ("/s" if label == "qvel" else ""))
                     break
             if not what:
                 what = self._warning_of(state0[gi], ctrl[gi])
             messages.append(f"t = {when:.6f} s: {what}")
+            first = first or fields
         more = f" (and {len(points) - 1} more of {bad.shape[0]} points)" if len(points) > 1 else ""
         exc = SimulationError(f"batch replay ({self.ground}), point {points[0]}: {messages[0]}{more}; "
-                              f"try a smaller sim.timestep or softer sim.eq_solref")
+                              f"try a smaller sim.timestep or softer sim.eq_solref", **first)
         exc.diverged, exc.messages, exc.partial = points, messages, outputs
         raise exc
 

@@ -85,7 +85,7 @@ def inverse_replay(p: Params, stance: Any) -> dict[str, np.ndarray]:
 def _check_finite(arr: np.ndarray, t: np.ndarray, what: str) -> None:
     bad = ~np.all(np.isfinite(arr), axis=0)
     if bad.any():
-        raise SimulationError(f"{what}: non-finite result at t = {t[np.argmax(bad)]:.6f} s")
+        raise SimulationError(f"{what}: non-finite result at t = {t[np.argmax(bad)]:.6f} s", time_s=t[np.argmax(bad)])
 
 
 def grf(model: mujoco.MjModel, data: mujoco.MjData, idx: mm.Index, toe_geom: int,

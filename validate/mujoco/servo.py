@@ -34,6 +34,7 @@ from validate.mujoco.preload import preload_constraints
 
 VEL_LIMIT = 1e3  # [rad/s or m/s] a state beyond this has diverged
 IMPLICIT = ("implicit", "implicitfast")  # integrators whose damping acts on the end-of-step velocity
+JOINT_UNITS = {int(mujoco.mjtJoint.mjJNT_HINGE): "rad", int(mujoco.mjtJoint.mjJNT_SLIDE): "m"}  # of a joint's qpos
 
 
 def half_step(p: Params) -> float:
@@ -75,14 +76,18 @@ def check_warnings(model: mujoco.MjModel, data: mujoco.MjData, t: float) -> None
             name = mujoco.mjtWarning(w).name
             raise SimulationError(
                 f"t = {t:.6f} s: MuJoCo warning {name} (info {data.warning[w].lastinfo}); "
-                f"try a smaller sim.timestep or softer sim.eq_solref")
+                f"try a smaller sim.timestep or softer sim.eq_solref", time_s=t)
     for arr, what in ((data.qpos, "qpos"), (data.qvel, "qvel")):
         bad = ~np.isfinite(arr) | (np.abs(arr) > VEL_LIMIT)
         if bad.any():
             j = int(np.argmax(bad))
-            jname = next(model.joint(n).name for n in range(model.njnt)
-                         if model.jnt_dofadr[n] == j or model.jnt_qposadr[n] == j)
-            raise SimulationError(f"t = {t:.6f} s: diverged, {what}[{jname}] = {arr[j]:.6g}")
+            n = next(n for n in range(model.njnt) if model.jnt_dofadr[n] == j or model.jnt_qposadr[n] == j)
+            jname = model.joint(n).name
+            unit = JOINT_UNITS.get(int(model.jnt_type[n]))
+            if unit and what == "qvel":
+                unit += "/s"
+            raise SimulationError(f"t = {t:.6f} s: diverged, {what}[{jname}] = {arr[j]:.6g}",
+                                  quantity=f"{what}[{jname}]", value=arr[j], unit=unit, time_s=t)
 
 
 def steps(model: mujoco.MjModel, data: mujoco.MjData, ctrl: np.ndarray, t: np.ndarray, preload: bool = True,
