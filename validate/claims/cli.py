@@ -2,8 +2,9 @@
 checked against the commands that produce them (validate/claims/claims.toml).
 
 Each needed command runs once into OUT/runs/NAME/ (or a previous output of it is read, given with
---from); each claim is reported as holds, differs (found, written, relative difference, tolerance)
-or not produced (why). Writes claims.json and claims.md; exit 1 when a claim differs or is not
+--from); a constant claim is read from the code's named constant or a repository file, running nothing
+(it is in the --fast set); each claim is reported as holds, differs (found, written, relative difference,
+tolerance) or not produced (why). Writes claims.json and claims.md; exit 1 when a claim differs or is not
 produced, 2 on bad input (nothing written).
 """
 
@@ -20,16 +21,15 @@ from leglab.cli import plain
 from leglab.errors import ConfigError
 from leglab.outputs import check_out_dir, staged_output, write_json
 from validate.claims import spec as claims_spec
-from validate.claims.resolve import NotProduced, Result, judge, load_document, walk
+from validate.claims.resolve import ROOT, NotProduced, Result, judge, load_document, walk
 from validate.out_dirs import default_out
 
 COMMAND = "validate claims"
-ROOT = Path(__file__).resolve().parents[2]  # the repository: the commands run from here
 
 
 def build_parser(add_config_args: Callable[[argparse.ArgumentParser], None]) -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m validate claims", description=plain(__doc__))
-    parser.add_argument("--fast", action="store_true", help="only the claims of the fast commands (the CI subset)")
+    parser.add_argument("--fast", action="store_true", help="only the claims of the fast commands and the constant claims (the CI subset)")
     parser.add_argument("--from", dest="sources", action="append", default=[], metavar="DIR",
                         help="a previous output folder of a command, read instead of running it (repeatable)")
     parser.add_argument("--only", action="append", default=[], metavar="ID", help="only this claim (repeatable)")
@@ -77,7 +77,7 @@ def select(spec: claims_spec.Spec, fast: bool, only: list[str]) -> list[claims_s
             near = sorted(ids, key=lambda x: -len(set(x.split("-")) & set(i.split("-"))))[:3]
             raise ConfigError(f"--only {i!r}: no such claim; allowed: an id of claims.toml (e.g. {', '.join(near)})")
     chosen = [c for c in spec.claims if not only or c.id in only]
-    return [c for c in chosen if not fast or spec.commands[c.command].speed == "fast"]
+    return [c for c in chosen if not fast or spec.speed(c) == "fast"]
 
 
 def run_command(cmd: claims_spec.Command, folder: Path) -> tuple[int, float, str]:
@@ -102,12 +102,12 @@ def _fmt(v: float | None) -> str:
 def report(results: list[Result]) -> str:
     """claims.md: one row a claim."""
     lines = ["# The README's numbers against their commands", "",
-             "| claim | status | written | found | rel. diff | tolerance | command | why |", "|---|---|---|---|---|---|---|---|"]
+             "| claim | status | written | found | rel. diff | tolerance | command or source | why |", "|---|---|---|---|---|---|---|---|"]
     for r in results:
         d = {k: v.replace("|", "\\|") if isinstance(v, str) else v for k, v in r.as_dict().items()}
         tol = f"{'<= ' if d['compare'] == 'le' else '>= ' if d['compare'] == 'ge' else ''}{_fmt(d['tol_abs'])} {d['unit']}"
         lines.append(f"| {d['id']} | {d['status']} | {d['written']} {d['unit']} | {_fmt(d['found'])} | "
-                     f"{_fmt(d['rel_diff'])} | {tol} | {d['command']} | {d['why']} |")
+                     f"{_fmt(d['rel_diff'])} | {tol} | {d['command'] or d['source']} | {d['why']} |")
     counts = {s: sum(r.status == s for r in results) for s in ("holds", "differs", "not produced")}
     return "\n".join(lines + ["", ", ".join(f"{n} {s}" for s, n in counts.items())]) + "\n"
 
@@ -117,7 +117,7 @@ def main(args: argparse.Namespace) -> int:
     claims = select(spec, args.fast, args.only)
     given = recognise(spec, args.sources)
     out = check_out_dir(args.out if args.out is not None else default_out("claims"), COMMAND, args.overwrite)
-    needed = list(dict.fromkeys(c.command for c in claims))
+    needed = list(dict.fromkeys(c.command for c in claims if not c.source))
     runs: dict[str, dict] = {}
     folders: dict[str, Path | None] = {}
     with staged_output(out, COMMAND, args.overwrite) as stage:
@@ -140,5 +140,5 @@ def main(args: argparse.Namespace) -> int:
                                            "claims": [r.as_dict() for r in results]})
         (stage / "claims.md").write_text(report(results))
     print(report(results))
-    print(f"wrote {out}/ (claims.json, claims.md, runs/)", file=sys.stderr)
+    print(f"wrote {out}/ (claims.json, claims.md{', runs/' if todo else ''})", file=sys.stderr)
     return 0 if all(r.status == "holds" for r in results) else 1

@@ -7,24 +7,29 @@ where = {...}}`` (or max, min): over the matching elements' finite values; ``{fi
 match in a text or list of texts; ``{findall = regex}``: every match's number, then ``"min()"`` / ``"max()"``;
 ``"len()"``: the length)
 CSV files (a list of rows {column: value}) and markdown files (every table's rows as mappings of header -> cell; a cell "a / b" is split by an
-integer component). Every miss is a reason, never an exception.
+integer component). A constant claim's document is its source: the named Python object as plain data
+(a tuple or list a list, a mapping or named tuple a mapping, a function the mapping of its parameters'
+defaults) or a repository file's text. Every miss is a reason, never an exception.
 """
 
 from __future__ import annotations
 
 import csv
+import importlib
+import inspect
 import io
 import json
 import math
 import re
 import statistics
 import tomllib
-from dataclasses import dataclass
+from dataclasses import dataclass, fields, is_dataclass
 from pathlib import Path
 from typing import Any
 
 from validate.claims.spec import Claim
 
+ROOT = Path(__file__).resolve().parents[2]  # the repository: commands run and file: sources are read from here
 AGGREGATES = ("median", "max", "min")
 CELL_NUMBER = re.compile(r"^\s*\**([-+]?\d[\d,]*(?:\.\d+)?(?:[eE][-+]?\d+)?)\**\s*(%|[a-zA-Z]+)?\s*$")
 
@@ -44,7 +49,7 @@ class Result:
 
     def as_dict(self) -> dict[str, Any]:
         c = self.claim
-        return {"id": c.id, "status": self.status, "command": c.command, "file": c.file, "text": c.text,
+        return {"id": c.id, "status": self.status, "command": c.command, "file": c.file, "source": c.source, "text": c.text,
                 "written": c.value, "unit": c.unit, "found": self.found, "rel_diff": self.rel_diff,
                 "tol_rel": c.tol_abs / abs(c.written) if c.written else None, "tol_abs": c.tol_abs,
                 "compare": c.compare, "why": self.why}
@@ -100,6 +105,61 @@ def load_document(path: Path) -> Any:
     except (OSError, ValueError) as exc:
         raise NotProduced(f"{path.name} cannot be read: {exc}") from None
     raise NotProduced(f"{path.name}: not a JSON, TOML, CSV or markdown file")
+
+
+def plain_data(value: Any) -> Any:
+    """A Python object as the key paths walk it: tuples and lists as lists, mappings, named tuples and dataclasses
+    as mappings, arrays as lists, a function as {parameter: default} (its named constants)."""
+    if isinstance(value, dict):
+        return {str(k): plain_data(v) for k, v in value.items()}
+    if isinstance(value, tuple) and hasattr(value, "_asdict"):
+        return plain_data(value._asdict())
+    if is_dataclass(value) and not isinstance(value, type):
+        return {f.name: plain_data(getattr(value, f.name)) for f in fields(value)}
+    if isinstance(value, (list, tuple)):
+        return [plain_data(v) for v in value]
+    if inspect.isfunction(value):
+        return {n: plain_data(q.default) for n, q in inspect.signature(value).parameters.items()
+                if q.default is not inspect.Parameter.empty}
+    if hasattr(value, "tolist") and not isinstance(value, (int, float)):
+        return value.tolist()  # a numpy array or scalar
+    return value
+
+
+def python_constant(name: str) -> Any:
+    """The object ``package.module.NAME[.attr]`` names: the longest importable module, then attributes."""
+    parts = name.split(".")
+    for i in range(len(parts) - 1, 0, -1):
+        module = ".".join(parts[:i])
+        try:
+            obj = importlib.import_module(module)
+        except ModuleNotFoundError as exc:
+            if exc.name is not None and (module == exc.name or module.startswith(exc.name + ".")):
+                continue  # this prefix is no module: try a shorter one
+            raise NotProduced(f"importing {module}: {exc}") from None
+        except Exception as exc:  # noqa: BLE001 - whatever a module raises on import is the claim's reason
+            raise NotProduced(f"importing {module}: {type(exc).__name__}: {exc}") from None
+        for attr in parts[i:]:
+            if not hasattr(obj, attr):
+                raise NotProduced(f"{'.'.join(parts[:i])} has no {'.'.join(parts[i:])!r} (no {attr!r})")
+            obj = getattr(obj, attr)
+        return obj
+    raise NotProduced(f"no module of {name!r} can be imported")
+
+
+def source_document(source: str, root: Path | None = None) -> Any:
+    """A constant claim's document: the Python constant as plain data, or the text of a file of ``root`` (default:
+    the repository)."""
+    kind, _, name = source.partition(":")
+    if kind == "python":
+        return plain_data(python_constant(name))
+    path = (root or ROOT) / name
+    if not path.is_file():
+        raise NotProduced(f"no file {name} in the repository")
+    try:
+        return path.read_text()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise NotProduced(f"{name} cannot be read: {exc}") from None
 
 
 def _cell(value: Any, part: int) -> Any:
@@ -211,9 +271,15 @@ def number(value: Any) -> float:
     return float(m.group(1).replace(",", ""))
 
 
-def found_value(claim: Claim, folder: Path) -> float:
-    """The claim's value from ``folder`` in the written unit (NotProduced when it is not there)."""
-    doc = load_document(folder / claim.file)
+def found_value(claim: Claim, folder: Path | None) -> float:
+    """The claim's value from ``folder`` (a constant claim: from its source) in the written unit (NotProduced
+    when it is not there)."""
+    if claim.source:
+        doc = source_document(claim.source)
+    elif folder is None:
+        raise NotProduced("its command gave no output folder")
+    else:
+        doc = load_document(folder / claim.file)
     values = [number(walk(doc, k)) for k in claim.keys]
     if claim.reduce == "ratio":
         if len(values) != 2 or values[1] == 0:
@@ -221,19 +287,20 @@ def found_value(claim: Claim, folder: Path) -> float:
         v = abs(values[0]) / abs(values[1])
     else:
         v = max(values) if claim.reduce == "max" else min(values)
-    if not math.isfinite(v):
-        raise NotProduced(f"the value is {v}")
-    return claim.offset + v * claim.scale
+    if not math.isfinite(v) or (claim.reciprocal and v == 0):
+        raise NotProduced(f"the value is {v}" + (" (its reciprocal is written)" if claim.reciprocal else ""))
+    return claim.offset + (claim.scale / v if claim.reciprocal else v * claim.scale)
 
 
 def judge(claim: Claim, folder: Path | None, missing: str = "") -> Result:
-    """Holds / differs / not produced for one claim; ``folder`` None: the command gave no output (``missing``)."""
-    if folder is None:
+    """Holds / differs / not produced for one claim; ``folder`` None: the command gave no output (``missing``); a
+    constant claim needs no folder."""
+    if folder is None and not claim.source:
         return Result(claim, "not produced", why=missing or "its command was not run")
     try:
         found = found_value(claim, folder)
     except NotProduced as exc:
-        return Result(claim, "not produced", why=f"{claim.file}: {exc}")
+        return Result(claim, "not produced", why=f"{claim.source or claim.file}: {exc}")
     written = claim.written
     diff = found - written
     rel = abs(diff) / abs(written) if written else None

@@ -5,6 +5,11 @@ command that produces it, the output file and the key inside it, the value as wr
 the scale from the output's SI value to the written unit, and the tolerance (default: half a unit of
 the last written digit). A command is an argv run from the repository's root, the files that
 recognise its output folder, whether it is fast (CI runs it) and its measured duration [s].
+
+A constant claim names no command: its ``source`` is a named constant of the code
+(``python:package.module.NAME``; a function stands for its parameters' defaults) or the text of a
+repository file (``file:path``, read with a ``{find = regex}`` key). It is read without running
+anything, so it belongs to the fast set.
 """
 
 from __future__ import annotations
@@ -25,9 +30,11 @@ REDUCES = ("max", "min", "ratio")  # ratio: |first key| / |second key|
 # named scales from the output's unit to the written one
 NAMED_SCALES = {"deg": 180.0 / math.pi, "%": 100.0, "ms": 1e3, "mm": 1e3, "kN": 1e-3, "1": 1.0}
 COMMAND_KEYS = {"argv", "files", "speed", "measured_s", "out_flag", "out_file", "stdout", "match", "note"}
-CLAIM_KEYS = {"id", "text", "command", "file", "key", "keys", "reduce", "value", "unit", "scale", "offset", "tol", "compare",
-              "note"}
+CLAIM_KEYS = {"id", "text", "command", "file", "source", "key", "keys", "reduce", "value", "unit", "scale", "offset", "tol",
+              "compare", "reciprocal", "note"}
 NUMBER = re.compile(r"^[-+]?\d[\d,]*(\.\d+)?([eE][-+]?\d+)?$")
+SOURCE_KINDS = ("python", "file")
+PYTHON_NAME = re.compile(r"^[A-Za-z_]\w*(\.[A-Za-z_]\w*)+$")  # package.module.NAME (at least a module and a name)
 
 
 @dataclass(frozen=True)
@@ -49,17 +56,19 @@ class Claim:
     """One README number and where it comes from."""
     id: str
     text: str  # verbatim in README.md, containing ``value``
-    command: str
-    file: str
-    keys: tuple[tuple[Any, ...], ...]  # one or more key paths into ``file``
+    command: str  # "" for a constant claim
+    file: str  # "" for a constant claim
+    keys: tuple[tuple[Any, ...], ...]  # one or more key paths into ``file`` (or the constant); () is the whole
     value: str  # as written (digits kept: they set the default tolerance)
     unit: str
-    scale: float = 1.0  # written = offset + found * scale
+    scale: float = 1.0  # written = offset + found * scale (reciprocal: offset + scale / found)
     offset: float = 0.0
     tol: float | None = None  # relative, when stated; None: half a unit of the last written digit
     compare: str = "eq"
     reduce: str = "max"  # how several keys make one value
     note: str = ""
+    source: str = ""  # a constant claim's "python:..." or "file:..." (then command and file are "")
+    reciprocal: bool = False  # the written unit is the inverse of the found one (1 cm = 5 N from 0.002 m/N)
 
     @property
     def written(self) -> float:
@@ -77,6 +86,10 @@ class Claim:
 class Spec:
     commands: dict[str, Command] = field(default_factory=dict)
     claims: list[Claim] = field(default_factory=list)
+
+    def speed(self, claim: Claim) -> str:
+        """"fast" or "slow": its command's; a constant claim runs nothing, so it is fast."""
+        return "fast" if claim.source else self.commands[claim.command].speed
 
 
 def half_unit(value: str) -> float:
@@ -133,22 +146,52 @@ def _command(name: str, t: dict) -> Command:
                    match=match)
 
 
+def _source(t: dict, where: str) -> str:
+    """A constant claim's source, checked: "python:package.module.NAME" or "file:a/relative/path"."""
+    source = _need(t, "source", str, where)
+    for k in ("command", "file"):
+        if k in t:
+            raise ConfigError(f"{where}: {k} = {str(t[k])[:60]!r} with source = {source!r}; allowed: either command and "
+                              "file (a command's output) or source (a constant)")
+    kind, _, name = source.partition(":")
+    allowed = "allowed: 'python:package.module.NAME' or 'file:a/path/from/the/repository/root'"
+    if kind not in SOURCE_KINDS:
+        raise ConfigError(f"{where}: source = {source[:60]!r}: unknown kind {kind[:20]!r}; {allowed}")
+    if kind == "python" and not PYTHON_NAME.match(name):
+        raise ConfigError(f"{where}: source = {source[:60]!r}: not a dotted Python name; {allowed}")
+    if kind == "file" and (not name or Path(name).is_absolute() or ".." in Path(name).parts):
+        raise ConfigError(f"{where}: source = {source[:60]!r}: not a path inside the repository; {allowed}")
+    return source
+
+
+def _keys(t: dict, where: str, optional: bool) -> list:
+    """The claim's key paths: exactly one of key or keys (a constant's may be absent: the constant itself)."""
+    if ("key" in t and "keys" in t) or (not optional and "key" not in t and "keys" not in t):
+        raise ConfigError(f"{where}: missing key 'key'; allowed: exactly one of key (a path) or keys (a list of paths)")
+    if "key" not in t and "keys" not in t:
+        return [[]]
+    name = "key" if "key" in t else "keys"
+    keys = [t["key"]] if "key" in t else t["keys"]
+    if not isinstance(keys, list) or not keys or not all(isinstance(k, list) and (k or optional) for k in keys):
+        raise ConfigError(f"{where}: {name} = {str(t[name])[:60]!r}: not a non-empty list of path components")
+    return keys
+
+
 def _claim(i: int, t: dict, commands: dict[str, Command]) -> Claim:
     where = f"claims.toml claim #{i + 1}" + (f" ('{t['id']}')" if isinstance(t.get("id"), str) else "")
     _unknown(t, CLAIM_KEYS, where)
     cid = _need(t, "id", str, where)
     text = _need(t, "text", str, where)
-    command = _need(t, "command", str, where)
-    if command not in commands:
-        raise ConfigError(f"{where}: command = {command!r}: unknown; allowed: {', '.join(sorted(commands))}")
-    file = _need(t, "file", str, where)
-    if file not in commands[command].files:
-        raise ConfigError(f"{where}: file = {file!r} is not among {command}'s files {list(commands[command].files)}")
-    if ("key" in t) == ("keys" in t):
-        raise ConfigError(f"{where}: missing key 'key'; allowed: exactly one of key (a path) or keys (a list of paths)")
-    keys = [t["key"]] if "key" in t else t["keys"]
-    if not keys or not all(isinstance(k, list) and k for k in keys):
-        raise ConfigError(f"{where}: key = {str(keys)[:60]!r}: not a non-empty list of path components")
+    source = _source(t, where) if "source" in t else ""
+    command = file = ""
+    if not source:
+        command = _need(t, "command", str, where)
+        if command not in commands:
+            raise ConfigError(f"{where}: command = {command!r}: unknown; allowed: {', '.join(sorted(commands))}")
+        file = _need(t, "file", str, where)
+        if file not in commands[command].files:
+            raise ConfigError(f"{where}: file = {file!r} is not among {command}'s files {list(commands[command].files)}")
+    keys = _keys(t, where, optional=bool(source))
     value = _need(t, "value", str, where)
     if not NUMBER.match(value):
         raise ConfigError(f"{where}: value = {value!r}: not a number as written (e.g. '0.47', '1.006e-3', '6,622')")
@@ -172,8 +215,11 @@ def _claim(i: int, t: dict, commands: dict[str, Command]) -> Claim:
     reduce = t.get("reduce", "max")
     if reduce not in REDUCES:
         raise ConfigError(f"{where}: reduce = {reduce!r}; allowed: {', '.join(REDUCES)}")
+    reciprocal = t.get("reciprocal", False)
+    if not isinstance(reciprocal, bool):
+        raise ConfigError(f"{where}: reciprocal = {str(reciprocal)[:60]!r}: not true or false")
     return Claim(cid, text, command, file, tuple(tuple(k) for k in keys), value, unit, float(scale), float(offset),
-                 None if tol is None else float(tol), compare, reduce, t.get("note", ""))
+                 None if tol is None else float(tol), compare, reduce, t.get("note", ""), source, reciprocal)
 
 
 def parse(doc: dict[str, Any]) -> Spec:

@@ -1,5 +1,6 @@
 """The README's fast claims hold: ``python -m validate claims --fast`` run once (the fast commands:
-python -m validate, leglab plan, the passive-ankle and Drake studies; about 2 min on 2 cores), every
+python -m validate, leglab plan, the passive-ankle and Drake studies, and the constant claims, which run
+nothing; about 2 min on 2 cores), every
 claim it checks reported as holding. The expected values are the README's, as written."""
 
 from __future__ import annotations
@@ -26,7 +27,8 @@ def report(tmp_path_factory: pytest.TempPathFactory) -> dict:
 
 
 def test_every_fast_claim_is_checked(report: dict) -> None:
-    fast = {c.id for c in spec.load().claims if spec.load().commands[c.command].speed == "fast"}
+    s = spec.load()
+    fast = {c.id for c in s.claims if s.speed(c) == "fast"}  # the fast commands' claims and the constant claims
     assert {c["id"] for c in report["claims"]} == fast
 
 
