@@ -4,8 +4,11 @@ nested fixed-point solve and polish (:func:`leglab.stride.gait.solve`, scipy.opt
 A design is the stance (plan.phi10_deg, dphi10, Td, te, s, phi_m_deg), Eq. 11's four coefficients
 (each a scale of the base's, ``eq11.c0`` the highest power), the ankle damper (spring.damping), the
 touch-down deflection and rate (plan.phi0_deg, plan.dphi0) and the swing time (``swing_s``). The
-screen draws ``budget`` Sobol designs (scrambled with ``seed``: the same seed gives the same
-designs) and judges each, in this order (the first that fails is what bound it):
+space is :data:`WIDE_SPACE` (fixed ranges) or +-5 % around a named gait (:func:`default_space`).
+Sobol designs (scrambled with ``seed``: the same seed gives the same designs) are drawn in blocks and
+pre-screened against the leg's limits on their planned stances (:mod:`leglab.stride.prescreen`) until
+``budget`` pass (or :func:`leglab.stride.prescreen.draw_cap` are drawn); each of those is judged, in
+this order (the first that fails is what bound it):
 
 1. ``input``: the parameter set refuses it (a ConfigError: a knee at its toggle, a bad plan);
 2. ``k_min`` / ``k_max``: the reference's stiffness leaves the device's range (spring.k_min, k_max);
@@ -16,6 +19,8 @@ designs) and judges each, in this order (the first that fails is what bound it):
    :data:`TARGET_TOL` from the target;
 
 and the rest are ranked by the map's scaled residual |F(x0) - x0| (:func:`leglab.stride.gait.residual`).
+The best :data:`CANDIDATES` are solved (in parallel with ``workers``); the gait is the best of them:
+a stable fixed point before an unstable one, a fixed point before none, then the lower residual.
 """
 
 from __future__ import annotations
@@ -30,7 +35,7 @@ from leglab.contact import limits
 from leglab.errors import ConfigError, LeglabError
 from leglab.model import consistent
 from leglab.model.params import Params, load_params
-from leglab.stride import gait
+from leglab.stride import gait, prescreen
 from leglab.stride.stride import Reference, stride
 
 STANCE_KEYS = ("plan.phi10_deg", "plan.dphi10", "plan.Td", "plan.te", "plan.s", "plan.phi_m_deg")
@@ -44,6 +49,17 @@ SWING_REL = 0.05  # the swing +-5 %
 CANDIDATES = 3  # the screen's best designs solved
 TARGET_TOL = 0.10  # a design's speed (or apex height) within 10 % of a target counts as reaching it
 REASONS = ("input", "k_min", "k_max", "torque", "stride", "speed")
+# The space searched when no named gait centres it: wide enough to hold stances whose k(t) the
+# spring realizes (k ~ 1 / (Td s)^2, Table II) and the flights of a hopping leg, and narrowed where the
+# knee straightens (measured over 8192 designs of phi10 8-30 deg, te 0.10-0.25 s: 86 % of those with
+# phi10 < 13 deg and 76 % of those with te > 0.21 s reach the four-bar's toggle); the touch-down
+# deflection and rate and the swing are the fixed-point solve's unknowns, so only their start is drawn.
+# The damper is held at the named gait's 0.03 N m s/rad (an axis with --space: the pre-screen is exact
+# only for one damper, leglab.stride.prescreen).
+WIDE_SPACE: dict[str, tuple[float, float]] = {
+    "plan.phi10_deg": (12.0, 35.0), "plan.dphi10": (-1.0, 3.0), "plan.Td": (0.08, 0.30), "plan.te": (0.10, 0.20),
+    "plan.s": (0.5, 0.99), "plan.phi_m_deg": (5.0, 30.0), **{k: EQ11_SCALE for k in EQ11_KEYS},
+    "spring.damping": (0.03, 0.03), "plan.phi0_deg": (-0.5, 0.5), "plan.dphi0": (0.0, 3.0), "swing_s": (0.15, 0.30)}
 
 
 def default_space(p: Params, swing_s: float) -> dict[str, tuple[float, float]]:
@@ -81,14 +97,34 @@ def parse_space(specs: list[str], space: dict[str, tuple[float, float]]) -> dict
     return out
 
 
-def designs(space: dict[str, tuple[float, float]], budget: int, seed: int) -> np.ndarray:
-    """(budget, len(AXES)) Sobol designs over the space, scrambled by seed."""
+def _bounds(space: dict[str, tuple[float, float]]) -> tuple[np.ndarray, np.ndarray]:
+    return np.array([space[k][0] for k in AXES]), np.array([space[k][1] for k in AXES])
+
+
+def draw(p: Params, space: dict[str, tuple[float, float]], budget: int, seed: int) -> tuple[np.ndarray, dict[str, int]]:
+    """The first ``budget`` designs of the Sobol sequence (scrambled by seed) that pass the limits'
+    pre-screen (:mod:`leglab.stride.prescreen`), planned in blocks; and the counts up to the last one
+    kept (or the cap): drawn, refused by each reason. A design's verdict does not depend on its block."""
     if budget < 1:
         raise ConfigError(f"--budget = {budget}: out of range; allowed: an integer >= 1 (designs screened)")
-    lo = np.array([space[k][0] for k in AXES])
-    hi = np.array([space[k][1] for k in AXES])
-    u = qmc.Sobol(len(AXES), seed=seed).random(budget)
-    return lo + u * (hi - lo)
+    lo, hi = _bounds(space)
+    sobol = qmc.Sobol(len(AXES), seed=seed)
+    kept: list[np.ndarray] = []
+    counts = {"drawn": 0, **{f"prescreen_{r}": 0 for r in prescreen.REASONS}}
+    cap, have = prescreen.draw_cap(budget), 0
+    while have < budget and counts["drawn"] < cap:
+        x = lo + sobol.random(prescreen.block_size(budget - have, counts["drawn"], cap)) * (hi - lo)
+        why, _ = prescreen.refusals(p, dict(zip(AXES, x.T)), space["spring.damping"])
+        passing = np.flatnonzero(why == "")
+        if have + len(passing) >= budget:  # the designs after the last one needed were not drawn for it
+            used = int(passing[budget - have - 1]) + 1
+            x, why, passing = x[:used], why[:used], passing[:budget - have]
+        counts["drawn"] += len(x)
+        for r in prescreen.REASONS:
+            counts[f"prescreen_{r}"] += int(np.sum(why == r))
+        kept.append(x[passing])
+        have += len(passing)
+    return np.concatenate(kept), counts
 
 
 def design_params(p: Params, x: np.ndarray) -> tuple[Params, float]:
@@ -161,33 +197,50 @@ def counts(rows: list[dict[str, Any]]) -> dict[str, int]:
     return out
 
 
+def _solve_star(args) -> gait.Gait:
+    """A worker's solve: Params travels as its dict (a Section does not pickle)."""
+    raw, theta = args
+    return gait.solve(load_params(None, [], base=raw), theta)
+
+
+def _rank(g: gait.Gait) -> tuple[int, float]:
+    """The order of solved candidates: a stable fixed point, then an unstable one (fixed points alike: the
+    first in the screen's order), then none by its residual."""
+    return (0 if g.periodic and g.stable else 1 if g.periodic else 2, 0.0 if g.periodic else g.residual)
+
+
 def search(p: Params, swing_s: float, space: dict[str, tuple[float, float]], budget: int, seed: int,
            target: tuple[str, float] | None = None, workers: int = 1,
            candidates: int = CANDIDATES) -> dict[str, Any]:
-    """The screen and the solve of its best designs: the best gait (lowest residual; a fixed point
-    when one is found), the screen's rows and counts. No ranked design: ``gait`` is None and
-    ``binding`` names what rejected them."""
-    x = designs(space, budget, seed)
+    """The pre-screen, the screen and the solve of its best designs: the best gait (:func:`_rank`), the
+    screen's rows and counts. No ranked design: ``gait`` is None and ``binding`` names what rejected them."""
+    x, drawn = draw(p, space, budget, seed)
     rows = screen(p, x, target, workers)
-    cnt = counts(rows)
+    cnt = {**drawn, **counts(rows)}
     ranked = sorted((i for i, r in enumerate(rows) if not r["rejected"]), key=lambda i: rows[i]["residual"])
     out: dict[str, Any] = {"x": x, "rows": rows, "counts": cnt, "gait": None, "params": None, "design_index": None,
                            "binding": []}
     if not ranked:
-        worst = max(REASONS, key=lambda r: cnt[r])
-        example = next(r["why"] for r in rows if r["rejected"] == worst)
-        out["binding"] = [f"no design of {budget} passes: {', '.join(f'{cnt[r]} {r}' for r in REASONS if cnt[r])}; "
-                          f"most rejected by {worst}, e.g. {example}"]
+        refused = {r: cnt[f"prescreen_{r}"] + cnt.get(r, 0) for r in prescreen.REASONS} | {r: cnt[r] for r in REASONS[4:]}
+        worst = max(refused, key=lambda r: refused[r])
+        example = next((r["why"] for r in rows if r["rejected"] == worst), "")
+        if not example:  # refused by the pre-screen: its planned stance names the bound
+            example = f"{worst} left by the planned stance (leglab.stride.prescreen)"
+        out["binding"] = [f"no design of {cnt['drawn']} drawn passes: "
+                          f"{', '.join(f'{n} {r}' for r, n in refused.items() if n)}; most rejected by {worst}, e.g. {example}"]
         return out
-    best = None
-    for i in ranked[:candidates]:
-        pd, swing = design_params(p, x[i])
-        g = gait.solve(pd, (pd.plan.phi0_deg, pd.plan.dphi0, swing))
-        if best is None or g.residual < best[0].residual:
-            best = (g, pd, i)
-        if g.periodic:
-            break
-    g, pd, i = best
+    chosen = ranked[:candidates]
+    params = [design_params(p, x[i]) for i in chosen]
+    jobs = [(pd.to_dict(), (pd.plan.phi0_deg, pd.plan.dphi0, swing)) for pd, swing in params]
+    if workers <= 1 or len(jobs) == 1:
+        solved = [_solve_star(j) for j in jobs]
+    else:
+        with ProcessPoolExecutor(max_workers=min(workers, len(jobs))) as pool:
+            solved = list(pool.map(_solve_star, jobs))
+    j = min(range(len(solved)), key=lambda n: _rank(solved[n]))  # the first of equals: the lower screen residual
+    g, pd, i = solved[j], params[j][0], chosen[j]
     out.update(gait=g, params=pd.replace(plan={"phi0_deg": g.theta["phi0_deg"], "dphi0": g.theta["dphi0_radps"]}),
-               design_index=int(i), binding=list(g.binding))
+               design_index=int(i), binding=list(g.binding),
+               candidates=[{"screen_index": int(c), "residual": s.residual, "periodic": s.periodic, "stable": s.stable}
+                           for c, s in zip(chosen, solved)])
     return out

@@ -1,4 +1,4 @@
-"""``python -m validate.bench [--json FILE]``: the sweep's speed figures, measured in one run.
+"""``python -m validate.bench [--only NAME]... [--json FILE]``: the speed figures, measured in one run.
 
 Printed, then written as JSON (default ``artifacts/bench.json``): the headline figures with their goals
 (validate/bench/goals.py, the one table of both), the machine, and every benchmark's details. One module per
@@ -33,6 +33,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m validate.bench",
                                      description=__doc__.split("\n\n")[0].replace("``", ""))
     parser.add_argument("--json", metavar="FILE", default="artifacts/bench.json", help="where to write the figures")
+    parser.add_argument("--only", action="append", choices=list(BENCHMARKS), default=None, metavar="NAME",
+                        help=f"run only this benchmark (repeatable; one of {', '.join(BENCHMARKS)}; default: all)")
     parser.add_argument("--memory-points", choices=("10000",), default="10000", help=argparse.SUPPRESS)
     return parser
 
@@ -84,6 +86,8 @@ def _run(args: argparse.Namespace) -> int:
     t_all = time.perf_counter()
     details = {}
     for key, name in BENCHMARKS.items():
+        if args.only and key not in args.only:
+            continue
         bench = importlib.import_module(f"validate.bench.{name}")
         print(f"bench: {bench.TITLE} ...", flush=True)
         details[key] = bench.measure()

@@ -26,5 +26,5 @@ def goal(figure: str) -> str:
 
 
 def headline(details: dict[str, dict[str, Any]]) -> dict[str, Any]:
-    """The headline figures out of the benchmarks' results (keyed as bench.json "details")."""
-    return {name: details[bench][key] for name, (bench, key) in FIGURES.items()}
+    """The headline figures out of the benchmarks' results (keyed as bench.json "details"; those run)."""
+    return {name: details[bench][key] for name, (bench, key) in FIGURES.items() if bench in details}

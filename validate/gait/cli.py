@@ -1,6 +1,7 @@
 """``python -m validate gait``: a screen of designs in leglab's contact physics over a stated space
-(the stance axes, Eq. 11's coefficient scales, the ankle damper, the touch-down state, the swing),
-then the nested fixed-point solve and polish of the best (scipy.optimize), reproducible with
+(the stance axes, Eq. 11's coefficient scales, the ankle damper, the touch-down state, the swing:
+fixed wide ranges, or +-5 % around a named gait), drawn until --budget of them pass the leg's limits on
+their planned stances, then the nested fixed-point solve and polish of the best (scipy.optimize), reproducible with
 --seed. Writes gait.json, screen.csv, gait.md and gait.png (nothing when the input is bad).
 """
 
@@ -17,7 +18,7 @@ from leglab.errors import ConfigError
 from leglab.model.defaults import GAITS
 from leglab.model.params import load_params
 from leglab.outputs import check_out_dir
-from leglab.stride import search
+from leglab.stride import prescreen, search
 from validate.gait.run import run
 from validate.out_dirs import default_out
 
@@ -43,7 +44,8 @@ def build_parser(add_config_args: Callable[[argparse.ArgumentParser], None]) -> 
     target.add_argument("--height", type=float, default=None, metavar="H",
                         help=f"apex COM height [m] the gait's flight should reach (within {100 * search.TARGET_TOL:g} %%)")
     parser.add_argument("--seed", type=seed, default=0, help="the Sobol screen's scramble (default 0)")
-    parser.add_argument("--budget", type=int, default=DEFAULT_BUDGET, help=f"designs screened (default {DEFAULT_BUDGET})")
+    parser.add_argument("--budget", type=int, default=DEFAULT_BUDGET, help=f"designs screened in the contact physics, each within the leg's limits on its planned stance "
+                             f"(default {DEFAULT_BUDGET})")
     parser.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1),
                         help="processes for the screen (default: 2 or the CPUs; 0 or 1: this one)")
     return parser
@@ -68,15 +70,17 @@ def main(args: argparse.Namespace) -> int:
     named = GAITS[args.gait] if args.gait else None
     params = load_params(args.config, args.sets, base=named[0] if named else None)
     swing = named[1] if named else DEFAULT_SWING_S
-    space = search.parse_space(args.space, search.default_space(params, swing))
+    space = search.parse_space(args.space, search.default_space(params, swing) if named else dict(search.WIDE_SPACE))
     target = ("speed", args.speed) if args.speed is not None else ("height", args.height) if args.height is not None else None
     # checked as given (an empty --out is refused, not read as "."), before the computations
     out = check_out_dir(args.out if args.out is not None else default_out("gait"), "validate gait", args.overwrite)
     command = "python -m validate gait " + " ".join(_argv(args))
     res = run(params, swing, space, args.budget, args.seed, target, args.workers, out, args.overwrite, command)
     c = res["screen"]["counts"]
+    print(f"pre-screen: {c['drawn']} designs drawn, refused on their planned stances: "
+          + (", ".join(f"{c['prescreen_' + r]} {r}" for r in prescreen.REASONS if c["prescreen_" + r]) or "none"))
     print(f"screen: {c['designs']} designs, {c['ranked']} ranked; rejected: "
-          + ", ".join(f"{c[r]} {r}" for r in search.REASONS if c[r]))
+          + (", ".join(f"{c[r]} {r}" for r in search.REASONS if c[r]) or "none"))
     if res["periodic"]:
         print(f"gait: a fixed point (residual {res['residual']:.3g}), eigenvalue moduli "
               f"{', '.join(f'{abs(complex(*e)):.3g}' for e in res['eigenvalues'])}")

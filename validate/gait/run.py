@@ -6,8 +6,9 @@ gait.json: ``command`` (the command line that gives it), ``seed``, ``budget``, `
 axis's [lo, hi]), ``design`` (the found gait's parameter overrides by section and its swing_s),
 ``fixed_point`` (the map's state in SI, with the stride's apex height and forward speed),
 ``residual``, ``periodic``, ``eigenvalues`` ([re, im] of dF/dx), ``stable``, ``limits`` (each
-limit's {bound, value, margin, binding}), ``screen`` (counts: designs, each rejection reason,
-ranked), ``binding`` (what binds: the rejections' reasons when no design passes, the gait's own).
+limit's {bound, value, margin, binding}), ``screen`` (counts: drawn, refused by the pre-screen's
+reasons (prescreen_*), designs judged, each rejection reason, ranked; candidates: each solved design's
+screen index, residual, periodic, stable), ``binding`` (what binds: the rejections' reasons when no design passes, the gait's own).
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ from leglab.contact import limits
 from leglab.model import consistent
 from leglab.model.params import Params
 from leglab.outputs import staged_output, write_csv, write_json
-from leglab.stride import gait, search
+from leglab.stride import gait, prescreen, search
 from leglab.stride.stride import Reference
 
 
@@ -42,7 +43,7 @@ def run(p: Params, swing_s: float, space: dict[str, tuple[float, float]], budget
     start = time.perf_counter()
     res = search.search(p, swing_s, space, budget, seed, target, workers)
     doc: dict[str, Any] = {"schema": 1, "command": command, "seed": seed, "budget": budget, "target": target,
-                           "space": {k: list(v) for k, v in space.items()}, "screen": {"counts": res["counts"]},
+                           "space": {k: list(v) for k, v in space.items()}, "screen": {"counts": res["counts"], "candidates": res.get("candidates", [])},
                            "design": None, "fixed_point": None, "residual": None, "periodic": False,
                            "eigenvalues": [], "stable": None, "limits": {}, "binding": res["binding"],
                            "units": "SI: m, m/s, s, N, N m, rad; angles _deg in degrees; margins relative to the bound"}
@@ -74,6 +75,9 @@ def run(p: Params, swing_s: float, space: dict[str, tuple[float, float]], budget
 def _report(doc: dict[str, Any]) -> str:
     c = doc["screen"]["counts"]
     lines = ["# The gait search", "", f"Command: `{doc['command']}`", "",
+             f"Pre-screen (the leg's limits on the planned stances, leglab.stride.prescreen): {c['drawn']} designs drawn, "
+             + (", ".join(f"{c['prescreen_' + r]} refused by {r}" for r in prescreen.REASONS if c["prescreen_" + r]) or "none refused")
+             + ".", "",
              f"Screen: {c['designs']} designs, {c['ranked']} ranked by the map's residual; rejected: "
              + (", ".join(f"{c[r]} by {r}" for r in search.REASONS if c[r]) or "none")
              + " (screen.csv's `rejected`: 0 ranked, then " + ", ".join(f"{i + 1} {r}" for i, r in enumerate(search.REASONS)) + ").", ""]
@@ -89,6 +93,10 @@ def _report(doc: dict[str, Any]) -> str:
         for k, e in doc["limits"].items():
             lines.append(f"| {k} | {e['bound']:.4g} | {e['value']} | {100 * e['margin']:.1f} % |")
         lines.append("")
+    cands = doc["screen"]["candidates"]
+    if cands:
+        lines += ["Solved candidates (screen index: residual, fixed point, stable): "
+                  + "; ".join(f"{c['screen_index']}: {c['residual']:.3g}, {c['periodic']}, {c['stable']}" for c in cands), ""]
     lines += ["What binds:", ""] + [f"- {b}" for b in doc["binding"]] + [""]
     return "\n".join(lines)
 

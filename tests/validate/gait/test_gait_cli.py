@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from leglab.model.defaults import GAITS
+from leglab.stride import prescreen
 from leglab.stride.gait import RESIDUAL_TOL
 from validate.__main__ import main
 
@@ -42,13 +43,16 @@ def _fixed(swing_lo: float, swing_hi: float) -> list[str]:
 
 
 def test_limits_that_exclude_every_design_name_what_binds(tmp_path):
-    """At the default Sec. 4.3 range the named gait's stiffness is too low: every design is refused
-    by k_min, and gait.json says so (no gait, nothing run outside the limits)."""
+    """At the default Sec. 4.3 range the named gait's stiffness is too low (12.7-15.7 kN/m against 27.24,
+    k ~ 1 / (Td s)^2 over +-5 % of Td and s moves it by at most ~20 %): every design drawn is refused by
+    k_min on its planned stance, none is run, and gait.json says so."""
     out = tmp_path / "g"
     assert main(["gait", "--gait", "periodic", "--budget", "2", "--workers", "0", "--out", str(out)]) == 0
     doc = json.loads((out / "gait.json").read_text())
-    assert doc["screen"]["counts"]["k_min"] == 2 and doc["fixed_point"] is None and not doc["periodic"]
-    assert "spring.k_min" in doc["binding"][0]
+    c = doc["screen"]["counts"]
+    assert c["drawn"] == c["prescreen_k_min"] == prescreen.draw_cap(2) and c["designs"] == 0
+    assert doc["fixed_point"] is None and not doc["periodic"]
+    assert "k_min" in doc["binding"][0] and f"{c['drawn']} drawn" in doc["binding"][0]
 
 
 def test_a_speed_no_design_reaches_is_named(tmp_path):
