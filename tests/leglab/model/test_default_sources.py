@@ -1,0 +1,79 @@
+"""Defaults chosen by a study or written elsewhere equal that other holder (leglab.model.defaults names it as the source).
+
+Expected values: the study's own runs, as ``python -m validate.studies.drake`` would make them (its table is not
+run here: the study function is replaced by one that records what it is asked for). The study runs every
+contact approximation and time step with one toe material and varies the stiffness or the dissipation alone
+around it: that centre is its choice, and its --quick run (README: "Drake (no four-bar, dt 1e-4 s)") the chosen step.
+The Drake toe's radius: models/leg.xml's toe sphere, read by MuJoCo. The "MuJoCo default" solver settings:
+MuJoCo's own defaults. The named stance `feasible`: the margin the design search recorded for it (README). The
+touch-down deflection and rate: Eq. 9 as printed (from rest).
+"""
+
+from __future__ import annotations
+
+import mujoco
+import pytest
+
+from leglab.model.defaults import DEFAULTS, STANCES
+from leglab.model.params import default_params
+from leglab.stance import margins, planner
+from tests import REPO
+from validate.studies import drake
+
+
+def _runs(monkeypatch, argv: list[str]) -> dict:
+    asked = {}
+
+    def record(config, sets, approximations, steps, materials):
+        asked.update(approximations=approximations, steps=steps, materials=materials)
+        return ""
+
+    monkeypatch.setattr(drake, "study", record)
+    assert drake.main(argv) == 0
+    return asked
+
+
+def test_drake_contact_defaults_are_the_studys_centre(monkeypatch):
+    """drake.stiffness, drake.dissipation: the material every other run of the study differs from in one of the
+    two; drake.time_step and approximation: the --quick run's step and first approximation."""
+    materials = _runs(monkeypatch, [])["materials"]
+    centre = materials[0]
+    assert len(materials) > 2 and all(sum(a != b for a, b in zip(m, centre)) == 1 for m in materials[1:])
+    assert (DEFAULTS["drake"]["stiffness"][0], DEFAULTS["drake"]["dissipation"][0]) == centre
+    quick = _runs(monkeypatch, ["--quick"])
+    assert quick["materials"] == [centre]
+    assert quick["steps"] == [DEFAULTS["drake"]["time_step"][0]]
+    assert quick["approximations"][0] == DEFAULTS["drake"]["approximation"][0]
+
+
+def test_drake_toe_is_the_mujoco_models_toe():
+    """drake.toe_radius is MuJoCo's (its source says so): the toe sphere of models/leg.xml, read by MuJoCo."""
+    leg = mujoco.MjModel.from_xml_path(str(REPO / "models" / "scene.xml"))
+    assert DEFAULTS["drake"]["toe_radius"][0] == pytest.approx(leg.geom("toe").size[0], rel=1e-12)
+
+
+def test_mujoco_solver_defaults_are_mujocos_own():
+    """The sim keys whose source is "MuJoCo default": the options of an empty model compiled by MuJoCo."""
+    opt = mujoco.MjModel.from_xml_string("<mujoco/>").opt
+    sim = {k: v for k, (v, _) in DEFAULTS["sim"].items()}
+    assert (sim["solver_tolerance"], sim["solver_iterations"]) == (opt.tolerance, opt.iterations)
+    assert (sim["impratio"], sim["noslip_iterations"]) == (opt.impratio, opt.noslip_iterations)
+
+
+def test_the_named_feasible_stance_keeps_the_design_searchs_margin():
+    """STANCES["feasible"] (its source and README "Design search": `python -m validate design --seed 0`, rounded to
+    4 digits): plan margin +0.294 to the 3 digits recorded, friction binding."""
+    p = default_params().replace(plan=STANCES["feasible"][0])
+    out = margins.stance_metrics(p, planner.plan_stance(p), p.plan.mu_s)
+    assert float(out["margin"]) == pytest.approx(0.294, abs=5e-4)
+    assert str(out["binding"]) == "friction"
+
+
+def test_the_default_stance_starts_from_rest_as_eq9_does():
+    """Eq. 9 as printed, phi = phi_m (sin w t - s sin w0 t) with s = w / w0, has phi(0) = 0 and
+    phi'(0) = phi_m (w - s w0) = 0: the default plan touches down with the ankle undeflected and at rest."""
+    p = default_params()
+    st = planner.plan_stance(p)
+    assert st.t[0] == 0.0
+    assert st.phi[0] == pytest.approx(0.0, abs=1e-15)
+    assert st.qd[2, 0] - st.qd[0, 0] == pytest.approx(0.0, abs=1e-12)  # phi' = phi3' - phi1'
