@@ -44,6 +44,7 @@ _THETA_FD = np.array([1e-4, 1e-4, 1e-6])  # and in theta (deg, rad/s, s) for the
 SWING_GRID = 12  # swing times bracketing the phase root
 GUESS_BRACKET_S = 0.002  # [s] the bracket tried first around a known swing time
 ITERATIONS = 6  # outer (phase, then deflection) iterations
+EDGE_BISECTIONS = 6  # halvings of a scan interval that runs from a stride into a failure (50 ms / 64 ~ 0.8 ms)
 START_PHI0_DEG = (-10.0, 0.0, 10.0)  # touch-down deflections a search tries for the parameter set's stance
 START_DPHI0 = (-10.0, 0.0, 10.0)  # and rates [rad/s]
 
@@ -124,6 +125,7 @@ def solve_swing(p: Params, phi0_deg: float, dphi0: float, guess: float | None = 
                 return float(root), {"swing_grid_s": [a, b], "phase_error_s": [ea, eb]}
     grid = np.linspace(*RANGES["swing_s"], SWING_GRID)
     errs = np.array([phase_error(p, phi0_deg, dphi0, s) for s in grid])
+    grid, errs = _edges(p, phi0_deg, dphi0, grid, errs)
     info = {"swing_grid_s": grid.tolist(), "phase_error_s": errs.tolist()}
     for a, b, ea, eb in zip(grid[:-1], grid[1:], errs[:-1], errs[1:]):
         if np.isfinite(ea) and np.isfinite(eb) and ea * eb <= 0:
@@ -132,6 +134,30 @@ def solve_swing(p: Params, phi0_deg: float, dphi0: float, guess: float | None = 
             if abs(phase_error(p, phi0_deg, dphi0, root)) < 1e-7:  # a root, not a jump of the map
                 return float(root), info
     return None, info
+
+
+def _edges(p: Params, phi0_deg: float, dphi0: float, grid: np.ndarray, errs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The scan with the edges of the swing times whose stride fails added: where a grid interval runs
+    from a stride to a failure (a knee at its toggle, a toe that never lifts), bisection finds the last
+    swing that still makes a stride (EDGE_BISECTIONS halvings), so a phase root next to the failure is
+    bracketed too (measured: a design of the wide space whose only root lies 17 ms short of a failure)."""
+    ts, es = list(grid), list(errs)
+    for a, b, ea, eb in zip(grid[:-1], grid[1:], errs[:-1], errs[1:]):
+        if np.isfinite(ea) == np.isfinite(eb):
+            continue
+        good, bad = (a, b) if np.isfinite(ea) else (b, a)
+        e_good = ea if np.isfinite(ea) else eb
+        for _ in range(EDGE_BISECTIONS):
+            mid = 0.5 * (good + bad)
+            e_mid = phase_error(p, phi0_deg, dphi0, mid)
+            if np.isfinite(e_mid):
+                good, e_good = mid, e_mid
+            else:
+                bad = mid
+        ts.append(good)
+        es.append(e_good)
+    order = np.argsort(ts)
+    return np.asarray(ts)[order], np.asarray(es)[order]
 
 
 def solve(p: Params, theta0=None, iterations: int = ITERATIONS, polish_nfev: int = 8) -> Gait:

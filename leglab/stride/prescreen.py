@@ -56,16 +56,16 @@ def stance_values(p: Params, cols: dict[str, np.ndarray]) -> dict[str, np.ndarra
             "phi0": np.deg2rad(cols["plan.phi0_deg"]), "dphi0": cols["plan.dphi0"], "coeffs_deg": coeffs}
 
 
-def knee_range(p: Params, st, swing_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def knee_range(st, swing_s: np.ndarray, retract_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The knee angle theta1 = pi - phi1 - phi2 [rad]: its least and greatest over each design's stance
-    and the swing's minimum-jerk return to the stance's start (with the knee bump stride.retract_deg)."""
+    and the swing's minimum-jerk return to the stance's start, with its knee bump (stride.retract_deg)."""
     tau = np.linspace(0.0, 1.0, SWING_SAMPLES)[:, None]
     swing = []
     for i in (0, 1):
         start = (st.q[i][:, -1], st.qd[i][:, -1], st.qdd[i][:, -1])
         end = (st.q[i][:, 0], st.qd[i][:, 0], st.qdd[i][:, 0])
         swing.append(flight.minimum_jerk(tau * swing_s, swing_s, start, end)[0])  # (SWING_SAMPLES, G)
-    swing[1] = swing[1] + knee_bump(tau * swing_s, swing_s, np.deg2rad(p.stride.retract_deg))[0]
+    swing[1] = swing[1] + knee_bump(tau * swing_s, swing_s, retract_rad)[0]
     knee = np.concatenate([(np.pi - st.q[0] - st.q[1]).T, np.pi - swing[0] - swing[1]])
     return knee.min(axis=0), knee.max(axis=0)
 
@@ -89,7 +89,7 @@ def refusals(p: Params, cols: dict[str, np.ndarray], damping: tuple[float, float
     with np.errstate(invalid="ignore"):
         k_lo, k_hi = st.k.min(axis=-1), st.k.max(axis=-1)
         torque = np.maximum(np.abs(st.tau1).max(axis=-1), np.abs(st.tau2).max(axis=-1))
-        knee_lo, knee_hi = knee_range(p, st, np.asarray(cols["swing_s"], float))
+        knee_lo, knee_hi = knee_range(st, np.asarray(cols["swing_s"], float), np.deg2rad(cols["stride.retract_deg"]))
     finite = np.isfinite(k_lo) & np.isfinite(k_hi) & np.isfinite(torque) & np.isfinite(knee_lo) & np.isfinite(knee_hi)
     lo, hi = np.deg2rad(KNEE_RANGE_DEG)
     why = np.full(n, "", dtype="<U6")

@@ -3,7 +3,8 @@ nested fixed-point solve and polish (:func:`leglab.stride.gait.solve`, scipy.opt
 
 A design is the stance (plan.phi10_deg, dphi10, Td, te, s, phi_m_deg), Eq. 11's four coefficients
 (each a scale of the base's, ``eq11.c0`` the highest power), the ankle damper (spring.damping), the
-touch-down deflection and rate (plan.phi0_deg, plan.dphi0) and the swing time (``swing_s``). The
+touch-down deflection and rate (plan.phi0_deg, plan.dphi0), the swing's knee bump (stride.retract_deg)
+and the swing time (``swing_s``). The
 space is :data:`WIDE_SPACE` (fixed ranges) or +-5 % around a named gait (:func:`default_space`).
 Sobol designs (scrambled with ``seed``: the same seed gives the same designs) are drawn in blocks and
 pre-screened against the leg's limits on their planned stances (:mod:`leglab.stride.prescreen`) until
@@ -40,7 +41,7 @@ from leglab.stride.stride import Reference, stride
 
 STANCE_KEYS = ("plan.phi10_deg", "plan.dphi10", "plan.Td", "plan.te", "plan.s", "plan.phi_m_deg")
 EQ11_KEYS = ("eq11.c0", "eq11.c1", "eq11.c2", "eq11.c3")
-AXES = STANCE_KEYS + EQ11_KEYS + ("spring.damping", "plan.phi0_deg", "plan.dphi0", "swing_s")
+AXES = STANCE_KEYS + EQ11_KEYS + ("spring.damping", "plan.phi0_deg", "plan.dphi0", "stride.retract_deg", "swing_s")
 STANCE_REL = 0.05  # the default space: the stance axes +-5 % of the base's value
 EQ11_SCALE = (0.95, 1.05)  # Eq. 11's coefficients x 0.95-1.05
 DAMPING_ABS = 0.01  # spring.damping base +- 0.01 N m s/rad (not below 0)
@@ -54,12 +55,14 @@ REASONS = ("input", "k_min", "k_max", "torque", "stride", "speed")
 # knee straightens (measured over 8192 designs of phi10 8-30 deg, te 0.10-0.25 s: 86 % of those with
 # phi10 < 13 deg and 76 % of those with te > 0.21 s reach the four-bar's toggle); the touch-down
 # deflection and rate and the swing are the fixed-point solve's unknowns, so only their start is drawn.
+# The knee bump of the swing is an axis: without it the toe of most designs strikes the ground mid-swing.
 # The damper is held at the named gait's 0.03 N m s/rad (an axis with --space: the pre-screen is exact
 # only for one damper, leglab.stride.prescreen).
 WIDE_SPACE: dict[str, tuple[float, float]] = {
     "plan.phi10_deg": (12.0, 35.0), "plan.dphi10": (-1.0, 3.0), "plan.Td": (0.08, 0.30), "plan.te": (0.10, 0.20),
     "plan.s": (0.5, 0.99), "plan.phi_m_deg": (5.0, 30.0), **{k: EQ11_SCALE for k in EQ11_KEYS},
-    "spring.damping": (0.03, 0.03), "plan.phi0_deg": (-0.5, 0.5), "plan.dphi0": (0.0, 3.0), "swing_s": (0.15, 0.30)}
+    "spring.damping": (0.03, 0.03), "plan.phi0_deg": (-0.5, 0.5), "plan.dphi0": (0.0, 3.0),
+    "stride.retract_deg": (0.0, 20.0), "swing_s": (0.15, 0.30)}
 
 
 def default_space(p: Params, swing_s: float) -> dict[str, tuple[float, float]]:
@@ -75,6 +78,7 @@ def default_space(p: Params, swing_s: float) -> dict[str, tuple[float, float]]:
     space["spring.damping"] = (max(c - DAMPING_ABS, 0.0), c + DAMPING_ABS)
     space["plan.phi0_deg"] = (p.plan.phi0_deg - PHI0_ABS_DEG, p.plan.phi0_deg + PHI0_ABS_DEG)
     space["plan.dphi0"] = (p.plan.dphi0 - DPHI0_ABS, p.plan.dphi0 + DPHI0_ABS)
+    space["stride.retract_deg"] = (p.stride.retract_deg, p.stride.retract_deg)  # the base's knee bump
     space["swing_s"] = (swing_s * (1 - SWING_REL), swing_s * (1 + SWING_REL))
     return space
 
@@ -132,7 +136,8 @@ def design_params(p: Params, x: np.ndarray) -> tuple[Params, float]:
     v = dict(zip(AXES, map(float, x)))
     plan = {k.split(".")[1]: v[k] for k in STANCE_KEYS + ("plan.phi0_deg", "plan.dphi0")}
     plan["phi2_coeffs_deg"] = [c * v[k] for c, k in zip(p.plan.phi2_coeffs_deg, EQ11_KEYS)]
-    return p.replace(plan=plan, spring={"damping": v["spring.damping"]}), v["swing_s"]
+    return (p.replace(plan=plan, spring={"damping": v["spring.damping"]}, stride={"retract_deg": v["stride.retract_deg"]}),
+            v["swing_s"])
 
 
 def judge(p: Params, x: np.ndarray, target: tuple[str, float] | None = None) -> dict[str, Any]:

@@ -53,7 +53,8 @@ def run(p: Params, swing_s: float, space: dict[str, tuple[float, float]], budget
         lim = gait_limits(pd, g.theta["swing_s"])
         doc.update(design={"plan": {k: pd.plan[k] for k in ("phi10_deg", "dphi10", "Td", "te", "s", "phi_m_deg",
                                                              "phi2_coeffs_deg", "phi0_deg", "dphi0")},
-                           "spring": {"damping": pd.spring.damping}, "swing_s": g.theta["swing_s"],
+                           "spring": {"damping": pd.spring.damping}, "stride": {"retract_deg": pd.stride.retract_deg},
+                           "swing_s": g.theta["swing_s"],
                            "screen_index": res["design_index"]},
                    fixed_point=summary["fixed_point"], residual=summary["residual"], periodic=summary["periodic"],
                    eigenvalues=summary["eigenvalues"], stable=summary["stable"], limits=lim,

@@ -38,7 +38,7 @@ def _fixed(swing_lo: float, swing_hi: float) -> list[str]:
     plan = GAITS["periodic"][0]["plan"]
     out = [f"plan.{k}={plan[k]!r}" for k in ("phi10_deg", "dphi10", "Td", "te", "s", "phi_m_deg", "phi0_deg", "dphi0")]
     out += [f"eq11.c{i}=1" for i in range(4)] + [f"spring.damping={GAITS['periodic'][0]['spring']['damping']!r}"]
-    out += [f"swing_s={swing_lo!r}:{swing_hi!r}"]
+    out += ["stride.retract_deg=0.0", f"swing_s={swing_lo!r}:{swing_hi!r}"]
     return [a for s in out for a in ("--space", s)]
 
 
