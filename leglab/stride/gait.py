@@ -129,7 +129,11 @@ def solve_swing(p: Params, phi0_deg: float, dphi0: float, guess: float | None = 
     info = {"swing_grid_s": grid.tolist(), "phase_error_s": errs.tolist()}
     for a, b, ea, eb in zip(grid[:-1], grid[1:], errs[:-1], errs[1:]):
         if np.isfinite(ea) and np.isfinite(eb) and ea * eb <= 0:
-            f = lambda s: (lambda e: e if np.isfinite(e) else np.sign(eb))(phase_error(p, phi0_deg, dphi0, s))  # noqa: E731
+            def f(s: float, failed: float = float(np.sign(eb))) -> float:
+                """The phase error, a failed stride counted on b's side (brentq needs a number)."""
+                e = phase_error(p, phi0_deg, dphi0, s)
+                return e if np.isfinite(e) else failed
+
             root = brentq(f, a, b, xtol=1e-10)
             if abs(phase_error(p, phi0_deg, dphi0, root)) < 1e-7:  # a root, not a jump of the map
                 return float(root), info
@@ -183,9 +187,10 @@ def solve(p: Params, theta0=None, iterations: int = ITERATIONS, polish_nfev: int
                 binding.append(f"phase: between swing times {a:.4g} and {b:.4g} s the touch-down jumps from {1e3 * ea:.4g} ms "
                                f"after the period end to {1e3 * -eb:.4g} ms before it (the toe strikes the ground mid-swing "
                                "instead of flying on): no swing lands at the period end")
-            binding.append("phase: no swing time in [%g, %g] s lands at the period end (touch-down minus period %s ms"
-                           % (*RANGES["swing_s"], "all failed" if not fin.size else
-                              f"from {1e3 * fin.min():.4g} to {1e3 * fin.max():.4g}") + ")")
+            lo, hi = RANGES["swing_s"]
+            spread = "all failed" if not fin.size else f"from {1e3 * fin.min():.4g} to {1e3 * fin.max():.4g}"
+            binding.append(f"phase: no swing time in [{lo:g}, {hi:g}] s lands at the period end (touch-down minus period "
+                           f"{spread} ms)")
             break
         theta = np.array([phi0, dphi0, swing])
         try:

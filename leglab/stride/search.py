@@ -231,8 +231,8 @@ def search(p: Params, swing_s: float, space: dict[str, tuple[float, float]], bud
         example = next((r["why"] for r in rows if r["rejected"] == worst), "")
         if not example:  # refused by the pre-screen: its planned stance names the bound
             example = f"{worst} left by the planned stance (leglab.stride.prescreen)"
-        out["binding"] = [f"no design of {cnt['drawn']} drawn passes: "
-                          f"{', '.join(f'{n} {r}' for r, n in refused.items() if n)}; most rejected by {worst}, e.g. {example}"]
+        why = ", ".join(f"{n} {r}" for r, n in refused.items() if n)
+        out["binding"] = [f"no design of {cnt['drawn']} drawn passes: {why}; most rejected by {worst}, e.g. {example}"]
         return out
     chosen = ranked[:candidates]
     params = [design_params(p, x[i]) for i in chosen]

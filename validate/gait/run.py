@@ -84,9 +84,9 @@ def _report(doc: dict[str, Any]) -> str:
              + " (screen.csv's `rejected`: 0 ranked, then " + ", ".join(f"{i + 1} {r}" for i, r in enumerate(search.REASONS)) + ").", ""]
     if doc["fixed_point"] is not None:
         fp = doc["fixed_point"]
-        lines += [f"Gait: {'a fixed point' if doc['periodic'] else 'NO fixed point'} (scaled residual {doc['residual']:.3g}); "
-                  f"apex {fp.get('apex_z_m', float('nan')):.4g} m, forward speed {fp.get('apex_dx_mps', float('nan')):.4g} m/s, "
-                  f"swing {fp['swing_s']:.4g} s.", ""]
+        lines += [(f"Gait: {'a fixed point' if doc['periodic'] else 'NO fixed point'} (scaled residual {doc['residual']:.3g}); "
+                   f"apex {fp.get('apex_z_m', float('nan')):.4g} m, forward speed {fp.get('apex_dx_mps', float('nan')):.4g} m/s, "
+                   f"swing {fp['swing_s']:.4g} s."), ""]
         if doc["eigenvalues"]:
             lines += ["Eigenvalues of dF/dx: " + ", ".join(f"{re:.4g}{im:+.4g}j" for re, im in doc["eigenvalues"])
                       + f" ({'stable' if doc['stable'] else 'unstable'}).", ""]

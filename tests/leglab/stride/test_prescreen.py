@@ -51,7 +51,7 @@ def test_batched_k_and_torque_match_the_single_planner(batch):
 def test_verdicts_follow_the_bounds(batch):
     """With one damper for every design (the default space) there is no guard: a design passes exactly when
     its planned k is inside [k_min, k_max], its torque within the motor's and its knee short of the toggle."""
-    p, x, why, v = batch
+    p, _, why, v = batch
     planned = why != "input"
     inside = (v["k_lo"] >= p.spring.k_min) & (v["k_hi"] <= p.spring.k_max) & (v["torque_Nm"] <= p.leg.motor_torque_max)
     assert np.array_equal(why[planned & (why != "knee")] == "", inside[planned & (why != "knee")])
