@@ -16,7 +16,7 @@ import numpy as np
 from leglab.cli import plain, seed
 from leglab.errors import ConfigError
 from leglab.model.defaults import GAITS
-from leglab.model.params import load_params
+from leglab.model.params import explicit_keys, load_params, refuse_ignored
 from leglab.outputs import check_out_dir
 from leglab.stride import prescreen, search
 from validate.gait.run import run
@@ -70,6 +70,11 @@ def main(args: argparse.Namespace) -> int:
     named = GAITS[args.gait] if args.gait else None
     params = load_params(args.config, args.sets, base=named[0] if named else None)
     swing = named[1] if named else DEFAULT_SWING_S
+    if not named:  # the wide space varies these keys itself: a value given for one would be dropped
+        refuse_ignored(explicit_keys(args.config, args.sets), {
+            k: f"the wide gait search varies it over {lo:g}..{hi:g} (leglab.stride.search.WIDE_SPACE; set its range or "
+               f"value with --space {k}=LO:HI or --space {k}=V)" for k, (lo, hi) in search.WIDE_SPACE.items()
+            if k.split(".")[0] in ("plan", "spring", "stride")})
     space = search.parse_space(args.space, search.default_space(params, swing) if named else dict(search.WIDE_SPACE))
     target = ("speed", args.speed) if args.speed is not None else ("height", args.height) if args.height is not None else None
     # checked as given (an empty --out is refused, not read as "."), before the computations

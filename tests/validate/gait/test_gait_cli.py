@@ -33,6 +33,16 @@ def test_bad_input_exits_2_and_writes_nothing(tmp_path, capsys, argv, message):
     assert not out.exists()
 
 
+def test_a_value_the_wide_search_varies_is_refused_not_dropped(tmp_path, capsys):
+    """Without --gait the search varies plan.Td over WIDE_SPACE's range: a --set of it would be dropped, so it is
+    refused (exit 2, the key, the range and the --space that sets it named; nothing written)."""
+    out = tmp_path / "out"
+    assert main(["gait", "--set", "plan.Td=0.2", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "plan.Td" in err and "0.08..0.3" in err and "--space plan.Td=LO:HI" in err
+    assert not out.exists()
+
+
 def _fixed(swing_lo: float, swing_hi: float) -> list[str]:
     """--space pinning every axis at the named gait's value but the swing."""
     plan = GAITS["periodic"][0]["plan"]
