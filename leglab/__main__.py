@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from leglab.cli import add_config_args, exit_with, guarded, plain
+from leglab.cli import add_config_args, guarded, plain, run_process
 from leglab.design import cli as design_cli
 from leglab.model.params import load_params
 from leglab.outputs import staged_output
@@ -63,4 +63,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    exit_with(main())
+    run_process(main)

@@ -6,7 +6,8 @@ import argparse
 import re
 import signal
 import sys
-from typing import Callable, NoReturn
+from collections.abc import Callable
+from typing import NoReturn
 
 from leglab.errors import ConfigError, LeglabError, OutputError, PlanError, SimulationError
 from leglab.model.defaults import DEFAULTS
@@ -21,6 +22,9 @@ EXIT_WRITE = 4  # an output file could not be written (a full disk); nothing par
 EXIT_INTERRUPTED = 130  # SIGINT / SIGTERM
 
 
+# True once a command runs as its own process (run_process): guarded() then ignores SIGINT and SIGTERM
+# as soon as the status is decided, not only from exit_with on (a signal in between would kill it by -15)
+_AS_PROCESS = False
 SEED_MAX = 2**32 - 1  # numpy's and scipy's seeds are 0 .. 2**32 - 1
 
 
@@ -59,7 +63,8 @@ def guarded(func: Callable[[argparse.Namespace], int], args: argparse.Namespace,
 
     SIGTERM (a killed job, a CI time-out) is turned into KeyboardInterrupt so that the staging
     folders of :func:`leglab.outputs.staged_output` are removed on the way out; the caller's SIGTERM
-    handler is back once the status is decided (a process then ends by :func:`exit_with`). An
+    handler is back once the status is decided (a process, :func:`run_process`, ignores both signals from
+    then on and ends by :func:`exit_with`). An
     interrupt after this run's outputs were published (the publish holds signals until it is
     complete) says so instead of ``interrupted``.
     """
@@ -86,8 +91,19 @@ def guarded(func: Callable[[argparse.Namespace], int], args: argparse.Namespace,
             print(str(exc) if str(exc) else interrupted, file=sys.stderr)
         status = EXIT_INTERRUPTED
     finally:
-        signal.signal(signal.SIGTERM, previous)  # the caller's (a test's) handler again; see exit_with for a process
+        if _AS_PROCESS:  # the status is decided: a signal from here on no longer changes it (exit_with)
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
+            signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        else:
+            signal.signal(signal.SIGTERM, previous)  # the caller's (a test's) handler again
     return status
+
+
+def run_process(main: Callable[[], int]) -> NoReturn:
+    """A command as its own process: ``main()`` (which runs :func:`guarded`), then :func:`exit_with` its status."""
+    global _AS_PROCESS
+    _AS_PROCESS = True
+    exit_with(main())
 
 
 def exit_with(status: int) -> NoReturn:

@@ -8,7 +8,7 @@ import importlib
 import sys
 from pathlib import Path
 
-from leglab.cli import EXIT_DIVERGED, add_config_args, exit_with, guarded, plain
+from leglab.cli import EXIT_DIVERGED, add_config_args, guarded, plain, run_process
 from leglab.outputs import check_out_dir
 from validate.out_dirs import default_out
 
@@ -100,4 +100,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    exit_with(main())
+    run_process(main)

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import pytest
 
+from leglab.cli import guarded
 from tests import REPO as ROOT
 
 ENV = {**os.environ, "PYTHONPATH": str(ROOT)}
@@ -121,3 +122,20 @@ def test_sigterm_of_a_validate_run_leaves_no_folder(tmp_path: Path) -> None:
     assert "interrupted: nothing was written" in err
     assert not out.exists()
     assert not (tmp_path / "MUJOCO_LOG.TXT").exists()
+
+
+def test_a_process_ignores_signals_once_its_status_is_decided() -> None:
+    """As its own process (run_process) a command ignores SIGINT and SIGTERM from the moment guarded() has its
+    status, not only from exit_with on: a signal in between would kill it by -15 after its work was done (seen:
+    `leglab design` sent SIGTERM as it printed its last line). In a caller's process (a test) the caller's
+    SIGTERM handler is back instead."""
+    code = ("import signal\nfrom leglab import cli\n"
+            "def main():\n"
+            "    status = cli.guarded(lambda args: 0, None)\n"
+            "    print(signal.getsignal(signal.SIGTERM) is signal.SIG_IGN, signal.getsignal(signal.SIGINT) is signal.SIG_IGN)\n"
+            "    return status\n"
+            "cli.run_process(main)\n")
+    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, env=ENV, capture_output=True, text=True, timeout=120, check=False)
+    assert out.returncode == 0 and out.stdout.split() == ["True", "True"], (out.returncode, out.stdout, out.stderr[-2000:])
+    before = signal.getsignal(signal.SIGTERM)
+    assert guarded(lambda args: 0, None) == 0 and signal.getsignal(signal.SIGTERM) is before

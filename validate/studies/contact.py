@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from leglab.cli import exit_with, guarded, plain
+from leglab.cli import guarded, plain, run_process
 from leglab.contact import reference as contact
 from leglab.errors import SimulationError
 from leglab.model.params import Params, load_params
@@ -296,4 +296,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    exit_with(main())
+    run_process(main)

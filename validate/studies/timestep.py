@@ -17,7 +17,7 @@ from typing import Any, Iterable
 
 import numpy as np
 
-from leglab.cli import exit_with, guarded, plain
+from leglab.cli import guarded, plain, run_process
 from leglab.errors import SimulationError
 from leglab.model.params import Params, load_params
 from leglab.stance.planner import plan_stance
@@ -154,4 +154,4 @@ def _run(args: argparse.Namespace) -> int:
 
 
 if __name__ == "__main__":
-    exit_with(main())
+    run_process(main)
