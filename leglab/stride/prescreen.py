@@ -22,6 +22,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from leglab.design import search as design
+from leglab.design.space import base_value
 from leglab.errors import PlanError
 from leglab.model.params import Params
 from leglab.stance import margins
@@ -49,11 +51,17 @@ REASONS = ("input", "knee", "k_min", "k_max", "torque")
 
 
 def stance_values(p: Params, cols: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
-    """The batched planner's per-stance values (SI) of designs given by column (search.AXES keys)."""
-    coeffs = np.stack([c * cols[f"eq11.c{i}"] for i, c in enumerate(p.plan.phi2_coeffs_deg)])
-    return {"phi10": np.deg2rad(cols["plan.phi10_deg"]), "dphi10": cols["plan.dphi10"], "Td": cols["plan.Td"],
-            "te": cols["plan.te"], "s": cols["plan.s"], "phi_m": np.deg2rad(cols["plan.phi_m_deg"]),
-            "phi0": np.deg2rad(cols["plan.phi0_deg"]), "dphi0": cols["plan.dphi0"], "coeffs_deg": coeffs}
+    """The batched planner's per-stance values (SI) of designs given by column (search.AXES keys; the
+    eq11.cN columns scale the base's Eq. 11 coefficients), through the design search's conversion."""
+    n = len(next(iter(cols.values())))
+
+    def value(key: str) -> np.ndarray:
+        coeff = key.startswith("plan.phi2_coeffs_deg[")
+        if coeff:
+            return base_value(p, key) * cols[f"eq11.c{key[len('plan.phi2_coeffs_deg['):-1]}"]
+        return cols[key] if key in cols else np.full(n, base_value(p, key))
+
+    return design.stance_values(p, value)[0]
 
 
 def knee_range(st, swing_s: np.ndarray, retract_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -272,9 +272,8 @@ class BatchReplay:
                     jname = str(j) if n is None else m.joint(n).name
                     val = (qpos if label == "qpos" else qvel)[gi, si, j]
                     what = f"diverged, {label}[{jname}] = {val:.6g}"
-                    unit = None if n is None else servo.JOINT_UNITS.get(int(m.jnt_type[n]))
                     fields.update(quantity=f"{label}[{jname}]", value=val,
-                                  unit=unit and unit + ("/s" if label == "qvel" else ""))
+                                  unit=None if n is None else servo.joint_unit(m, n, label == "qvel"))
                     break
             if not what:
                 what = self._warning_of(state0[gi], ctrl[gi])

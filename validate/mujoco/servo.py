@@ -37,6 +37,12 @@ IMPLICIT = ("implicit", "implicitfast")  # integrators whose damping acts on the
 JOINT_UNITS = {int(mujoco.mjtJoint.mjJNT_HINGE): "rad", int(mujoco.mjtJoint.mjJNT_SLIDE): "m"}  # of a joint's qpos
 
 
+def joint_unit(model: mujoco.MjModel, joint: int, velocity: bool) -> str | None:
+    """The unit of a joint's qpos (rad, m) or, ``velocity``, its qvel (rad/s, m/s); None for other joint types."""
+    unit = JOINT_UNITS.get(int(model.jnt_type[joint]))
+    return unit and unit + ("/s" if velocity else "")
+
+
 def half_step(p: Params) -> float:
     """Where qvel lives relative to t_i [s]: dt/2 before it (Euler, implicit), 0 for RK4."""
     return 0.0 if p.sim.integrator == "RK4" else 0.5 * p.sim.timestep
@@ -83,9 +89,7 @@ def check_warnings(model: mujoco.MjModel, data: mujoco.MjData, t: float) -> None
             j = int(np.argmax(bad))
             n = next(n for n in range(model.njnt) if model.jnt_dofadr[n] == j or model.jnt_qposadr[n] == j)
             jname = model.joint(n).name
-            unit = JOINT_UNITS.get(int(model.jnt_type[n]))
-            if unit and what == "qvel":
-                unit += "/s"
+            unit = joint_unit(model, n, what == "qvel")
             raise SimulationError(f"t = {t:.6f} s: diverged, {what}[{jname}] = {arr[j]:.6g}",
                                   quantity=f"{what}[{jname}]", value=arr[j], unit=unit, time_s=t)
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pinocchio as pin  # a pinned test dependency: its absence fails, never skips
 import pytest
 from scipy.integrate import simpson, solve_ivp
 
@@ -11,6 +12,7 @@ from leglab.errors import ConfigError, PlanError
 from leglab.model import consistent, freetoe, kinematics
 from leglab.model.params import default_params
 from leglab.stance import planner
+from tests.leglab.pinocchio_leg import free_toe_chain
 
 RNG = np.random.default_rng(8)
 
@@ -24,46 +26,10 @@ def default_run():
 # --- the free-toe equations --------------------------------------------------------------------
 
 
-def _pinocchio_model(p):
-    """The planar chain in Pinocchio: two toe slides, foot, shank, thigh (+ rack point mass at the hip).
-
-    Pinocchio's joints are relative rotations about y; R_y(theta) maps z to (sin theta, cos theta),
-    so the segment angles are theta3 = -phi3 (foot), theta2 = phi2 (shank), theta1 = -phi1 (thigh).
-    """
-    import pinocchio as pin  # a pinned test dependency: its absence fails, never skips
-    leg = p.leg
-    model = pin.Model()
-    model.gravity.linear = np.array([0.0, 0.0, -leg.g])
-    z = lambda d: pin.SE3(np.eye(3), np.array([0.0, 0.0, d]))  # noqa: E731
-    massless = pin.Inertia(0.0, np.zeros(3), np.zeros((3, 3)))
-    j = model.addJoint(0, pin.JointModelPX(), pin.SE3.Identity(), "toe_x")
-    model.appendBodyToJoint(j, massless, pin.SE3.Identity())
-    j = model.addJoint(j, pin.JointModelPZ(), pin.SE3.Identity(), "toe_z")
-    model.appendBodyToJoint(j, massless, pin.SE3.Identity())
-
-    def segment(parent, offset, mass, com, inertia, name):
-        jid = model.addJoint(parent, pin.JointModelRY(), z(offset), name)
-        model.appendBodyToJoint(jid, pin.Inertia(mass, np.array([0.0, 0.0, com]), np.diag([inertia] * 3)),
-                                pin.SE3.Identity())
-        return jid
-
-    j = segment(j, 0.0, leg.m3, leg.l3 - leg.ls3, leg.J3, "foot")
-    j = segment(j, leg.l3, leg.m2, leg.l2 - leg.ls2, leg.J2, "shank")
-    j = segment(j, leg.l2, leg.m1, leg.l1 - leg.ls1, leg.J1, "thigh")
-    model.appendBodyToJoint(j, pin.Inertia(leg.m, np.array([0.0, 0.0, leg.l1]), np.zeros((3, 3))), pin.SE3.Identity())
-    # (x, z, phi1, phi2, phi3) -> Pinocchio's (x, z, foot, ankle, knee) relative angles
-    t = np.zeros((5, 5))
-    t[0, 0] = t[1, 1] = 1.0
-    t[2, 4] = -1.0
-    t[3, 3] = t[3, 4] = 1.0
-    t[4, 2] = t[4, 3] = -1.0
-    return pin, model, t
-
-
 def test_free_toe_equations_match_pinocchio():
     """M and h of the 5-DOF free-toe leg equal Pinocchio's CRBA and RNEA (independent rigid-body code)."""
     p = default_params()
-    pin, model, t = _pinocchio_model(p)
+    model, _, t = free_toe_chain(p)
     data = model.createData()
     for _ in range(5):
         q = RNG.uniform(-1.0, 1.0, 3)

@@ -3,7 +3,7 @@
 Expected values: Pinocchio (independent rigid-body code) for the kinetic and gravity energy of the chain
 (computeKineticEnergy, computePotentialEnergy), and the spring's closed form, 1/2 k l30^2 (phi3 - phi1)^2
 (torsional) or 1/2 k (|T - H| - l2)^2 with T and H placed by Pinocchio's forward kinematics (linear).
-The chain is built as in tests/leglab/contact/test_contact.py, whose M and h it checks against leglab's.
+The chain is tests/leglab/pinocchio_leg.py's, whose M and h tests/leglab/contact/test_contact.py checks against leglab's.
 """
 
 from __future__ import annotations
@@ -13,42 +13,10 @@ import pinocchio as pin  # a pinned test dependency: its absence fails, never sk
 import pytest
 
 from leglab.model import freetoe
-from leglab.model.params import Params, default_params
+from leglab.model.params import default_params
+from tests.leglab.pinocchio_leg import free_toe_chain
 
 RNG = np.random.default_rng(11)
-
-
-def _chain(p: Params):
-    """(model, foot joint id, thigh joint id, t): the planar leg in Pinocchio, toe slides first.
-
-    Joints are relative rotations about y; R_y(theta) maps z to (sin theta, cos theta), so the segment
-    angles are theta3 = -phi3 (foot), theta2 = phi2 (shank), theta1 = -phi1 (thigh); t maps
-    (x, z, phi1, phi2, phi3) to Pinocchio's (x, z, foot, ankle, knee) coordinates.
-    """
-    leg = p.leg
-    model = pin.Model()
-    model.gravity.linear = np.array([0.0, 0.0, -leg.g])
-    massless = pin.Inertia(0.0, np.zeros(3), np.zeros((3, 3)))
-    j = 0
-    for name, joint in (("toe_x", pin.JointModelPX()), ("toe_z", pin.JointModelPZ())):
-        j = model.addJoint(j, joint, pin.SE3.Identity(), name)
-        model.appendBodyToJoint(j, massless, pin.SE3.Identity())
-    ids = {}
-    for name, offset, mass, com, inertia in (("foot", 0.0, leg.m3, leg.l3 - leg.ls3, leg.J3),
-                                             ("shank", leg.l3, leg.m2, leg.l2 - leg.ls2, leg.J2),
-                                             ("thigh", leg.l2, leg.m1, leg.l1 - leg.ls1, leg.J1)):
-        j = model.addJoint(j, pin.JointModelRY(), pin.SE3(np.eye(3), np.array([0.0, 0.0, offset])), name)
-        model.appendBodyToJoint(j, pin.Inertia(mass, np.array([0.0, 0.0, com]), np.diag([inertia] * 3)),
-                                pin.SE3.Identity())
-        ids[name] = j
-    # the rack: a point mass at the hip, the thigh's far end
-    model.appendBodyToJoint(j, pin.Inertia(leg.m, np.array([0.0, 0.0, leg.l1]), np.zeros((3, 3))), pin.SE3.Identity())
-    t = np.zeros((5, 5))
-    t[0, 0] = t[1, 1] = 1.0
-    t[2, 4] = -1.0
-    t[3, 3] = t[3, 4] = 1.0
-    t[4, 2] = t[4, 3] = -1.0
-    return model, ids["foot"], ids["thigh"], t
 
 
 def _states(n: int = 5):
@@ -62,7 +30,8 @@ def test_free_toe_energy_is_pinocchios_plus_the_spring(law):
     """Kinetic + gravity energy of the chain (Pinocchio) plus the spring's closed form, at random states with
     the toe off the ground and moving; the gravity datum is z = 0 in both."""
     p = default_params().replace(spring={"law": law})
-    model, foot, thigh, t = _chain(p)
+    model, ids, t = free_toe_chain(p)
+    foot, thigh = ids["foot"], ids["thigh"]
     data = model.createData()
     l30, l2, l3 = p.spring.l30, p.leg.l2, p.leg.l3
     for q, qd, toe, toe_v, k in _states():
