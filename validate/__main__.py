@@ -72,6 +72,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 # each loads MuJoCo (and its command's own modules), which `python -m validate --help` need not wait for.
 SUBCOMMANDS = {"sweep": "validate.sweep.cli", "stride": "validate.stride.cli", "design": "validate.design.cli"}
 SUBCOMMANDS["gait"] = "validate.gait.cli"  # the gait search
+SUBCOMMANDS["family"] = "validate.family.cli"  # gaits at stated speeds
 SUBCOMMANDS["claims"] = "validate.claims.cli"  # the README's numbers against their commands
 
 

@@ -36,11 +36,10 @@ NAMES = ("phi0_deg", "dphi0_radps", "swing_s")
 RANGES = {"phi0_deg": (-20.0, 20.0), "dphi0_radps": (-30.0, 30.0), "swing_s": (0.05, 0.6)}
 STATE = ("phase_s", "phi_rad", "dphi_radps", "toe_dx_mps")
 SCALE = np.array([0.01, np.deg2rad(1.0), 1.0, 0.01])  # residual scales: s, rad (1 deg), rad/s, m/s
-_SCALE = SCALE
 RESIDUAL_TOL = 1e-6  # scaled residual norm that counts as a fixed point
 _PENALTY = 1e3  # scaled residual of a design whose stride fails
 _FD = np.array([1e-6, 1e-5, 1e-5, 1e-5])  # central-difference steps in x
-_THETA_FD = np.array([1e-4, 1e-4, 1e-6])  # and in theta (deg, rad/s, s) for the polish
+THETA_FD = np.array([1e-4, 1e-4, 1e-6])  # and in theta (deg, rad/s, s) for the polish
 SWING_GRID = 12  # swing times bracketing the phase root
 GUESS_BRACKET_S = 0.002  # [s] the bracket tried first around a known swing time
 ITERATIONS = 6  # outer (phase, then deflection) iterations
@@ -100,7 +99,7 @@ def residual(p: Params, theta) -> np.ndarray:
         rec, ref = one_stride(p, theta)
     except LeglabError:
         return np.full(4, _PENALTY)
-    return error(rec, ref, theta) / _SCALE
+    return error(rec, ref, theta) / SCALE
 
 
 def phase_error(p: Params, phi0_deg: float, dphi0: float, swing_s: float) -> float:
@@ -199,7 +198,7 @@ def solve(p: Params, theta0=None, iterations: int = ITERATIONS, polish_nfev: int
             binding.append(f"the stride fails: {exc}")
             break
         nfev += 1
-        if np.linalg.norm(error(rec, ref, theta) / _SCALE) < RESIDUAL_TOL:  # already a fixed point
+        if np.linalg.norm(error(rec, ref, theta) / SCALE) < RESIDUAL_TOL:  # already a fixed point
             break
         new = np.array([np.rad2deg(rec.phi_td), rec.dphi_td])
         inside = all(lo <= v <= hi for v, (lo, hi) in zip(new, (RANGES["phi0_deg"], RANGES["dphi0_radps"])))
@@ -219,7 +218,7 @@ def solve(p: Params, theta0=None, iterations: int = ITERATIONS, polish_nfev: int
         # steps of least_squares' default size drown in it)
         def jac(th):
             cols = []
-            for i, h in enumerate(_THETA_FD):
+            for i, h in enumerate(THETA_FD):
                 e = np.zeros(3)
                 e[i] = h
                 cols.append((residual(p, th + e) - residual(p, th - e)) / (2 * h))
@@ -281,7 +280,7 @@ def _outcome(p: Params, theta, r: np.ndarray, binding: list[str], nfev: int) -> 
     plan = {k: p.plan[k] for k in ("phi10_deg", "dphi10", "Td", "te", "s", "phi_m_deg")}
     res = float(np.linalg.norm(r))
     g = Gait(theta=dict(zip(NAMES, map(float, theta))), residual=res, periodic=res < RESIDUAL_TOL, plan=plan,
-             error=(r * _SCALE).tolist(), binding=binding, nfev=nfev)
+             error=(r * SCALE).tolist(), binding=binding, nfev=nfev)
     try:
         g.record, _ = one_stride(p, theta)
     except LeglabError as exc:
