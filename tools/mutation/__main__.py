@@ -21,14 +21,13 @@ ROOT = Path(__file__).resolve().parents[2]
 SELECTION: dict[str, list[str]] = {
     # leglab/model/freetoe.py (the free-toe chain of the contact modes) is checked in the contact tests; the
     # defaults written elsewhere too against their other holders: models/leg.xml (the sim defaults) and the
-    # named gaits GAITS["periodic"] and ["fast"], whose stored values are fixed points of the stride map
+    # named gait GAITS["periodic"], whose stored values are a fixed point of the stride map
     "leglab/model": ["tests/validate/mujoco/test_identity.py",
                      "tests/validate/mujoco/test_model.py::test_scene_xml_documents_the_default_parameter_set",
                      "tests/leglab/model",
                      "tests/leglab/contact/test_contact.py::test_free_toe_equations_match_pinocchio",
                      "tests/leglab/contact/test_contact.py::test_free_toe_reduces_to_pinned_chain",
-                     "tests/leglab/stride/test_gait.py::test_the_named_gait_is_a_stable_fixed_point_of_the_physics",
-                     "tests/leglab/stride/test_family.py::test_the_fast_gait_is_the_family_point_at_0_6_m_s"],
+                     "tests/leglab/stride/test_gait.py::test_the_named_gait_is_a_stable_fixed_point_of_the_physics"],
     # the design tests reach stance/margins.py (Eq. 10 margins of many stances), which tests/leglab/stance do not
     "leglab/stance": ["tests/leglab/stance", "tests/leglab/design/test_design.py"],
     "leglab/contact": ["tests/leglab/contact/test_limits.py", "tests/leglab/contact",

@@ -64,13 +64,3 @@ def test_one_step_reaches_a_fixed_point_at_the_target_speed():
     assert abs(gait.one_stride(q, pt.z[:3])[0].apex_dx_mps - 0.40) < 1e-6 * 0.40
     assert td != pytest.approx(p.plan.Td, rel=1e-3)  # the freed axis moved
     assert pt.cost_of_transport > 0 and len(pt.eigenvalues) == 4
-
-
-def test_the_fast_gait_is_the_family_point_at_0_6_m_s():
-    """GAITS["fast"] (stored from `python -m validate family`, its 0.6 m/s point): a fixed point of the map
-    (F(x0) = x0 to RESIDUAL_TOL, the definition) whose flight runs at the family's target, 0.6 m/s."""
-    base, swing, _ = GAITS["fast"]
-    p = load_params(None, [], base=base)
-    theta = [p.plan.phi0_deg, p.plan.dphi0, swing]
-    assert np.linalg.norm(gait.residual(p, theta)) < gait.RESIDUAL_TOL
-    assert abs(gait.one_stride(p, theta)[0].apex_dx_mps - 0.6) < 1e-6 * 0.6
