@@ -145,14 +145,6 @@ GAITS: dict[str, tuple[dict[str, dict[str, Any]], float, str]] = {
         "0.99-1.01 x its swing> --seed 0 --budget 2` (tests/validate/gait). Outside the leg's limits: its k(t), 12.7-15.7 "
         "kN/m, is below Sec. 4.3's spring.k_min (the search refuses it unless k_min is lowered)"),
 }
-# The 0.6 m/s gait of the named gait's family: `python -m validate family` (defaults: --gait periodic --speeds
-# 0.2,0.4,0.6 --along plan.Td), family.json's point at target_mps 0.6 (plan.Td, phi0_deg, dphi0_radps, swing_s).
-GAITS["fast"] = (
-    {**GAITS["periodic"][0], "plan": {**GAITS["periodic"][0]["plan"], "Td": 0.2870207041063717,
-                                      "phi0_deg": -0.015077095111424653, "dphi0": -0.9517522908506986}},
-    0.20950760520547915,
-    "the named gait continued in plan.Td to a flight speed of 0.6 m/s (`python -m validate family`, family.json): "
-    "stable (a complex pair of modulus 0.685), k(t) 15.0-18.2 kN/m, below spring.k_min as the named gait's")
 
 FORMULATIONS = ("consistent", "printed")
 SPRING_LAWS = ("torsional", "linear")
