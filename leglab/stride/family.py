@@ -28,7 +28,7 @@ from scipy.optimize import least_squares
 from leglab.errors import ConfigError, LeglabError
 from leglab.model.params import Params
 from leglab.stride import gait
-from leglab.stride.stride import Reference, stride
+from leglab.stride.stride import Reference, StrideRecord, stride
 
 ALONG = "plan.Td"  # the stance axis freed by default
 ALONG_KEYS = ("plan.phi10_deg", "plan.dphi10", "plan.Td", "plan.te", "plan.s", "plan.phi_m_deg")
@@ -61,30 +61,31 @@ class Point:
     binding: list[str] = field(default_factory=list)
 
 
-def _params(p: Params, along: str, value: float) -> Params:
+def params_at(p: Params, along: str, z) -> Params:
+    """The parameter set at z: the along-axis at z[3], the touch-down state plan.phi0_deg, plan.dphi0 at
+    z[0], z[1] (the swing, z[2], is the reference's)."""
     section, key = along.split(".")
-    return p.replace(**{section: {key: float(value)}})
+    return gait.design_params(p.replace(**{section: {key: float(z[3])}}), z[:3])[0]
 
 
 def residual(p: Params, along: str, z, target: float) -> np.ndarray:
     """The five scaled equations at z; a stride that fails gives leglab.stride.gait's penalty."""
     try:
-        q = _params(p, along, z[3])
-        rec, ref = gait.one_stride(q, z[:3])
+        rec, ref = gait.one_stride(params_at(p, along, z), z[:3])
     except LeglabError:
-        return np.full(5, 1e3)
+        return np.full(5, gait.PENALTY)
+    return equations(rec, ref, z, target)
+
+
+def equations(rec: StrideRecord, ref: Reference, z, target: float) -> np.ndarray:
+    """The five scaled equations of the stride ``rec`` run from z under ``ref``."""
     r = gait.error(rec, ref, z[:3]) / gait.SCALE
     return np.append(r, (rec.apex_dx_mps - target) / (SPEED_SCALE_REL * target))
 
 
 def _jacobian(p: Params, along: str, z: np.ndarray, target: float) -> np.ndarray:
     steps = np.append(gait.THETA_FD, ALONG_FD_REL * abs(z[3]))
-    cols = []
-    for i, h in enumerate(steps):
-        e = np.zeros(4)
-        e[i] = h
-        cols.append((residual(p, along, z + e, target) - residual(p, along, z - e, target)) / (2 * h))
-    return np.array(cols).T
+    return gait.central_differences(lambda x: residual(p, along, x, target), z, steps)
 
 
 def tangent(jac: np.ndarray, target: float) -> np.ndarray:
@@ -95,9 +96,8 @@ def tangent(jac: np.ndarray, target: float) -> np.ndarray:
     return np.linalg.lstsq(jac, rhs, rcond=None)[0]
 
 
-def solve_point(p: Params, along: str, z0, target: float) -> tuple[np.ndarray, float, np.ndarray]:
-    """least_squares from z0 for the gait at ``target`` [m/s]: (z, scaled residual norm, the
-    equations' Jacobian at z)."""
+def solve_point(p: Params, along: str, z0, target: float) -> tuple[np.ndarray, float]:
+    """least_squares from z0 for the gait at ``target`` [m/s]: (z, scaled residual norm)."""
     lo = [gait.RANGES["phi0_deg"][0], gait.RANGES["dphi0_radps"][0], gait.RANGES["swing_s"][0], 0.5 * z0[3]]
     hi = [gait.RANGES["phi0_deg"][1], gait.RANGES["dphi0_radps"][1], gait.RANGES["swing_s"][1], 1.5 * z0[3]]
     z0 = np.clip(np.asarray(z0, float), lo, hi)
@@ -111,7 +111,7 @@ def solve_point(p: Params, along: str, z0, target: float) -> tuple[np.ndarray, f
         if not gait.RESIDUAL_TOL <= res < NEAR_TOL * gait.RESIDUAL_TOL:
             break
         z0 = sol.x
-    return sol.x, res, sol.jac
+    return sol.x, res
 
 
 def branch(p: Params, along: str, z_start, v_start: float, targets: list[float],
@@ -131,7 +131,7 @@ def branch(p: Params, along: str, z_start, v_start: float, targets: list[float],
             step = float(np.clip(target - v, -STEP_MPS, STEP_MPS))
             while True:
                 v_try = v + step
-                z, res, _ = solve_point(p, along, z_prev + slope * step, v_try)
+                z, res = solve_point(p, along, z_prev + slope * step, v_try)
                 if res < gait.RESIDUAL_TOL or abs(step) <= MIN_STEP_MPS:
                     break
                 step = float(np.sign(step) * max(abs(step) / 2, MIN_STEP_MPS))
@@ -155,7 +155,7 @@ def branch(p: Params, along: str, z_start, v_start: float, targets: list[float],
 def _failure(p: Params, along: str, z, target: float) -> str:
     """Why the last try had no fixed point: its stride's failure, or the equation left largest."""
     try:
-        gait.one_stride(_params(p, along, z[3]), z[:3])
+        gait.one_stride(params_at(p, along, z), z[:3])
     except LeglabError as exc:
         return f"the stride fails: {exc}"
     r = residual(p, along, z, target)
@@ -176,14 +176,14 @@ def check_reach(v_start: float, speeds: list[float]) -> None:
 def describe(p: Params, along: str, z, target: float) -> Point:
     """The fixed point at z: its residual, flight, stability and cost of transport."""
     z = np.asarray(z, float)
-    r = residual(p, along, z, target)
+    q = params_at(p, along, z)
+    cot = cost_of_transport(q, z[:3])
+    r = equations(cot["record"], cot["reference"], z, target)
     pt = Point(target_mps=target, z=z.tolist(), residual=float(np.linalg.norm(r)),
                periodic=bool(np.linalg.norm(r) < gait.RESIDUAL_TOL))
-    q = _params(p, along, z[3])
     eig = np.linalg.eigvals(gait.jacobian(q, z[:3]))
     pt.eigenvalues = [complex(e) for e in eig]
     pt.stable = bool(np.all(np.abs(eig) < 1))
-    cot = cost_of_transport(q, z[:3])
     pt.speed_mps, pt.apex_z_m = cot["speed_mps"], cot["apex_z_m"]
     pt.cost_of_transport, pt.positive_work_J, pt.distance_m = cot["cost_of_transport"], cot["positive_work_J"], cot["distance_m"]
     pt.binding = gait.constraints(q, cot["record"])
@@ -202,7 +202,7 @@ def cost_of_transport(p: Params, theta) -> dict[str, Any]:
     work = float(trapezoid(power, s["t"]))
     distance = float(s["com"][-1, 0] - s["com"][0, 0])
     return {"positive_work_J": work, "distance_m": distance, "cost_of_transport": work / (p.body_weight * distance),
-            "speed_mps": rec.apex_dx_mps, "apex_z_m": rec.apex_z_m, "record": rec}
+            "speed_mps": rec.apex_dx_mps, "apex_z_m": rec.apex_z_m, "record": rec, "reference": ref}
 
 
 def check_targets(speeds: list[float]) -> None:

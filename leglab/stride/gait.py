@@ -37,7 +37,7 @@ RANGES = {"phi0_deg": (-20.0, 20.0), "dphi0_radps": (-30.0, 30.0), "swing_s": (0
 STATE = ("phase_s", "phi_rad", "dphi_radps", "toe_dx_mps")
 SCALE = np.array([0.01, np.deg2rad(1.0), 1.0, 0.01])  # residual scales: s, rad (1 deg), rad/s, m/s
 RESIDUAL_TOL = 1e-6  # scaled residual norm that counts as a fixed point
-_PENALTY = 1e3  # scaled residual of a design whose stride fails
+PENALTY = 1e3  # scaled residual of a design whose stride fails
 _FD = np.array([1e-6, 1e-5, 1e-5, 1e-5])  # central-difference steps in x
 THETA_FD = np.array([1e-4, 1e-4, 1e-6])  # and in theta (deg, rad/s, s) for the polish
 SWING_GRID = 12  # swing times bracketing the phase root
@@ -98,7 +98,7 @@ def residual(p: Params, theta) -> np.ndarray:
     try:
         rec, ref = one_stride(p, theta)
     except LeglabError:
-        return np.full(4, _PENALTY)
+        return np.full(4, PENALTY)
     return error(rec, ref, theta) / SCALE
 
 
@@ -213,16 +213,11 @@ def solve(p: Params, theta0=None, iterations: int = ITERATIONS, polish_nfev: int
     theta = np.clip(theta, lo, hi)
     r0 = residual(p, theta)
     # the polish needs a phase root to start from (without one the map jumps across the period end)
-    if swing is not None and RESIDUAL_TOL < np.linalg.norm(r0) < _PENALTY:
+    if swing is not None and RESIDUAL_TOL < np.linalg.norm(r0) < PENALTY:
         # absolute difference steps (the map's integration noise is ~1e-7 of the residual: relative
         # steps of least_squares' default size drown in it)
         def jac(th):
-            cols = []
-            for i, h in enumerate(THETA_FD):
-                e = np.zeros(3)
-                e[i] = h
-                cols.append((residual(p, th + e) - residual(p, th - e)) / (2 * h))
-            return np.array(cols).T
+            return central_differences(lambda t: residual(p, t), th, THETA_FD)
 
         sol = least_squares(lambda th: residual(p, th), theta, jac=jac, bounds=(lo, hi), x_scale=[1.0, 1.0, 0.01],
                             xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=polish_nfev)
@@ -243,11 +238,20 @@ def jacobian(p: Params, theta) -> np.ndarray:
     ref = Reference(pd, swing)
     x0 = np.array([0.0, np.deg2rad(theta[0]), theta[1], 0.0])
     jac = np.zeros((4, 4))
-    for i, h in enumerate(_FD[:3]):
-        e = np.zeros(4)
-        e[i] = h
-        jac[:, i] = (stride_map(pd, ref, x0 + e) - stride_map(pd, ref, x0 - e)) / (2 * h)
+    jac[:, :3] = central_differences(lambda x: stride_map(pd, ref, x), x0, _FD[:3])
     return jac
+
+
+def central_differences(f, x, steps) -> np.ndarray:
+    """df/dx by central differences with absolute steps (the map's integration noise, ~1e-7 of the
+    residual, drowns relative ones): one column for each of the first len(steps) components of x."""
+    x = np.asarray(x, float)
+    cols = []
+    for i, h in enumerate(steps):
+        e = np.zeros(x.size)
+        e[i] = h
+        cols.append((np.asarray(f(x + e)) - np.asarray(f(x - e))) / (2 * h))
+    return np.array(cols).T
 
 
 def constraints(p: Params, rec: StrideRecord) -> list[str]:

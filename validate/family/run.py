@@ -95,9 +95,7 @@ def _point(p: Params, along: str, pt: family.Point) -> dict[str, Any]:
     d["eigenvalues"] = [[e.real, e.imag] for e in pt.eigenvalues]
     d["limits"] = {}
     if pt.periodic:
-        section, key = along.split(".")
-        q = p.replace(plan={"phi0_deg": z[0], "dphi0": z[1]}).replace(**{section: {key: z[3]}})
-        d["limits"] = gait_limits(q, z[2])
+        d["limits"] = gait_limits(family.params_at(p, along, z), z[2])
         d["binding"] = d["binding"] + limits.binding(d["limits"])
     return d
 
