@@ -74,6 +74,7 @@ SUBCOMMANDS = {"sweep": "validate.sweep.cli", "stride": "validate.stride.cli", "
 SUBCOMMANDS["gait"] = "validate.gait.cli"  # the gait search
 SUBCOMMANDS["family"] = "validate.family.cli"  # gaits at stated speeds
 SUBCOMMANDS["claims"] = "validate.claims.cli"  # the README's numbers against their commands
+SUBCOMMANDS["control"] = "validate.control.cli"  # stride-to-stride control under disturbances
 
 
 def build_parser(command: str | None = None) -> argparse.ArgumentParser:

@@ -17,6 +17,7 @@ the whole leg's COM is ballistic (the rig holds the rack level), so the apex is 
 from __future__ import annotations
 
 import bisect
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -142,6 +143,7 @@ class StrideRecord:
     modes: list[str] = field(default_factory=list)  # the contact modes the stance went through
     transitions: list[tuple[float, str, str]] = field(default_factory=list)
     motors_td: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)  # phi1, phi2, rates after the impact
+    kicked: bool = False  # a kick (stride's ``kick``) acted in this stride's flight
     traj: dict[str, np.ndarray] = field(default_factory=dict)
 
     def summary(self) -> dict[str, float]:
@@ -190,28 +192,37 @@ def _start(hy: hybrid.Hybrid, t0: float, phi: float, dphi: float, toe_x: float, 
     return y, hy.slide(t0, y, hybrid.SLIDE_FWD if toe_dx > 0 else hybrid.SLIDE_BACK)
 
 
+Kick = tuple[float, Callable[[np.ndarray], np.ndarray]]  # (time [s], flight state y -> y after it)
+
+
 def stride(p: Params, ref: Reference, t0: float, phi: float, dphi: float, toe_x: float = 0.0,
            toe_dx: float = 0.0, samples: int = 200, servo: tuple[float, float] | None = None,
-           motors=None, with_series: bool = False) -> StrideRecord:
+           motors=None, with_series: bool = False, kick: Kick | None = None) -> StrideRecord:
     """One stride from a touch-down at time t0 [s]: toe at (toe_x, 0) moving at toe_dx [m/s], ankle
     deflection phi = phi3 - phi1 [rad] and rate phi' [rad/s], all after the impact. ``servo``:
     None for ideal servos, or (kp, kv) for the engines' servo law (:class:`_ReferenceDrive`; the
     motors start on the reference at t0 unless ``motors`` gives their (phi1, phi2, phi1', phi2')).
     ``with_series``: also sample the whole stride every SERIES_DT (traj["series"]: t, Ff, Fn, toe, com,
-    tau, speed)."""
+    tau, speed). ``kick``: at its time, if the toe is then in flight, the state y (10,) is replaced
+    by what the function returns (a disturbance: the toe's height for a step in the ground, its
+    velocity for a push); the apex and speed are then the flight's after it."""
     hy = hybrid.Hybrid(p, _ReferenceDrive(p, ref, servo))
     y, mode = _start(hy, t0, phi, dphi, toe_x, toe_dx, motors)
-    run = hybrid.integrate(hy, t0, t0 + 2 * ref.period, y, mode, stop_clearance=MIN_CLEARANCE, tol=TOLERANCE)
+    run, kicked = _integrate(hy, t0, t0 + 2 * ref.period, y, mode, kick)
     if run.touchdown is None:
         raise NoFlightError(f"no stride from t = {t0:.4g} s: the toe does not leave the ground (rising "
                         f">= {1e3 * MIN_CLEARANCE} mm) and land again within two periods")
-    t_lo, t_td = run.segments[-1][0], run.t
+    # the flight: the trailing segments in flight (two when a kick split it); its last one is ballistic
+    first_flight = len(run.segments) - 1
+    while first_flight > 0 and run.segments[first_flight - 1][2] == hybrid.FLIGHT:
+        first_flight -= 1
+    t_lo, t_td = run.segments[first_flight][0], run.t
     # a toe that leaves at once (Fn <= 0 right after the impact) has a stance of zero length
     ts = np.linspace(t0, t_lo, samples if t_lo > t0 else 1)
-    st = _sample(hy, run.segments[:-1] or run.segments[-1:], ts)
+    st = _sample(hy, run.segments[:first_flight] or run.segments[-1:], ts)
     fn_pos = st["Fn"] > 1e-9
     ratio = float(np.max(np.abs(st["Ff"][fn_pos]) / st["Fn"][fn_pos])) if fn_pos.any() else 0.0
-    tf = np.linspace(t_lo, t_td, samples)
+    tf = np.linspace(run.segments[-1][0], t_td, samples)
     fl = _sample(hy, run.segments[-1:], tf)
     # the COM in flight is ballistic: its highest point before touch-down, exactly, from the lift-off state
     com, vcom = flight.com_state(p, fl["toe"][:2, 0], fl["toe"][2:, 0], fl["q"][:, 0], fl["qd"][:, 0])
@@ -226,7 +237,7 @@ def stride(p: Params, ref: Reference, t0: float, phi: float, dphi: float, toe_x:
     y_td = run.y
     q1, qd1 = (y_td[2], y_td[7]) if servo is not None else (ref(t_td)[0][0], ref(t_td)[1][0])
     impulse, td_mode = run.touchdown
-    modes = [m for _, _, m, _ in run.segments[:-1]]
+    modes = [m for _, _, m, _ in run.segments[:first_flight]]
     traj = {"t_stance": ts, "phi3_stance": st["q"][2], "Ff": st["Ff"], "Fn": st["Fn"], "toe_x_stance": st["toe"][0],
             "mode_stance": st["mode"], "t_flight": tf, "toe_xz": fl["toe"][:2], "phi3_flight": fl["q"][2],
             "com_z_flight": com_z, "series": series}
@@ -237,7 +248,25 @@ def stride(p: Params, ref: Reference, t0: float, phi: float, dphi: float, toe_x:
                 "toe_velocity_before_mps": fl["toe"][2:, -1].tolist()},
         phi_td=float(y_td[4] - q1), dphi_td=float(y_td[9] - qd1), toe_x_td=float(y_td[0]), toe_dx_td=float(y_td[5]),
         motors_td=(float(y_td[2]), float(y_td[3]), float(y_td[7]), float(y_td[8])),
-        modes=sorted({hybrid.MODES[m] for m in modes}), transitions=run.transitions, traj=traj)
+        modes=sorted({hybrid.MODES[m] for m in modes}), transitions=run.transitions, kicked=kicked, traj=traj)
+
+
+def _integrate(hy: hybrid.Hybrid, t0: float, t_end: float, y: np.ndarray, mode: int,
+               kick: Kick | None) -> tuple[hybrid.Run, bool]:
+    """One stride's hybrid run (to its touch-down) and whether the kick acted: the run is split at
+    the kick's time when that falls inside it with the toe in flight (a disturbance acts in flight only)."""
+    whole = (hy, t0, t_end, y, mode)
+    if kick is None or not t0 < kick[0] < t_end:
+        return hybrid.integrate(*whole, stop_clearance=MIN_CLEARANCE, tol=TOLERANCE), False
+    head = hybrid.integrate(hy, t0, kick[0], y, mode, stop_clearance=MIN_CLEARANCE, tol=TOLERANCE)
+    if head.touchdown is not None:
+        return head, False
+    if head.mode != hybrid.FLIGHT:
+        return hybrid.integrate(*whole, stop_clearance=MIN_CLEARANCE, tol=TOLERANCE), False
+    tail = hybrid.integrate(hy, kick[0], t_end, kick[1](head.y.copy()), hybrid.FLIGHT, stop_clearance=MIN_CLEARANCE,
+                            tol=TOLERANCE)
+    return hybrid.Run(head.segments + tail.segments, head.transitions + tail.transitions, tail.t, tail.y, tail.mode,
+                      tail.touchdown), True
 
 
 def ground_series(p: Params, ref: Reference, t0: float, phi: float, dphi: float, toe_x: float = 0.0,

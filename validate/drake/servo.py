@@ -59,7 +59,8 @@ def steps(leg: dm.DrakeLeg, ctx: Context, pc: Context, p: Params, ref: Any, ff: 
     """Step the plant once per sample of ``t``; yields (i, tau (2,) [N m], spring length [m]) at t_i.
 
     ``ref``: the motors' reference with q, qd, qdd (rows 0, 1 phi1, phi2 [rad, rad/s, rad/s^2];
-    more rows ignored) and k (N,) [N/m] on t; ``ff``: (2, N) feed-forward [N m]. At each yield the
+    more rows ignored) and k (N,) [N/m] on t; ``ff``: (2, N) feed-forward [N m], all read at each step
+    (a caller may rewrite rows ahead of the step, as a stride-to-stride controller does). At each yield the
     state is t_i's and the step's applied forces are fixed (``motor_limits``: tau clipped to
     +-leg.motor_torque_max, Drake's effort limit as the strides' leg has it; the stance replays
     check the paper's plans, planned without motor limits) (Drake's output ports report this step);
@@ -67,13 +68,13 @@ def steps(leg: dm.DrakeLeg, ctx: Context, pc: Context, p: Params, ref: Any, ff: 
     """
     plant, h = leg.plant, p.drake.time_step
     kp, kv = p.sim.kp, p.sim.kv
-    vref = ref.qd[:2] - 0.5 * h * ref.qdd[:2]
     port = plant.get_applied_generalized_force_input_port()
     for i in range(len(t)):
         pos, vel = plant.GetPositions(pc), plant.GetVelocities(pc)
         check_state(leg, pos, vel, t[i])
         q, qd = leg.q_of(pos), leg.qd_of(vel)
-        tau = kp * (ref.q[:2, i] - q[:2]) + kv * (vref[:, i] - qd[:2]) + ff[:, i]
+        vref = ref.qd[:2, i] - 0.5 * h * ref.qdd[:2, i]
+        tau = kp * (ref.q[:2, i] - q[:2]) + kv * (vref - qd[:2]) + ff[:, i]
         if motor_limits:  # the motors' effort limit (leg.motor_torque_max): the servo saturates
             tau = np.clip(tau, -p.leg.motor_torque_max, p.leg.motor_torque_max)
         spring, length = leg.spring_force(pc, p, float(ref.k[i]))

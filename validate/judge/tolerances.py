@@ -67,3 +67,4 @@ CONTACT_EVENTS: dict[str, tuple[float, float]] = {
     "slip_onset_s": (1e-3, 0.0), "slip_end_s": (2e-3, 0.0), "slip_final_m": (2e-4, 0.05), "liftoff_s": (2e-3, 0.0),
 }
 MAX_STEPS_OFF_FLOOR = 0  # steps with the toe off the floor while the reference presses (> 5 % BW)
+RECOVERED_PCT = 1.0  # [%] a controlled gait has recovered when every later stride's apex height and speed are this close to the gait's

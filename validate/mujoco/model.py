@@ -263,17 +263,18 @@ class Index:
         return jq
 
 
-def q_of_qpos(model: mujoco.MjModel, qpos: np.ndarray) -> np.ndarray:
-    """(phi1, phi2, phi3) [rad] of a qpos (or of qpos rows, shape (N, nq) -> (3, N))."""
-    idx = Index.of(model)
+def q_of_qpos(model: mujoco.MjModel, qpos: np.ndarray, idx: Index | None = None) -> np.ndarray:
+    """(phi1, phi2, phi3) [rad] of a qpos (or of qpos rows, shape (N, nq) -> (3, N)); ``idx``: the
+    model's Index when the caller has it (a per-step caller)."""
+    idx = idx or Index.of(model)
     qpos = np.asarray(qpos)
     hip, knee, toe = (qpos[..., idx.qpos[n]] for n in ("hip", "knee", "toe"))
     return np.array([hip, knee - hip, toe])
 
 
-def qd_of_qvel(model: mujoco.MjModel, qvel: np.ndarray) -> np.ndarray:
+def qd_of_qvel(model: mujoco.MjModel, qvel: np.ndarray, idx: Index | None = None) -> np.ndarray:
     """(phi1', phi2', phi3') of a qvel (or qacc: the map is linear and constant)."""
-    idx = Index.of(model)
+    idx = idx or Index.of(model)
     qvel = np.asarray(qvel)
     hip, knee, toe = (qvel[..., idx.dof[n]] for n in ("hip", "knee", "toe"))
     return np.array([hip, knee - hip, toe])

@@ -47,12 +47,12 @@ def feedforward(ref: Reference, inverse: dict[str, np.ndarray], t: np.ndarray) -
     return ff * np.clip(1.0 - (s - ref.te) / FF_TAPER_S, 0.0, 1.0)
 
 
-def _stance_on(ref: Reference, t: np.ndarray) -> SimpleNamespace:
+def stance_on(ref: Reference, t: np.ndarray) -> SimpleNamespace:
     """The planned stance resampled on an engine's step times within [0, te]."""
     return mj_replay.resample(ref.stance, t[t <= ref.te + 1e-12])
 
 
-def _initial(ref: Reference, phi: float, dphi: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def initial_state(ref: Reference, phi: float, dphi: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The touch-down state q, q' [rad, rad/s] (motors on the reference, ankle deflection phi, phi')
     and q'' [rad/s^2] for the servo loops' starting half step: the planned stance's at t = 0 (the
     strides start from the plan's touch-down)."""
@@ -90,9 +90,9 @@ def mujoco_strides(p: Params, ref: Reference, phi: float, dphi: float, t_end: fl
     n = int(np.floor(t_end / p.sim.timestep)) + 1
     t = np.arange(n) * p.sim.timestep
     motors = _motors(ref.arrays(t))
-    q0, qd0, qdd0 = _initial(ref, phi, dphi)
+    q0, qd0, qdd0 = initial_state(ref, phi, dphi)
     mm.set_state(model, data, q0, mj_servo.start_velocity(p, qd0, qdd0))
-    ff = feedforward(ref, mj_replay.inverse_replay(p, _stance_on(ref, t)), t)
+    ff = feedforward(ref, mj_replay.inverse_replay(p, stance_on(ref, t)), t)
     ctrl = mj_servo.controls(p, idx, model.nu, motors.q, motors.qd, motors.qdd, motors.k, ff)
     # The slides ground (the default): Coulomb's bound mu Fn is written in before every step.
     slides = slides_ground.LaggedFriction(model, p) if slides_ground.uses_slides(p, "contact") else None
@@ -163,12 +163,12 @@ def drake_strides(p: Params, ref: Reference, phi: float, dphi: float, t_end: flo
     n = int(np.floor(t_end / h)) + 1
     t = np.arange(n) * h
     motors = _motors(ref.arrays(t))
-    inv = drake_replay.inverse_replay(p, _stance_on(ref, t))
+    inv = drake_replay.inverse_replay(p, stance_on(ref, t))
     ff = feedforward(ref, inv, t)
     leg = dm.build(p, "contact")
     plant = leg.plant
     ctx, pc = leg.context()
-    q0, qd0, qdd0 = _initial(ref, phi, dphi)
+    q0, qd0, qdd0 = initial_state(ref, phi, dphi)
     # Start at the quasi-static penetration of Drake's own Fn(0) (as the stance replay).
     penetration = -max(float(inv["Fn"][0]), 0.0) / p.drake.stiffness
     leg.set_state(pc, q0, drake_servo.start_velocity(p, qd0, qdd0), (0.0, penetration))

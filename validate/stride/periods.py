@@ -53,7 +53,7 @@ class LandingWatch:
         return t >= self.t_from and t - self.down_since >= LANDING_WINDOW_S
 
 
-def _spells(flag: np.ndarray) -> list[tuple[int, int]]:
+def spells(flag: np.ndarray) -> list[tuple[int, int]]:
     """Index ranges [a, b) of consecutive True."""
     d = np.diff(np.concatenate([[0], flag.astype(int), [0]]))
     return list(zip(np.flatnonzero(d == 1), np.flatnonzero(d == -1)))
@@ -64,7 +64,7 @@ def flights(series: dict[str, Any]) -> list[dict[str, float]]:
     t = np.asarray(series["t"], float)
     toe, com = np.asarray(series["toe"], float), np.asarray(series["com"], float)
     out = []
-    for a, b in _spells(toe[:, 1] > MIN_CLEARANCE):
+    for a, b in spells(toe[:, 1] > MIN_CLEARANCE):
         if b >= t.size or b - 1 <= a:
             continue
         out.append({"liftoff_s": float(t[a]), "touchdown_s": float(t[b]), "apex_z_m": float(com[a:b, 1].max()),
@@ -100,7 +100,7 @@ def per_period(series: dict[str, Any], period: float, n: int, impulses=(), p: Pa
     fn = np.asarray(series["Fn"], float)
     toe, com = np.asarray(series["toe"], float), np.asarray(series["com"], float)
     air = toe[:, 1] > MIN_CLEARANCE
-    flights = _spells(air)
+    flights = spells(air)
     impact = np.zeros(t.size, bool)
     for _, b in flights:
         impact |= (t >= t[min(b, t.size - 1)]) & (t < t[min(b, t.size - 1)] + IMPACT_S)
@@ -115,7 +115,7 @@ def per_period(series: dict[str, Any], period: float, n: int, impulses=(), p: Pa
         sel = (t >= lo) & (t < hi)
         loaded = sel & ~impact
         row["max_Fn_N"] = float(fn[loaded].max()) if loaded.any() else float("nan")
-        ground = _spells(sel & ~air)
+        ground = spells(sel & ~air)
         row["slip_m"] = float(sum(toe[b - 1, 0] - toe[a, 0] for a, b in ground if b - a > 1))
         if p is not None and ref is not None and "tau" in series:
             row["limits"] = limits.margins(p, ref.arrays(t[sel])["k"], np.asarray(series["tau"])[sel].T,

@@ -1,0 +1,179 @@
+"""Stride-to-stride control of a gait with the inputs the leg has, designed on leglab's stride map.
+
+Inputs u, one value a stride, chosen at its touch-down from the measured touch-down state:
+
+- ``k_scale``: the stance's k(t) times 1 + (k_scale - 1) w(t / te), w = 64 tau^3 (1 - tau)^3
+  (:func:`leglab.stride.stride.knee_bump`'s shape): zero value, rate and curvature at both ends of
+  the stance, so k(t) stays continuous from stride to stride whatever the scale;
+- ``swing_s``: the swing time [s] (it sets the clock of the next touch-down);
+- ``retract_deg``: the swing's knee retraction [deg] (``stride.retract_deg``): the toe lands while it
+  is still coming down, so it sets the leg's angles at touch-down.
+
+State x = (phase [s], phi [rad], phi' [rad/s]) after the touch-down (:mod:`leglab.stride.gait`'s
+map without toe', which is 0 when the impacts stick). Linearisation about the gait (x*, u*):
+x+ - x* = A (x - x*) + B (u - u*), central differences of the map
+(:func:`leglab.stride.gait.central_differences`). Gain: discrete LQR,
+K = (R + B^T P B)^-1 B^T P A with P from scipy.linalg.solve_discrete_are, Q = diag(1 / SCALE^2)
+(gait.SCALE: 0.01 s, 1 deg, 1 rad/s) and R = diag(1 / U_SCALE^2) (Bryson's rule: each input's allowed half-range); u = clip(u* - K (x - x*)).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from scipy.linalg import solve_discrete_are
+
+from leglab.contact import limits
+from leglab.errors import ConfigError, LeglabError
+from leglab.model.params import Params
+from leglab.stance.planner import Stance
+from leglab.stride import gait
+from leglab.stride.disturbances import Disturbance, kick_state
+from leglab.stride.stride import Reference, StrideRecord, knee_bump, stride
+
+INPUTS = ("k_scale", "swing_s", "retract_deg")
+MODES = {"open": (), "variable": INPUTS, "fixed": ("swing_s", "retract_deg")}  # fixed: the stiffness held
+K_SCALE_RANGE = (0.8, 1.2)  # the scale's stated range (the spring's own range is a margin, reported per stride)
+SWING_RANGE_S = 0.03  # [s] the swing time within +- this of the gait's
+RETRACT_RANGE_DEG = 5.0  # [deg] the retraction within +- this of the gait's
+# LQR's input weights by Bryson's rule: each input's allowed half-range (the state's are gait.SCALE)
+U_SCALE = np.array([0.5 * (K_SCALE_RANGE[1] - K_SCALE_RANGE[0]), SWING_RANGE_S, RETRACT_RANGE_DEG])
+U_FD = np.array([1e-3, 1e-5, 1e-2])  # central-difference steps of the inputs
+X_FD = np.array([1e-6, 1e-5, 1e-5])  # and of the state [s, rad, rad/s] (the steps of the gait's eigenvalues)
+
+
+def bumped_stance(stance: Stance, k_scale: float) -> Stance:
+    """The planned stance with k(t) scaled by 1 + (k_scale - 1) w(t / te) (the module docstring)."""
+    t = np.asarray(stance.t, float)
+    w = knee_bump(t - t[0], t[-1] - t[0], 1.0)[0]
+    return dataclasses.replace(stance, k=np.asarray(stance.k, float) * (1.0 + (k_scale - 1.0) * w))
+
+
+def input_params(p: Params, u: np.ndarray) -> Params:
+    """The parameter set a stride under inputs u runs with (its retraction)."""
+    return p.replace(stride={"retract_deg": float(u[2])})
+
+
+def reference(p: Params, stance: Stance, u: np.ndarray) -> Reference:
+    """The stride's reference under inputs u = (k_scale, swing_s, retract_deg)."""
+    return Reference(input_params(p, u), float(u[1]), bumped_stance(stance, float(u[0])))
+
+
+def controlled_stride(p: Params, stance: Stance, x: np.ndarray, u: np.ndarray, kick=None) -> tuple[StrideRecord, Reference]:
+    """One stride of leglab's map (ideal servos) from the touch-down state x = (phase, phi, phi'[, toe'])
+    under inputs u; ``kick`` as :func:`leglab.stride.stride.stride`'s."""
+    ref = reference(p, stance, u)
+    toe_dx = float(x[3]) if len(x) > 3 else 0.0
+    rec = stride(input_params(p, u), ref, float(x[0]), float(x[1]), float(x[2]), 0.0, toe_dx, kick=kick)
+    return rec, ref
+
+
+def next_state(rec: StrideRecord, ref: Reference) -> np.ndarray:
+    """The touch-down state after a stride: (phase, phi, phi', toe')."""
+    return np.array([rec.touchdown_s - ref.period, rec.phi_td, rec.dphi_td, rec.toe_dx_td])
+
+
+def linearise(p: Params, stance: Stance, x_star: np.ndarray, u_star: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(A (3, 3), B (3, 3)): the map's Jacobians in the state and in every input at (x*, u*)."""
+    def f_x(x):
+        return next_state(*controlled_stride(p, stance, np.append(x, 0.0), u_star))[:3]
+
+    def f_u(u):
+        return next_state(*controlled_stride(p, stance, np.append(x_star, 0.0), u))[:3]
+
+    return gait.central_differences(f_x, x_star, X_FD), gait.central_differences(f_u, u_star, U_FD)
+
+
+def lqr(a: np.ndarray, b: np.ndarray, u_scale: np.ndarray) -> np.ndarray:
+    """The discrete LQR gain K (m, 3) for x+ = A x + B u, Q = diag(1 / gait.SCALE^2), R = diag(1 / u_scale^2)."""
+    q = np.diag(1.0 / gait.SCALE[:3] ** 2)
+    r = np.diag(1.0 / np.asarray(u_scale, float) ** 2)
+    s = solve_discrete_are(a, b, q, r)
+    return np.linalg.solve(r + b.T @ s @ b, b.T @ s @ a)
+
+
+@dataclass
+class Controller:
+    """u = clip(u* - K (x - x*)) on the inputs it uses (the others held at u*)."""
+
+    mode: str
+    x_star: np.ndarray  # (3,)
+    u_star: np.ndarray  # (3,) k_scale, swing_s, retract_deg
+    gain: np.ndarray  # (len(used), 3)
+    used: tuple[str, ...] = ()
+    a: np.ndarray | None = None
+    b: np.ndarray | None = None
+    info: dict[str, Any] = field(default_factory=dict)
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Each input's allowed (low, high)."""
+        lo = np.array([K_SCALE_RANGE[0], self.u_star[1] - SWING_RANGE_S, self.u_star[2] - RETRACT_RANGE_DEG])
+        hi = np.array([K_SCALE_RANGE[1], self.u_star[1] + SWING_RANGE_S, self.u_star[2] + RETRACT_RANGE_DEG])
+        return lo, hi
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        u = self.u_star.copy()
+        if self.used:
+            cols = [INPUTS.index(n) for n in self.used]
+            u[cols] = self.u_star[cols] - self.gain @ (np.asarray(x, float)[:3] - self.x_star)
+        lo, hi = self.bounds()
+        return np.clip(u, lo, hi)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"mode": self.mode, "inputs": list(self.used), "x_star": self.x_star.tolist(), "u_star": self.u_star.tolist(),
+                "gain": self.gain.tolist(), "bounds": [b.tolist() for b in self.bounds()], **self.info}
+
+
+def design(mode: str, x_star: np.ndarray, u_star: np.ndarray, a: np.ndarray, b: np.ndarray) -> Controller:
+    """The controller of ``mode`` (MODES: open, variable, fixed) from the map's Jacobians A, B (all inputs)."""
+    if mode not in MODES:
+        raise ConfigError(f"control mode = {mode!r}: unknown; allowed: {', '.join(MODES)}")
+    used = MODES[mode]
+    if not used:
+        return Controller(mode, x_star, u_star, np.zeros((0, 3)), used, a, b,
+                          {"closed_loop_eigenvalues": _eig(a)})
+    cols = [INPUTS.index(n) for n in used]
+    bu = b[:, cols]
+    k = lqr(a, bu, U_SCALE[cols])
+    return Controller(mode, x_star, u_star, k, used, a, bu, {"closed_loop_eigenvalues": _eig(a - bu @ k)})
+
+
+def _eig(m: np.ndarray) -> list[list[float]]:
+    """Eigenvalues as [re, im], largest modulus first."""
+    ev = sorted(np.linalg.eigvals(m), key=lambda z: -abs(z))
+    return [[float(z.real), float(z.imag)] for z in ev]
+
+
+def row(i: int, x: np.ndarray, u: np.ndarray, apex_z: float, apex_dx: float, duration: float,
+        margins: dict[str, Any], **extra: float) -> dict[str, Any]:
+    """One stride's entry of control.json, any route: its touch-down state x, inputs u, the flight's
+    apex height [m] and speed [m/s], the stride's duration [s], the limits' margins and ``extra``
+    (a route's own, e.g. an engine's touch-down time t_td_s and apex position apex_x_m)."""
+    return {"stride": i, "phase_s": float(x[0]), "phi_rad": float(x[1]), "dphi_radps": float(x[2]),
+            **{name: float(v) for name, v in zip(INPUTS, u)}, "apex_z_m": apex_z, "apex_dx_mps": apex_dx,
+            "duration_s": float(duration), "limits": margins, **extra}
+
+
+def run_map(p: Params, stance: Stance, ctl: Controller, case: Disturbance, n: int, t_kick: float) -> dict[str, Any]:
+    """n controlled strides of leglab's map (ideal servos) under ``case``: per-stride rows and the
+    fall (None: none). Stride i runs case.params_at(p, i); its flight gets the kick at t_kick [s] of
+    its clock when case.kicks(i)."""
+    rows: list[dict[str, Any]] = []
+    fall = None
+    x = np.append(ctl.x_star, 0.0)
+    for i in range(1, n + 1):
+        u = ctl(x)
+        pi = case.params_at(p, i)
+        kick = (t_kick, lambda y, m=pi.total_mass: kick_state(case, y, m)) if case.kicks(i) else None
+        try:
+            rec, ref = controlled_stride(pi, stance, x, u, kick)
+        except LeglabError as exc:
+            fall = {"stride": i, "why": str(exc)}
+            break
+        k = ref.arrays(np.linspace(x[0], rec.touchdown_s, 200))["k"]
+        rows.append(row(i, x, u, rec.apex_z_m, rec.apex_dx_mps, rec.touchdown_s - x[0], limits.margins(pi, k)))
+        x = next_state(rec, ref)
+    return {"strides": rows, "fall": fall}

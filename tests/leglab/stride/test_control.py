@@ -1,0 +1,124 @@
+"""leglab.stride.control and leglab.stride.disturbances: the inputs, the disturbances' kicks, the LQR gain.
+
+Expected values come from derivations: the k(t) bump's shape (64 tau^3 (1 - tau)^3 is 1 at tau = 1/2
+and flat at both ends), momentum (a push P on the whole leg in flight changes the ballistic COM's
+speed by P / m_tot), translation (a step down h raises the flight's apex above the ground by h),
+the scalar DARE's closed form, and the open loop's contraction (0.90 a stride, issue-measured by
+independent finite differences) that a closed loop must beat.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from leglab.errors import ConfigError, NoFlightError
+from leglab.model.defaults import GAITS
+from leglab.model.params import load_params
+from leglab.stride import control, gait
+from leglab.stride.disturbances import CASES, Disturbance, check_names, kick_state
+from leglab.stride.stride import Reference, stride
+
+
+@pytest.fixture(scope="module")
+def gait_setup():
+    base, swing, _ = GAITS["periodic"]
+    p = load_params(None, [], base=base)
+    theta = np.array([p.plan.phi0_deg, p.plan.dphi0, swing])
+    pd, sw = gait.design_params(p, theta)
+    ref = Reference(pd, sw)
+    rec = stride(pd, ref, 0.0, np.deg2rad(theta[0]), theta[1])
+    t_apex = float(rec.traj["t_flight"][int(np.argmax(rec.traj["com_z_flight"]))])
+    return pd, ref, theta, rec, t_apex
+
+
+def test_bump_keeps_k_at_the_stance_ends_and_scales_it_fully_at_mid_stance(gait_setup):
+    _, ref, *_ = gait_setup
+    st = ref.stance
+    bumped = control.bumped_stance(st, 1.2)
+    k, kb = np.asarray(st.k), np.asarray(bumped.k)
+    assert kb[0] == pytest.approx(k[0], rel=1e-15) and kb[-1] == pytest.approx(k[-1], rel=1e-15)
+    mid = int(np.argmin(np.abs(np.asarray(st.t) - 0.5 * (st.t[0] + st.t[-1]))))
+    tau = (st.t[mid] - st.t[0]) / (st.t[-1] - st.t[0])
+    assert kb[mid] / k[mid] == pytest.approx(1 + 0.2 * 64 * (tau * (1 - tau)) ** 3, rel=1e-12)
+    assert abs(kb[mid] / k[mid] - 1.2) < 1e-3  # the sample nearest mid-stance: the full scale
+
+
+def test_a_push_in_flight_adds_p_over_m_to_the_ballistic_speed(gait_setup):
+    pd, ref, theta, rec, t_apex = gait_setup
+    push = CASES["push_0p5Ns"]
+    kick = (t_apex, lambda y: kick_state(push, y, pd.total_mass))
+    kicked = stride(pd, ref, 0.0, np.deg2rad(theta[0]), theta[1], kick=kick)
+    assert kicked.kicked
+    # to the flight's integration (solve_ivp rtol 1e-8: ~1e-7 of the speed over the flight)
+    assert kicked.apex_dx_mps - rec.apex_dx_mps == pytest.approx(0.5 / pd.total_mass, rel=1e-6)
+
+
+def test_a_step_down_at_the_apex_raises_the_apex_above_the_ground_by_its_height(gait_setup):
+    pd, ref, theta, rec, t_apex = gait_setup
+    step = CASES["step_down_1cm"]
+    kicked = stride(pd, ref, 0.0, np.deg2rad(theta[0]), theta[1], kick=(t_apex, lambda y: kick_state(step, y, pd.total_mass)))
+    # the kick is at the sampled apex (1 ms grid): the COM is within v^2 / 2g ~ 1e-6 m of its top
+    assert kicked.apex_z_m - rec.apex_z_m == pytest.approx(0.01, abs=2e-6)
+    assert kicked.touchdown_s > rec.touchdown_s  # a longer fall to the lower ground
+
+
+def test_a_step_up_higher_than_the_toe_meets_the_riser():
+    d = Disturbance("up", "step", 0.02)
+    with pytest.raises(NoFlightError, match="meets the riser"):
+        d.shift(0.005, 2.8)
+    assert d.shift(0.03, 2.8) == (-0.02, 0.0)
+
+
+def test_friction_acts_at_one_stride_and_mass_from_it_on(gait_setup):
+    pd = gait_setup[0]
+    patch, mass = CASES["friction_patch"], CASES["mass_plus_10pct"]
+    assert [patch.params_at(pd, i).plan.mu_s for i in (4, 5, 6)] == [0.6, 0.45, 0.6]
+    assert [mass.params_at(pd, i).leg.m for i in (4, 5, 9)] == pytest.approx([2.2, 2.42, 2.42])
+
+
+def test_unknown_or_repeated_disturbances_are_refused():
+    with pytest.raises(ConfigError, match="unknown case; allowed: step_down_1cm"):
+        check_names(["step_down_3cm"])
+    with pytest.raises(ConfigError, match="given twice"):
+        check_names(["push_0p5Ns", "push_0p5Ns"])
+    assert [d.name for d in check_names([])] == list(CASES)
+
+
+def test_lqr_matches_the_scalar_dare_for_decoupled_states():
+    a, b = np.diag([0.9, -0.7, 0.2]), np.diag([2.0, -0.5, 1.0])
+    us = np.array([0.1, 0.02, 3.0])
+    k = control.lqr(a, b, us)
+    for i in range(3):
+        q, r = 1 / gait.SCALE[i] ** 2, 1 / us[i] ** 2
+        # P = a^2 P - a^2 b^2 P^2 / (r + b^2 P) + q: b^2 P^2 + (r - a^2 r - q b^2) P - q r = 0
+        c1 = r * (1 - a[i, i] ** 2) - q * b[i, i] ** 2
+        pp = (-c1 + np.sqrt(c1**2 + 4 * b[i, i] ** 2 * q * r)) / (2 * b[i, i] ** 2)
+        assert k[i, i] == pytest.approx(a[i, i] * b[i, i] * pp / (r + b[i, i] ** 2 * pp), rel=1e-9)
+    assert np.abs(k - np.diag(np.diag(k))).max() < 1e-9 * np.abs(k).max()
+
+
+def test_inputs_are_clipped_to_their_stated_ranges():
+    ctl = control.Controller("variable", np.zeros(3), np.array([1.0, 0.2, 0.0]), np.eye(3) * -1e3, control.INPUTS)
+    lo, hi = ctl.bounds()
+    assert np.allclose(ctl(np.ones(3)), hi) and np.allclose(ctl(-np.ones(3)), lo)
+    assert np.allclose(hi - lo, 2 * control.U_SCALE)  # Bryson's weights are the half-ranges
+
+
+@pytest.mark.slow
+def test_the_closed_loop_map_contracts_faster_than_the_open_loop(gait_setup):
+    pd, ref, theta, *_ = gait_setup
+    x_star = np.array([0.0, np.deg2rad(theta[0]), theta[1]])
+    u_star = np.array([1.0, ref.swing_s, pd.stride.retract_deg])
+    a, b = control.linearise(pd, ref.stance, x_star, u_star)
+    assert max(abs(np.linalg.eigvals(a))) == pytest.approx(0.90, abs=0.01)  # the issue's independent estimate
+    start = x_star + np.array([0.002, 0.0, 0.0])  # touching down 2 ms late
+    e0 = np.linalg.norm((start - x_star) / gait.SCALE[:3])
+    for mode in ("variable", "fixed"):
+        ctl = control.design(mode, x_star, u_star, a, b)
+        x = np.append(start, 0.0)
+        for _ in range(4):
+            rec, ref_i = control.controlled_stride(pd, ref.stance, x, ctl(x))
+            x = control.next_state(rec, ref_i)
+        e4 = np.linalg.norm((x[:3] - x_star) / gait.SCALE[:3])
+        assert e4 < 0.5 * 0.90**4 * e0, (mode, e4 / e0)  # at least twice the open loop's contraction over 4 strides

@@ -1,0 +1,127 @@
+"""The computation of ``python -m validate control`` and its outputs: the gait's linearised map in
+leglab (:mod:`leglab.stride.control`), the three controllers (open loop, the variable stiffness
+with the swing, the swing alone with the stiffness held), and every (disturbance, controller,
+route) run of n strides: leglab's map, MuJoCo, Drake. Jobs run on :func:`validate.executors.run_jobs`;
+each is a pure function of its inputs, so the numbers do not depend on the worker count.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from tqdm import tqdm
+
+from leglab.model.params import Params, load_params, to_toml
+from leglab.outputs import staged_output, write_json
+from leglab.stride import control, gait
+from leglab.stride.disturbances import Disturbance
+from leglab.stride.stride import Reference
+from validate.control import engine_run, recovery
+from validate.control.figures import write_figures
+from validate.control.recording import write_recording
+from validate.executors import run_jobs
+from validate.judge.tolerances import RECOVERED_PCT
+
+ROUTES = ("leglab", "mujoco", "drake")
+
+
+def nominal(p: Params, swing: float) -> dict[str, Any]:
+    """The gait's design, reference, fixed point and its stride (the disturbances' kick time: the
+    COM's apex in its flight)."""
+    theta = np.array([p.plan.phi0_deg, p.plan.dphi0, swing])
+    pd, sw = gait.design_params(p, theta)
+    ref = Reference(pd, sw)
+    rec, _ = gait.one_stride(pd, theta)
+    err = gait.error(rec, ref, theta)
+    t_kick = float(rec.traj["t_flight"][int(np.argmax(rec.traj["com_z_flight"]))])
+    return {"p": pd, "ref": ref, "x_star": np.array([0.0, np.deg2rad(theta[0]), theta[1]]),
+            "u_star": np.array([1.0, sw, pd.stride.retract_deg]), "residual": float(np.linalg.norm(err / gait.SCALE)),
+            "gait": {"apex_z_m": rec.apex_z_m, "apex_dx_mps": rec.apex_dx_mps}, "t_kick_s": t_kick}
+
+
+def _job(job: tuple) -> dict[str, Any]:
+    """One (disturbance, controller, route) run."""
+    p_dict, stance, ctl, case, route, n, t_kick, apex_z = job
+    p = load_params(None, [], base=p_dict)  # Params travels as its dict (a Section does not pickle)
+    if route == "leglab":
+        return control.run_map(p, stance, ctl, case, n, t_kick)
+    out = engine_run.run(route, p, stance, ctl, case, n, t_kick, apex_z)
+    del out["series"]  # the per-stride rows are made from it; the recording takes the thinned legs
+    return out
+
+
+def run(p: Params, swing: float, cases: list[Disturbance], n: int, routes: tuple[str, ...], out: Path, workers: int,
+        overwrite: bool, command: str, progress: bool = True) -> dict[str, Any]:
+    """Everything ``python -m validate control`` computes, written to ``out`` when complete."""
+    start = time.perf_counter()
+    nom = nominal(p, swing)
+    pd, stance = nom["p"], nom["ref"].stance
+    a, b = control.linearise(pd, stance, nom["x_star"], nom["u_star"])
+    ctls = {m: control.design(m, nom["x_star"], nom["u_star"], a, b) for m in control.MODES}
+    jobs = [(pd.to_dict(), stance, ctls[m], c, r, n, nom["t_kick_s"], nom["gait"]["apex_z_m"])
+            for c in cases for m in control.MODES for r in routes]
+    results: dict[tuple[str, str, str], dict[str, Any]] = {}
+    bar = tqdm(total=len(jobs), desc="validate control", unit="run", disable=not progress)
+
+    def done(job, res):
+        results[(job[3].name, job[2].mode, job[4])] = res
+
+    info = run_jobs(_job, jobs, done, workers=workers, progress=bar.update,
+                    weight=lambda job: 1, name=lambda job, i: f"{job[3].name}/{job[2].mode}/{job[4]}")
+    bar.close()
+    doc_cases = {}
+    for c in cases:
+        entry: dict[str, Any] = {"disturbance": c.to_dict(), "runs": {}}
+        from_stride = 1 if c.kind == "servos" else c.stride
+        for m in control.MODES:
+            entry["runs"][m] = {}
+            for r in routes:
+                res = results[(c.name, m, r)]
+                entry["runs"][m][r] = {"summary": recovery.summary(res["strides"], res["fall"], nom["gait"], from_stride, n),
+                                       "strides": res["strides"], "deviation_pct": recovery.deviations(res["strides"], nom["gait"])}
+        doc_cases[c.name] = entry
+    result = {
+        "schema": 1, "command": command, "strides": n, "routes": list(routes), "parameters": pd.to_dict(),
+        "gait": {**nom["gait"], "residual": nom["residual"], "x_star": nom["x_star"].tolist(), "u_star": nom["u_star"].tolist(),
+                 "kick_time_s": nom["t_kick_s"]},
+        "linearisation": {"state": ["phase_s", "phi_rad", "dphi_radps"], "inputs": list(control.INPUTS), "A": a.tolist(),
+                          "B": b.tolist(), "open_loop_eigenvalues": ctls["open"].info["closed_loop_eigenvalues"],
+                          "x_steps": control.X_FD.tolist(), "u_steps": control.U_FD.tolist()},
+        "controllers": {m: c.to_dict() for m, c in ctls.items()},
+        "cases": doc_cases,
+        "units": "SI: s, rad, rad/s, m, m/s; k_scale a factor, retract_deg in degrees; deviation_pct = 100 (route - gait) "
+                 "/ |gait| of the apex height and forward speed",
+    }
+    timing = {"elapsed_s": time.perf_counter() - start, "workers": info.workers}
+    with staged_output(out, "validate control", overwrite) as stage:
+        write_json(stage / "control.json", result)
+        write_json(stage / "timing.json", timing)
+        (stage / "config.toml").write_text(to_toml(pd))
+        (stage / "control.md").write_text(report(result))
+        write_figures(stage, result)
+        write_recording(stage / "control.rrd", results, cases, routes, nom["gait"])
+    return {**result, **timing}
+
+
+def report(doc: dict[str, Any]) -> str:
+    """control.md: the outcome table, one row per disturbance and controller."""
+    routes = doc["routes"]
+    lines = [f"# validate control: {doc['strides']} strides", "", f"Command: `{doc['command']}`", "",
+             (f"Gait: apex {doc['gait']['apex_z_m']:.4f} m, speed {doc['gait']['apex_dx_mps']:.4f} m/s (residual "
+              f"{doc['gait']['residual']:.2g}). Recovered: every later stride within {RECOVERED_PCT:g} % of the gait's "
+              "apex height and speed; worst: the largest deviation from the disturbed stride on."), "",
+             "| disturbance | controller | " + " | ".join(f"{r}: recovered at / worst height, speed % / fall" for r in routes) + " |",
+             "|---|---|" + "---|" * len(routes)]
+    for name, entry in doc["cases"].items():
+        for m, per_route in entry["runs"].items():
+            cells = []
+            for r in routes:
+                s = per_route[r]["summary"]
+                fall = f"fell at {s['fall']['stride']}" if s["fall"] else "-"
+                rec = "-" if s["recovered_at"] is None else str(s["recovered_at"])
+                cells.append(f"{rec} / {s['worst_pct']['apex_z_m']:.2f}, {s['worst_pct']['apex_dx_mps']:.2f} / {fall}")
+            lines.append(f"| {name} | {m} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
