@@ -5,7 +5,8 @@ Printed, then written as JSON (default ``artifacts/bench.json``): the headline f
 benchmark, whose docstring says what it measures: planner.py (``planner_batch_vs_loop``), replay.py
 (``replay_vs_raw_step``), feedforward.py (``pd_vs_feedforward``), sweep_memory.py (``sweep_points_per_s``,
 ``peak_memory_mb``), design.py (``design_points_per_s``, ``design_default_wall_s``), stride.py
-(``stride_s``, 30 strides of the default gait) and gait_search.py (``gait_search_s``). The figures are
+(``stride_s``, 30 strides of the default gait), gait_search.py (``gait_search_s``) and control.py
+(``control_s``, the default control run). The figures are
 printed before bench.json is written: minutes of measuring are never lost to a file that cannot be written.
 """
 
@@ -26,7 +27,8 @@ from validate.bench.goals import GOALS, headline
 
 # key under bench.json "details" -> the benchmark's module (validate/bench/<module>.py), in the order they run
 BENCHMARKS = {"planner": "planner", "replay": "replay", "pd_vs_feedforward": "feedforward", "sweep_10000": "sweep_memory",
-              "design": "design", "stride": "stride", "gait_search": "gait_search"}
+              "design": "design", "stride": "stride", "gait_search": "gait_search",
+              "control": "control"}
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -12,12 +12,13 @@ FIGURES: dict[str, tuple[str, str]] = {
     "peak_memory_mb": ("sweep_10000", "peak_tree_rss_mb"),
     "stride_s": ("stride", "stride_s"),
     "gait_search_s": ("gait_search", "gait_search_s"),
+    "control_s": ("control", "control_s"),
     "design_points_per_s": ("design", "points_per_s"),
     "design_default_wall_s": ("design", "default_wall_s"),
 }
 # headline figure -> its goal (bench.json "goals")
 GOALS: dict[str, str] = {"planner_batch_vs_loop": ">= 50", "replay_vs_raw_step": ">= 0.7", "peak_memory_mb": "< 2048",
-                         "stride_s": "< 30", "gait_search_s": "< 600", "design_default_wall_s": "< 300"}
+                         "stride_s": "< 30", "gait_search_s": "< 600", "control_s": "< 300", "design_default_wall_s": "< 300"}
 
 
 def goal(figure: str) -> str:

@@ -1,0 +1,1 @@
+"""``python -m validate control``: a named gait controlled stride to stride under disturbances, in leglab, MuJoCo and Drake."""

@@ -47,7 +47,8 @@ def _job(job: tuple) -> dict[str, Any]:
     p_dict, stance, ctl, case, route, n, t_kick, apex_z = job
     p = load_params(None, [], base=p_dict)  # Params travels as its dict (a Section does not pickle)
     if route == "leglab":
-        return control.run_map(p, stance, ctl, case, n, t_kick)
+        start = time.perf_counter()
+        return {**control.run_map(p, stance, ctl, case, n, t_kick), "elapsed_s": time.perf_counter() - start}
     out = engine_run.run(route, p, stance, ctl, case, n, t_kick, apex_z)
     del out["series"]  # the per-stride rows are made from it; the recording takes the thinned legs
     return out
@@ -95,7 +96,8 @@ def run(p: Params, swing: float, cases: list[Disturbance], n: int, routes: tuple
         "units": "SI: s, rad, rad/s, m, m/s; k_scale a factor, retract_deg in degrees; deviation_pct = 100 (route - gait) "
                  "/ |gait| of the apex height and forward speed",
     }
-    timing = {"elapsed_s": time.perf_counter() - start, "workers": info.workers}
+    route_s = {r: sum(res["elapsed_s"] for (_, _, rr), res in results.items() if rr == r) for r in routes}
+    timing = {"elapsed_s": time.perf_counter() - start, "workers": info.workers, "route_run_s": route_s}
     with staged_output(out, "validate control", overwrite) as stage:
         write_json(stage / "control.json", result)
         write_json(stage / "timing.json", timing)

@@ -30,3 +30,27 @@ def test_an_unknown_route_is_refused(tmp_path, capsys):
     assert exc.value.code == 2
     assert "allowed: routes from leglab, mujoco, drake" in capsys.readouterr().err
     assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.slow
+def test_a_leglab_run_writes_every_output_and_the_push_is_rejected_only_with_control(tmp_path, capsys):
+    """leglab's map alone, a push at stride 5 of 12: control.json's interface keys, the files, and the
+    outcome the linear design predicts (closed loop |eigenvalue| 0.44: within 1 % a few strides after the
+    push; open loop 0.90: still outside it 7 strides on)."""
+    import json
+
+    out = tmp_path / "out"
+    assert main(["control", "--routes", "leglab", "--disturbance", "push_0p5Ns", "--strides", "12", "--workers", "0",
+                 "--out", str(out), "--quiet"]) == 0
+    names = sorted(p.name for p in out.iterdir() if not p.name.startswith("."))
+    assert names == ["config.toml", "control.json", "control.md", "control.rrd", "control_inputs.png", "control_states.png",
+                     "timing.json"]
+    doc = json.loads((out / "control.json").read_text())
+    assert {"command", "gait", "linearisation", "controllers", "cases", "strides", "routes"} <= set(doc)
+    runs = doc["cases"]["push_0p5Ns"]["runs"]
+    assert set(runs) == {"open", "variable", "fixed"}
+    assert runs["open"]["leglab"]["summary"]["recovered_at"] is None
+    for mode in ("variable", "fixed"):
+        s = runs[mode]["leglab"]["summary"]
+        assert s["fall"] is None and s["recovered_at"] is not None and s["recovered_at"] <= 11, (mode, s)
+    assert "push_0p5Ns" in capsys.readouterr().out
