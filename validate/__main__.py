@@ -75,6 +75,7 @@ SUBCOMMANDS["gait"] = "validate.gait.cli"  # the gait search
 SUBCOMMANDS["family"] = "validate.family.cli"  # gaits at stated speeds
 SUBCOMMANDS["claims"] = "validate.claims.cli"  # the README's numbers against their commands
 SUBCOMMANDS["control"] = "validate.control.cli"  # stride-to-stride control under disturbances
+SUBCOMMANDS["spring"] = "validate.spring.cli"  # the variable stiffness against fixed springs
 
 
 def build_parser(command: str | None = None) -> argparse.ArgumentParser:

@@ -68,10 +68,16 @@ def params_at(p: Params, along: str, z) -> Params:
     return gait.design_params(p.replace(**{section: {key: float(z[3])}}), z[:3])[0]
 
 
-def residual(p: Params, along: str, z, target: float) -> np.ndarray:
-    """The five scaled equations at z; a stride that fails gives leglab.stride.gait's penalty."""
+def planned_stride(p: Params, z) -> tuple[StrideRecord, Reference]:
+    """The stride of the design z under its own planned reference (the family's default)."""
+    return gait.one_stride(p, z[:3])
+
+
+def residual(p: Params, along: str, z, target: float, stride_of=planned_stride) -> np.ndarray:
+    """The five scaled equations at z; a stride that fails gives leglab.stride.gait's penalty.
+    ``stride_of(params, z)``: the stride and reference of a design (another reference, e.g. a fixed spring)."""
     try:
-        rec, ref = gait.one_stride(params_at(p, along, z), z[:3])
+        rec, ref = stride_of(params_at(p, along, z), z)
     except LeglabError:
         return np.full(5, gait.PENALTY)
     return equations(rec, ref, z, target)
@@ -83,9 +89,9 @@ def equations(rec: StrideRecord, ref: Reference, z, target: float) -> np.ndarray
     return np.append(r, (rec.apex_dx_mps - target) / (SPEED_SCALE_REL * target))
 
 
-def _jacobian(p: Params, along: str, z: np.ndarray, target: float) -> np.ndarray:
+def _jacobian(p: Params, along: str, z: np.ndarray, target: float, stride_of=planned_stride) -> np.ndarray:
     steps = np.append(gait.THETA_FD, ALONG_FD_REL * abs(z[3]))
-    return gait.central_differences(lambda x: residual(p, along, x, target), z, steps)
+    return gait.central_differences(lambda x: residual(p, along, x, target, stride_of), z, steps)
 
 
 def tangent(jac: np.ndarray, target: float) -> np.ndarray:
@@ -96,13 +102,15 @@ def tangent(jac: np.ndarray, target: float) -> np.ndarray:
     return np.linalg.lstsq(jac, rhs, rcond=None)[0]
 
 
-def solve_point(p: Params, along: str, z0, target: float) -> tuple[np.ndarray, float]:
-    """least_squares from z0 for the gait at ``target`` [m/s]: (z, scaled residual norm)."""
+def solve_point(p: Params, along: str, z0, target: float, stride_of=planned_stride) -> tuple[np.ndarray, float]:
+    """least_squares from z0 for the gait at ``target`` [m/s]: (z, scaled residual norm); ``stride_of``
+    as :func:`residual`'s."""
     lo = [gait.RANGES["phi0_deg"][0], gait.RANGES["dphi0_radps"][0], gait.RANGES["swing_s"][0], 0.5 * z0[3]]
     hi = [gait.RANGES["phi0_deg"][1], gait.RANGES["dphi0_radps"][1], gait.RANGES["swing_s"][1], 1.5 * z0[3]]
     z0 = np.clip(np.asarray(z0, float), lo, hi)
     for _ in range(2):
-        sol = least_squares(lambda z: residual(p, along, z, target), z0, jac=lambda z: _jacobian(p, along, z, target),
+        sol = least_squares(lambda z: residual(p, along, z, target, stride_of), z0,
+                            jac=lambda z: _jacobian(p, along, z, target, stride_of),
                             bounds=(lo, hi), x_scale=[1.0, 1.0, 0.01, 0.01 * abs(z0[3])], xtol=1e-12, ftol=1e-12,
                             gtol=1e-12, max_nfev=MAX_NFEV)
         res = float(np.linalg.norm(sol.fun))

@@ -284,10 +284,10 @@ def ground_series(p: Params, ref: Reference, t0: float, phi: float, dphi: float,
 
 
 def _series(p: Params, t: np.ndarray, s: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
-    """A route's series from sampled motion: t, Ff, Fn [N], toe, com (N, 2) [m], and the motors'
-    torque tau [N m] and speed [rad/s] (N, 2) (the limits' margins)."""
+    """A route's series from sampled motion: t, Ff, Fn [N], toe, com (N, 2) [m], the motors' torque
+    tau [N m] and speed [rad/s] (N, 2) (the limits' margins), and q, qd (N, 3) [rad, rad/s]."""
     return {"t": t, "Ff": s["Ff"], "Fn": s["Fn"], "toe": s["toe"][:2].T, "com": _com(p, s).T, "tau": s["tau"].T,
-            "speed": s["qd"][:2].T}
+            "speed": s["qd"][:2].T, "q": s["q"].T, "qd": s["qd"].T}
 
 
 def _com(p: Params, s: dict[str, np.ndarray]) -> np.ndarray:

@@ -1,0 +1,1 @@
+"""``python -m validate spring``: what the variable stiffness buys, the gait against fixed springs at its speed."""
