@@ -29,7 +29,8 @@ RETRIES = 2
 
 
 def _side(args) -> list[dict[str, Any]]:
-    """One side of the grid, in order, each solve from the last success; a failure ends the side."""
+    """One side of the grid, in order, each solve from the last one that came near (a residual within
+    family.NEAR_TOL of the tolerance); a solve that ends farther off ends the side."""
     raw, z0, speed, ks = args
     p = load_params(None, [], base=raw)  # Params travels as its dict (a Section does not pickle)
     out, z = [], np.asarray(z0, float)
@@ -41,10 +42,13 @@ def _side(args) -> list[dict[str, Any]]:
             zk, res = family.solve_point(p, ALONG, zk, speed, spring.fixed_spring_stride(k))
         entry: dict[str, Any] = {"k_N_per_m": k, "residual": res, "periodic": res < gait.RESIDUAL_TOL,
                                  "design": dict(zip(("phi0_deg", "dphi0_radps", "swing_s", ALONG), map(float, zk)))}
-        if not entry["periodic"]:
+        if res >= family.NEAR_TOL * gait.RESIDUAL_TOL:
             entry["note"] = f"no fixed-spring gait at {k:g} N/m from the previous one (residual {res:.3g}): this side stops"
             out.append(entry)
             break
+        if not entry["periodic"]:
+            entry["note"] = (f"no fixed point at {k:g} N/m: the solve stops at residual {res:.3g} (tolerance "
+                             f"{gait.RESIDUAL_TOL:g}); the next stiffness starts from it")
         pz = family.params_at(p, ALONG, zk)
         _, ref = spring.fixed_spring_stride(k)(pz, zk)
         entry.update(spring.energies(pz, ref, zk))
