@@ -46,7 +46,8 @@ def fixed_spring_stride(k: float):
 
 def energies(p: Params, ref: Reference, z) -> dict[str, Any]:
     """One stride's energies and cost of transport from the design z's touch-down under ``ref`` (the
-    module docstring); the stride's speed and apex beside them."""
+    module docstring); the stride's speed and apex beside them, and ``map_residual``: the scaled norm
+    of F(x0) - x0 (leglab.stride.gait.error), the fixed point's four equations without the speed's."""
     rec = stride(p, ref, 0.0, float(np.deg2rad(z[0])), float(z[1]), with_series=True)
     s = rec.traj["series"]
     t = s["t"]
@@ -61,4 +62,4 @@ def energies(p: Params, ref: Reference, z) -> dict[str, Any]:
             "spring_returned_J": float(trapezoid(np.maximum(-power, 0.0), t)),
             "spring_stored_J": float(trapezoid(np.maximum(power, 0.0), t)), "device_work_J": float(trapezoid(device, t)),
             "distance_m": distance, "speed_mps": rec.apex_dx_mps, "apex_z_m": rec.apex_z_m,
-            "k_range_N_per_m": [float(k.min()), float(k.max())], "residual": float(np.linalg.norm(gait.error(rec, ref, z[:3]) / gait.SCALE))}
+            "k_range_N_per_m": [float(k.min()), float(k.max())], "map_residual": float(np.linalg.norm(gait.error(rec, ref, z[:3]) / gait.SCALE))}

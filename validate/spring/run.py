@@ -40,6 +40,7 @@ def _side(args) -> list[dict[str, Any]]:
             if not gait.RESIDUAL_TOL <= res < family.NEAR_TOL * gait.RESIDUAL_TOL:
                 break
             zk, res = family.solve_point(p, ALONG, zk, speed, spring.fixed_spring_stride(k))
+        # residual: the five equations' (the map's four and the speed's), as leglab.stride.family's points
         entry: dict[str, Any] = {"k_N_per_m": k, "residual": res, "periodic": res < gait.RESIDUAL_TOL,
                                  "design": dict(zip(("phi0_deg", "dphi0_radps", "swing_s", ALONG), map(float, zk)))}
         if res >= family.NEAR_TOL * gait.RESIDUAL_TOL:
@@ -98,7 +99,7 @@ def report(doc: dict[str, Any]) -> str:
              "|---|---|---|---|---|---|---|---|",
              (f"| variable k(t) | {v['k_range_N_per_m'][0] / 1e3:.2f}-{v['k_range_N_per_m'][1] / 1e3:.2f} | "
               f"{v['cost_of_transport']:.4f} | {v['motor_positive_work_J']:.4f} | {v['spring_returned_J']:.4f} | "
-              f"{v['spring_stored_J']:.4f} | {v['device_work_J']:.4f} | {v['residual']:.2g} |")]
+              f"{v['spring_stored_J']:.4f} | {v['device_work_J']:.4f} | {v['map_residual']:.2g} |")]
     for e in doc["fixed"]:
         if e["periodic"]:
             lines.append(f"| fixed | {e['k_N_per_m'] / 1e3:.2f} | {e['cost_of_transport']:.4f} | {e['motor_positive_work_J']:.4f} | "
