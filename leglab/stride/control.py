@@ -62,12 +62,15 @@ def reference(p: Params, stance: Stance, u: np.ndarray) -> Reference:
     return Reference(input_params(p, u), float(u[1]), bumped_stance(stance, float(u[0])))
 
 
-def controlled_stride(p: Params, stance: Stance, x: np.ndarray, u: np.ndarray, kick=None) -> tuple[StrideRecord, Reference]:
-    """One stride of leglab's map (ideal servos) from the touch-down state x = (phase, phi, phi'[, toe'])
-    under inputs u; ``kick`` as :func:`leglab.stride.stride.stride`'s."""
+def controlled_stride(p: Params, stance: Stance, x: np.ndarray, u: np.ndarray, kick=None, servo=None,
+                      motors=None) -> tuple[StrideRecord, Reference]:
+    """One stride of leglab's map from the touch-down state x = (phase, phi, phi'[, toe']) under inputs
+    u; ``kick``, ``servo`` (None: ideal servos; (kp, kv): the engines' servo law) and ``motors`` (the
+    finite servos' phi1, phi2 and rates at the touch-down) as :func:`leglab.stride.stride.stride`'s."""
     ref = reference(p, stance, u)
     toe_dx = float(x[3]) if len(x) > 3 else 0.0
-    rec = stride(input_params(p, u), ref, float(x[0]), float(x[1]), float(x[2]), 0.0, toe_dx, kick=kick)
+    rec = stride(input_params(p, u), ref, float(x[0]), float(x[1]), float(x[2]), 0.0, toe_dx, kick=kick, servo=servo,
+                 motors=motors)
     return rec, ref
 
 
@@ -157,23 +160,26 @@ def row(i: int, x: np.ndarray, u: np.ndarray, apex_z: float, apex_dx: float, dur
             "duration_s": float(duration), "limits": margins, **extra}
 
 
-def run_map(p: Params, stance: Stance, ctl: Controller, case: Disturbance, n: int, t_kick: float) -> dict[str, Any]:
-    """n controlled strides of leglab's map (ideal servos) under ``case``: per-stride rows and the
-    fall (None: none). Stride i runs case.params_at(p, i); its flight gets the kick at t_kick [s] of
-    its clock when case.kicks(i)."""
+def run_map(p: Params, stance: Stance, ctl: Controller, case: Disturbance, n: int, t_kick: float,
+            servo: tuple[float, float] | None = None) -> dict[str, Any]:
+    """n controlled strides of leglab's map under ``case``: per-stride rows and the fall (None: none).
+    Stride i runs case.params_at(p, i); its flight gets the kick at t_kick [s] of its clock when
+    case.kicks(i). ``servo``: None for ideal servos, (kp, kv) for the engines' servo law (the
+    motors start on the reference and carry their state from stride to stride)."""
     rows: list[dict[str, Any]] = []
-    fall = None
+    fall, motors = None, None
     x = np.append(ctl.x_star, 0.0)
     for i in range(1, n + 1):
         u = ctl(x)
         pi = case.params_at(p, i)
         kick = (t_kick, lambda y, m=pi.total_mass: kick_state(case, y, m)) if case.kicks(i) else None
         try:
-            rec, ref = controlled_stride(pi, stance, x, u, kick)
+            rec, ref = controlled_stride(pi, stance, x, u, kick, servo, motors)
         except LeglabError as exc:
             fall = {"stride": i, "why": str(exc)}
             break
         k = ref.arrays(np.linspace(x[0], rec.touchdown_s, 200))["k"]
         rows.append(row(i, x, u, rec.apex_z_m, rec.apex_dx_mps, rec.touchdown_s - x[0], limits.margins(pi, k)))
         x = next_state(rec, ref)
+        motors = rec.motors_td if servo is not None else None
     return {"strides": rows, "fall": fall}

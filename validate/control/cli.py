@@ -24,14 +24,17 @@ from validate.out_dirs import default_out
 DEFAULT_GAIT = "periodic"
 DEFAULT_STRIDES = 50
 MAX_STRIDES = 500  # each stride is seconds in each engine, for every case and controller
-ROUTES = ("leglab", "mujoco", "drake")
+ROUTES = ("leglab", "mujoco", "drake")  # the default routes
+# leglab's map with ideal servos (the controller's design) and with the engines' servo law (slow: BDF)
+ANALYTIC_ROUTES = ("leglab", "leglab_servo")
+ALL_ROUTES = ROUTES + ("leglab_servo",)
 
 
 def _routes(text: str) -> list[str]:
     names = [r for r in text.split(",") if r]
-    bad = [r for r in names if r not in ROUTES]
+    bad = [r for r in names if r not in ALL_ROUTES]
     if bad or not names:
-        raise argparse.ArgumentTypeError(f"{text!r}: allowed: routes from {', '.join(ROUTES)} separated by commas")
+        raise argparse.ArgumentTypeError(f"{text!r}: allowed: routes from {', '.join(ALL_ROUTES)} separated by commas")
     return names
 
 
@@ -45,7 +48,8 @@ def build_parser(add_config_args: Callable[[argparse.ArgumentParser], None]) -> 
     parser.add_argument("--strides", type=int, default=DEFAULT_STRIDES,
                         help=f"strides a run, 1 .. {MAX_STRIDES} (default {DEFAULT_STRIDES})")
     parser.add_argument("--routes", type=_routes, default=list(ROUTES), metavar="R,R,...",
-                        help=f"routes to run (default {','.join(ROUTES)})")
+                        help=f"routes to run, from {', '.join(ALL_ROUTES)} (default {','.join(ROUTES)}; leglab_servo: "
+                             "leglab's map with the engines' servo law, minutes a run)")
     parser.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1),
                         help="processes for the runs (default: 2 or the CPUs; 0: this process); the numbers do not depend on it")
     return parser

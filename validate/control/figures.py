@@ -20,7 +20,8 @@ from leglab.stride import control
 from validate.judge.tolerances import RECOVERED_PCT
 from validate.output.record_style import STRIDE_ROUTE_RGB
 
-ROUTE_COLOUR = {"leglab": STRIDE_ROUTE_RGB["analytic"], "mujoco": STRIDE_ROUTE_RGB["mujoco"], "drake": STRIDE_ROUTE_RGB["drake"]}
+ROUTE_COLOUR = {"leglab": STRIDE_ROUTE_RGB["analytic"], "leglab_servo": STRIDE_ROUTE_RGB["analytic_servo"],
+                "mujoco": STRIDE_ROUTE_RGB["mujoco"], "drake": STRIDE_ROUTE_RGB["drake"]}
 MODE_STYLE = {"open": ":", "variable": "-", "fixed": "--"}
 DEV_SHOWN_PCT = 30.0  # the deviation axes stop here (a fall's last strides run off them)
 

@@ -21,6 +21,7 @@ import numpy as np
 
 from leglab.errors import LeglabError
 from leglab.stride.disturbances import Disturbance
+from validate.control.cli import ANALYTIC_ROUTES
 from validate.control.figures import ROUTE_COLOUR
 from validate.output.record_style import COM_RGB, GROUND_RGB, SPRING_RGB
 from validate.stride.engines import LEG_POINTS
@@ -102,7 +103,7 @@ def write_recording(path: Path, results: dict[tuple[str, str, str], dict[str, An
         rec.save(tmp, default_blueprint=_blueprint(cases))
         rec.send_recording_name("leglab control: the controlled gait under disturbances")
         for c in cases:
-            for engine in (r for r in routes if r != "leglab"):
+            for engine in (r for r in routes if r not in ANALYTIC_ROUTES):
                 res = results[(c.name, SHOWN_MODE, engine)]
                 rec.log(f"/{c.name}/legs", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
                 _log_legs(rec, rr, f"/{c.name}/legs/{engine}", engine, res["legs"], res["strides"], c)

@@ -20,12 +20,11 @@ from leglab.stride import control, gait
 from leglab.stride.disturbances import Disturbance
 from leglab.stride.stride import Reference
 from validate.control import engine_run, recovery
+from validate.control.cli import ANALYTIC_ROUTES
 from validate.control.figures import write_figures
 from validate.control.recording import write_recording
 from validate.executors import run_jobs
 from validate.judge.tolerances import RECOVERED_PCT
-
-ROUTES = ("leglab", "mujoco", "drake")
 
 
 def nominal(p: Params, swing: float) -> dict[str, Any]:
@@ -46,9 +45,10 @@ def _job(job: tuple) -> dict[str, Any]:
     """One (disturbance, controller, route) run."""
     p_dict, stance, ctl, case, route, n, t_kick, apex_z = job
     p = load_params(None, [], base=p_dict)  # Params travels as its dict (a Section does not pickle)
-    if route == "leglab":
+    if route in ANALYTIC_ROUTES:
         start = time.perf_counter()
-        return {**control.run_map(p, stance, ctl, case, n, t_kick), "elapsed_s": time.perf_counter() - start}
+        servo = (p.sim.kp, p.sim.kv) if route == "leglab_servo" else None
+        return {**control.run_map(p, stance, ctl, case, n, t_kick, servo), "elapsed_s": time.perf_counter() - start}
     out = engine_run.run(route, p, stance, ctl, case, n, t_kick, apex_z)
     del out["series"]  # the per-stride rows are made from it; the recording takes the thinned legs
     return out
