@@ -57,7 +57,7 @@ def write_figures(out: Path, doc: dict[str, Any]) -> None:
     axes[0, 1].legend(fontsize=7, ncol=3, loc="upper right")
     fig.suptitle(f"validate control: deviation from the gait (band: recovered, +-{RECOVERED_PCT:g} %; x: a fall; "
                  f"axes cut at +-{DEV_SHOWN_PCT:g} %)", fontsize=10)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0, 1, 1 - 0.5 / (2.4 * n + 0.8)))  # room for the title
     fig.savefig(out / "control_states.png", dpi=110)
     plt.close(fig)
 
@@ -79,6 +79,6 @@ def write_figures(out: Path, doc: dict[str, Any]) -> None:
     axes[0, 2].legend(fontsize=7, ncol=2, loc="upper right")
     fig.suptitle("validate control: the inputs each controller chose (variable: all three; fixed: k_scale held at 1)",
                  fontsize=10)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0, 1, 1 - 0.5 / (2.4 * n + 0.8)))
     fig.savefig(out / "control_inputs.png", dpi=110)
     plt.close(fig)
