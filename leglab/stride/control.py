@@ -151,10 +151,11 @@ def _eig(m: np.ndarray) -> list[list[float]]:
 
 
 def row(i: int, x: np.ndarray, u: np.ndarray, apex_z: float, apex_dx: float, duration: float,
-        margins: dict[str, Any], **extra: float) -> dict[str, Any]:
+        margins: dict[str, Any], **extra: float | bool) -> dict[str, Any]:
     """One stride's entry of control.json, any route: its touch-down state x, inputs u, the flight's
     apex height [m] and speed [m/s], the stride's duration [s], the limits' margins and ``extra``
-    (a route's own, e.g. an engine's touch-down time t_td_s and apex position apex_x_m)."""
+    (a route's own: whether the disturbance's kick acted, ``kicked``; an engine's touch-down time t_td_s
+    and apex position apex_x_m)."""
     return {"stride": i, "phase_s": float(x[0]), "phi_rad": float(x[1]), "dphi_radps": float(x[2]),
             **{name: float(v) for name, v in zip(INPUTS, u)}, "apex_z_m": apex_z, "apex_dx_mps": apex_dx,
             "duration_s": float(duration), "limits": margins, **extra}
@@ -179,7 +180,8 @@ def run_map(p: Params, stance: Stance, ctl: Controller, case: Disturbance, n: in
             fall = {"stride": i, "why": str(exc)}
             break
         k = ref.arrays(np.linspace(x[0], rec.touchdown_s, 200))["k"]
-        rows.append(row(i, x, u, rec.apex_z_m, rec.apex_dx_mps, rec.touchdown_s - x[0], limits.margins(pi, k)))
+        rows.append(row(i, x, u, rec.apex_z_m, rec.apex_dx_mps, rec.touchdown_s - x[0], limits.margins(pi, k),
+                        kicked=bool(rec.kicked)))
         x = next_state(rec, ref)
         motors = rec.motors_td if servo is not None else None
     return {"strides": rows, "fall": fall}

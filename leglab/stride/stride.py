@@ -208,14 +208,14 @@ def stride(p: Params, ref: Reference, t0: float, phi: float, dphi: float, toe_x:
     velocity for a push); the apex and speed are then the flight's after it."""
     hy = hybrid.Hybrid(p, _ReferenceDrive(p, ref, servo))
     y, mode = _start(hy, t0, phi, dphi, toe_x, toe_dx, motors)
-    run, kicked = _integrate(hy, t0, t0 + 2 * ref.period, y, mode, kick)
+    run, split = _integrate(hy, t0, t0 + 2 * ref.period, y, mode, kick)
     if run.touchdown is None:
         raise NoFlightError(f"no stride from t = {t0:.4g} s: the toe does not leave the ground (rising "
                         f">= {1e3 * MIN_CLEARANCE} mm) and land again within two periods")
-    # the flight: the trailing segments in flight (two when a kick split it); its last one is ballistic
-    first_flight = len(run.segments) - 1
-    while first_flight > 0 and run.segments[first_flight - 1][2] == hybrid.FLIGHT:
-        first_flight -= 1
+    # the flight: the last segment, or the two a kick split it into (when the flight after the kick is the
+    # stride's last; a toe left below MIN_CLEARANCE lands into the stance and the last flight is a later one)
+    kicked = split is not None
+    first_flight = split - 1 if kicked and split == len(run.segments) - 1 else len(run.segments) - 1
     t_lo, t_td = run.segments[first_flight][0], run.t
     # a toe that leaves at once (Fn <= 0 right after the impact) has a stance of zero length
     ts = np.linspace(t0, t_lo, samples if t_lo > t0 else 1)
@@ -226,7 +226,7 @@ def stride(p: Params, ref: Reference, t0: float, phi: float, dphi: float, toe_x:
     fl = _sample(hy, run.segments[-1:], tf)
     # the COM in flight is ballistic: its highest point before touch-down, exactly, from the lift-off state
     com, vcom = flight.com_state(p, fl["toe"][:2, 0], fl["toe"][2:, 0], fl["q"][:, 0], fl["qd"][:, 0])
-    rise = min(max(vcom[1] / p.leg.g, 0.0), t_td - t_lo)
+    rise = min(max(vcom[1] / p.leg.g, 0.0), t_td - tf[0])
     apex_z = float(com[1] + vcom[1] * rise - 0.5 * p.leg.g * rise**2)
     com_z = _com(p, fl)[1]
     series = None
@@ -252,21 +252,22 @@ def stride(p: Params, ref: Reference, t0: float, phi: float, dphi: float, toe_x:
 
 
 def _integrate(hy: hybrid.Hybrid, t0: float, t_end: float, y: np.ndarray, mode: int,
-               kick: Kick | None) -> tuple[hybrid.Run, bool]:
-    """One stride's hybrid run (to its touch-down) and whether the kick acted: the run is split at
-    the kick's time when that falls inside it with the toe in flight (a disturbance acts in flight only)."""
+               kick: Kick | None) -> tuple[hybrid.Run, int | None]:
+    """One stride's hybrid run (to its touch-down) and where a kick split it (the index of the first
+    segment after it; None: no kick acted). The run is split at the kick's time when that falls inside
+    it with the toe in flight (a disturbance acts in flight only)."""
     whole = (hy, t0, t_end, y, mode)
     if kick is None or not t0 < kick[0] < t_end:
-        return hybrid.integrate(*whole, stop_clearance=MIN_CLEARANCE, tol=TOLERANCE), False
+        return hybrid.integrate(*whole, stop_clearance=MIN_CLEARANCE, tol=TOLERANCE), None
     head = hybrid.integrate(hy, t0, kick[0], y, mode, stop_clearance=MIN_CLEARANCE, tol=TOLERANCE)
     if head.touchdown is not None:
-        return head, False
+        return head, None
     if head.mode != hybrid.FLIGHT:
-        return hybrid.integrate(*whole, stop_clearance=MIN_CLEARANCE, tol=TOLERANCE), False
+        return hybrid.integrate(*whole, stop_clearance=MIN_CLEARANCE, tol=TOLERANCE), None
     tail = hybrid.integrate(hy, kick[0], t_end, kick[1](head.y.copy()), hybrid.FLIGHT, stop_clearance=MIN_CLEARANCE,
                             tol=TOLERANCE)
     return hybrid.Run(head.segments + tail.segments, head.transitions + tail.transitions, tail.t, tail.y, tail.mode,
-                      tail.touchdown), True
+                      tail.touchdown), len(head.segments)
 
 
 def ground_series(p: Params, ref: Reference, t0: float, phi: float, dphi: float, toe_x: float = 0.0,

@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from leglab.contact import limits
-from leglab.errors import NoFlightError, SimulationError
+from leglab.errors import LeglabError, SimulationError
 from leglab.model.params import Params
 from leglab.stance.planner import Stance
 from leglab.stride import control
@@ -128,11 +128,11 @@ def run(engine: str, p: Params, stance: Stance, ctl: control.Controller, case: D
                 break
         else:
             fall = {"stride": i_stride, "t_s": float(t[-1]), "why": "the run's time ran out before the last touch-down"}
-    except NoFlightError as exc:  # a step up the toe meets
-        fall = {"stride": i_stride, "t_s": float(keep["t"][-1]) if keep["t"] else 0.0, "why": str(exc)}
     except (SimulationError, RuntimeError) as exc:  # RuntimeError: Drake's discrete solver failed
         fall = {"stride": i_stride, "t_s": float(keep["t"][-1]) if keep["t"] else 0.0,
                 "why": f"{engine} stopped: {str(exc).splitlines()[0]}"}
+    except LeglabError as exc:  # a step up the toe meets; a reference the inputs cannot make
+        fall = {"stride": i_stride, "t_s": float(keep["t"][-1]) if keep["t"] else 0.0, "why": str(exc)}
     series = {k: np.asarray(v, float) for k, v in keep.items()}
     rows = stride_rows(p, series, tds, sched.xs, sched.us)
     return {"strides": rows, "fall": fall, "series": series, "legs": {k: np.asarray(v, float) for k, v in legs.items()},
@@ -143,7 +143,7 @@ def _on_stride(leg, p: Params, case: Disturbance, i: int) -> None:
     """Stride i's parameter changes in the engine: the friction patch on and off, the mass from it on."""
     pi = case.params_at(p, i)
     if case.kind == "friction":
-        leg.set_friction(float(pi.plan.mu_s))
+        leg.set_friction(pi)
     elif case.kind == "mass" and i == case.stride:
         leg.set_mass(float(pi.leg.m))
 
@@ -167,6 +167,7 @@ def stride_rows(p: Params, series: dict[str, np.ndarray], tds: list[float], xs: 
             i + 1, xs[i], us[i], float(com[top, 1]) if flights else float("nan"),
             float((com[b, 0] - com[a, 0]) / (t[b] - t[a])) if flights and b > a else float("nan"), tds[i + 1] - tds[i],
             limits.margins(p, series["k"][sel], series["tau"][sel].T, series["speed"][sel].T),
-            t_td_s=float(tds[i]), apex_x_m=float(com[top, 0]) if flights else float("nan")))
+            t_td_s=float(tds[i]), apex_x_m=float(com[top, 0]) if flights else float("nan"),
+            kicked=bool(np.any(np.diff(series["kicks"][sel]) > 0))))
     return rows
 

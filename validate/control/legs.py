@@ -87,11 +87,12 @@ class MujocoLeg:
                 break
             b = int(self.model.body_parentid[b])
 
-    def set_friction(self, mu: float) -> None:
+    def set_friction(self, p: Params) -> None:
+        """The ground's friction of parameter set p (mu_s, mu_k as the model is built with them)."""
         if self.slides is not None:
-            self.slides.mu_s = self.slides.mu_k = mu
+            self.slides.mu_s, self.slides.mu_k = slides_ground.mu_pair(p)
         else:
-            self.model.geom_friction[:, 0] = mu
+            self.model.geom_friction[:, 0] = slides_ground.mu_pair(p)[1]
 
 
 class _LazyControls:
@@ -170,10 +171,15 @@ class DrakeLeg:
     def set_mass(self, m: float) -> None:
         self.rack.SetMass(self.pc, m)
 
-    def set_friction(self, mu: float) -> None:
-        """Both geometries' Coulomb coefficients (Drake combines a pair's as 2 a b / (a + b): mu for both)."""
+    def set_friction(self, p: Params) -> None:
+        """Both geometries' Coulomb coefficient, the one Drake is built with for p (validate.drake.model.friction;
+        Drake combines a pair's as 2 a b / (a + b): mu for both)."""
         from pydrake.geometry import ProximityProperties, RoleAssign
         from pydrake.multibody.plant import CoulombFriction
+
+        from validate.drake import model as dm
+
+        mu = dm.friction(p)
 
         sg = self.leg.scene_graph
         sgc = sg.GetMyMutableContextFromRoot(self.ctx)

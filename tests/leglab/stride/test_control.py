@@ -49,8 +49,9 @@ def test_a_push_in_flight_adds_p_over_m_to_the_ballistic_speed(gait_setup):
     push = CASES["push_0p5Ns"]
     kick = (t_apex, lambda y: kick_state(push, y, pd.total_mass))
     kicked = stride(pd, ref, 0.0, np.deg2rad(theta[0]), theta[1], kick=kick)
-    assert kicked.kicked
-    # to the flight's integration (solve_ivp rtol 1e-8: ~1e-7 of the speed over the flight)
+    assert kicked.kicked and kicked.touchdown_s != rec.touchdown_s  # the faster flight lands elsewhere in time
+    # the speed is the ballistic COM's from the state after the kick (leglab.stride.flight.com_state), and the
+    # state before it is the integrator's (rtol 1e-8): 1e-6 of the change allows for it
     assert kicked.apex_dx_mps - rec.apex_dx_mps == pytest.approx(0.5 / pd.total_mass, rel=1e-6)
 
 
