@@ -151,12 +151,12 @@ def test_a_diverged_case_is_recorded_and_the_run_goes_on(monkeypatch) -> None:
 
 def test_bench_prints_its_figures_before_a_full_disk(tmp_path: Path, capsys, monkeypatch) -> None:
     from validate.bench import __main__ as bench
-    from validate.bench import design, feedforward, gait_search, planner, replay, stride, sweep_memory
+    from validate.bench import control, design, feedforward, gait_search, planner, replay, stride, sweep_memory
 
     stub = {"ratio": 1.0, "verdicts_agree": 1, "cases": 1, "feedforward_ms_per_plan": 1.0,
             "replay_ms_per_plan_and_ground": 1.0, "points_per_s": 2.0, "peak_tree_rss_mb": 3.0, "default_wall_s": 4.0,
-            "default_n_evaluated": 5, "stride_s": 6.0, "gait_search_s": 7.0}
-    for module in (planner, replay, feedforward, sweep_memory, design, stride, gait_search):
+            "default_n_evaluated": 5, "stride_s": 6.0, "gait_search_s": 7.0, "control_s": 8.0}
+    for module in (planner, replay, feedforward, sweep_memory, design, stride, gait_search, control):
         monkeypatch.setattr(module, "measure", lambda: dict(stub))
 
     def full(path, data):
