@@ -39,6 +39,8 @@ COMMANDS = {
                                        "0", "--quiet"]),
     "validate design": (validate_main, ["design", *TINY, "--workers", "0", "--quiet"]),
     "validate.studies.contact": (contact_main, ["--quick"]),
+    "validate control": (validate_main, ["control", "--routes", "leglab", "--strides", "6", "--workers", "0", "--quiet"]),
+    "validate spring": (validate_main, ["spring", "--k", "14000", "--workers", "0"]),
 }
 
 
