@@ -13,7 +13,8 @@ from leglab.model.defaults import GAITS
 from leglab.model.params import load_params
 from leglab.stride.disturbances import CASES
 from validate.bench.goals import goal
-from validate.control.cli import DEFAULT_STRIDES, ROUTES
+from validate.control.cli import DEFAULT_STRIDES
+from validate.control.routes import ROUTES
 from validate.control.run import run
 
 TITLE = "the default control run (validate control: every disturbance, both engines, 50 strides)"

@@ -19,15 +19,12 @@ from leglab.model.params import load_params
 from leglab.outputs import check_out_dir
 from leglab.stride import gait
 from leglab.stride.disturbances import CASES, check_names
+from validate.control.routes import ALL_ROUTES, ROUTES
 from validate.out_dirs import default_out
 
 DEFAULT_GAIT = "periodic"
 DEFAULT_STRIDES = 50
 MAX_STRIDES = 500  # each stride is seconds in each engine, for every case and controller
-ROUTES = ("leglab", "mujoco", "drake")  # the default routes
-# leglab's map with ideal servos (the controller's design) and with the engines' servo law (slow: BDF)
-ANALYTIC_ROUTES = ("leglab", "leglab_servo")
-ALL_ROUTES = ROUTES + ("leglab_servo",)
 
 
 def _routes(text: str) -> list[str]:

@@ -21,8 +21,8 @@ import numpy as np
 
 from leglab.errors import LeglabError
 from leglab.stride.disturbances import Disturbance
-from validate.control.cli import ANALYTIC_ROUTES
 from validate.control.figures import ROUTE_COLOUR
+from validate.control.routes import ANALYTIC_ROUTES
 from validate.output.record_style import COM_RGB, GROUND_RGB, SPRING_RGB
 from validate.stride.engines import LEG_POINTS
 

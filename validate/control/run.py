@@ -20,9 +20,9 @@ from leglab.stride import control, gait
 from leglab.stride.disturbances import Disturbance
 from leglab.stride.stride import Reference
 from validate.control import engine_run, recovery
-from validate.control.cli import ANALYTIC_ROUTES
 from validate.control.figures import write_figures
 from validate.control.recording import write_recording
+from validate.control.routes import ANALYTIC_ROUTES
 from validate.executors import run_jobs
 from validate.judge.tolerances import RECOVERED_PCT
 
