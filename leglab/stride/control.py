@@ -74,9 +74,18 @@ def controlled_stride(p: Params, stance: Stance, x: np.ndarray, u: np.ndarray, k
     return rec, ref
 
 
+def wrap_phase(phase: float, period: float) -> tuple[float, int]:
+    """(phase - n period, n): a touch-down's phase [s] against the planned touch-down nearest it, in
+    [-period / 2, period / 2). The reference is re-planned at each touch-down, so a stride that lands
+    more than half a period late (or early) starts the reference's next (or previous) period."""
+    n = int(np.floor(phase / period + 0.5))
+    return phase - n * period, n
+
+
 def next_state(rec: StrideRecord, ref: Reference) -> np.ndarray:
-    """The touch-down state after a stride: (phase, phi, phi', toe')."""
-    return np.array([rec.touchdown_s - ref.period, rec.phi_td, rec.dphi_td, rec.toe_dx_td])
+    """The touch-down state after a stride: (phase, phi, phi', toe'), the phase wrapped (:func:`wrap_phase`)."""
+    phase, _ = wrap_phase(rec.touchdown_s - ref.period, ref.period)
+    return np.array([phase, rec.phi_td, rec.dphi_td, rec.toe_dx_td])
 
 
 def linearise(p: Params, stance: Stance, x_star: np.ndarray, u_star: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -3,8 +3,9 @@ own touch-down state, one decision a stride.
 
 The reference the servos follow is re-planned at every touch-down the engine makes: stride i
 runs the reference of its inputs u_i (:func:`leglab.stride.control.reference`) on the clock
-t - T_i, T_i its planned start (T_1 = 0, T_{i+1} = T_i + its period), wrapping periodically when
-the touch-down comes late, exactly as leglab's map does. A touch-down is the toe's first step at
+t - T_i, T_i its planned start: T_1 = 0, and T_{i+1} the planned touch-down nearest the engine's,
+T_i plus one period or a whole number more (:func:`leglab.stride.control.wrap_phase`), exactly as
+leglab's map does. A touch-down is the toe's first step at
 or below MIN_CLEARANCE after at least MIN_STRIDE_FRACTION of a period in which it flew; its state
 x = (t_td - T_{i+1}, phi, phi') is read LANDED_S later (an engine's impact lasts a few steps,
 leglab's is an instant) and the new inputs act from that step. The disturbances act as
@@ -62,8 +63,9 @@ class Schedule:
 
     def touchdown(self, j: int, t_td: float, phi: float, dphi: float) -> None:
         """The stride that ends at t_td is over: the next one's state, inputs and reference from step j."""
-        self.start_s += self.ref.period
-        x = np.array([t_td - self.start_s, phi, dphi])
+        phase, periods = control.wrap_phase(t_td - self.start_s - self.ref.period, self.ref.period)
+        self.start_s += (1 + periods) * self.ref.period
+        x = np.array([phase, phi, dphi])
         u = self.ctl(x)
         self.xs.append(x)
         self.us.append(u)
@@ -80,7 +82,9 @@ def run(engine: str, p: Params, stance: Stance, ctl: control.Controller, case: D
     leg = LEGS[engine](p)
     dt = leg.dt
     ref0 = control.reference(p, stance, ctl(ctl.x_star))
-    t = np.arange(int(np.ceil((n + 2) * (ref0.period + control.SWING_RANGE_S) / dt)) + 1) * dt
+    # room for n strides of the longest a stride may take before it counts as a fall
+    longest = NO_TOUCHDOWN_PERIODS * (ref0.period + control.SWING_RANGE_S)
+    t = np.arange(int(np.ceil((n + 1) * longest / dt)) + 1) * dt
     inverse = leg.inverse(mj_replay.resample(stance, t[t <= ref0.te + 1e-12]))
     sched = Schedule(p, stance, ctl, t, inverse)
     q0, qd0, qdd0 = initial_state(ref0, float(ctl.x_star[1]), float(ctl.x_star[2]))

@@ -39,3 +39,22 @@ def summary(rows: list[dict[str, Any]], fall: dict[str, Any] | None, gait: dict[
     worst = {k: float(np.nanmax([abs(d[k]) for d in after])) if after else float("nan") for k in KEYS}
     return {"recovered_at": recovered, "strides_to_recover": None if recovered is None else recovered - from_stride,
             "worst_pct": worst, "fall": fall, "strides_run": len(rows), "threshold_pct": RECOVERED_PCT}
+
+
+def totals(cases: dict[str, Any]) -> dict[str, dict[str, dict[str, Any]]]:
+    """Per controller and route, over the cases of control.json: how many runs, how many fell, how many
+    recovered, and the names of each."""
+    out: dict[str, dict[str, dict[str, Any]]] = {}
+    for name, entry in cases.items():
+        for mode, per_route in entry["runs"].items():
+            for route, run in per_route.items():
+                t = out.setdefault(mode, {}).setdefault(route, {"runs": 0, "falls": 0, "recovered": 0, "fell_in": [],
+                                                                "recovered_in": []})
+                t["runs"] += 1
+                if run["summary"]["fall"] is not None:
+                    t["falls"] += 1
+                    t["fell_in"].append(name)
+                if run["summary"]["recovered_at"] is not None:
+                    t["recovered"] += 1
+                    t["recovered_in"].append(name)
+    return out

@@ -93,6 +93,7 @@ def run(p: Params, swing: float, cases: list[Disturbance], n: int, routes: tuple
                           "x_steps": control.X_FD.tolist(), "u_steps": control.U_FD.tolist()},
         "controllers": {m: c.to_dict() for m, c in ctls.items()},
         "cases": doc_cases,
+        "totals": recovery.totals(doc_cases),
         "units": "SI: s, rad, rad/s, m, m/s; k_scale a factor, retract_deg in degrees; deviation_pct = 100 (route - gait) "
                  "/ |gait| of the apex height and forward speed",
     }
@@ -126,4 +127,9 @@ def report(doc: dict[str, Any]) -> str:
                 rec = "-" if s["recovered_at"] is None else str(s["recovered_at"])
                 cells.append(f"{rec} / {s['worst_pct']['apex_z_m']:.2f}, {s['worst_pct']['apex_dx_mps']:.2f} / {fall}")
             lines.append(f"| {name} | {m} | " + " | ".join(cells) + " |")
+    lines += ["", "| controller | " + " | ".join(f"{r}: recovered / fell / runs" for r in routes) + " |",
+              "|---|" + "---|" * len(routes)]
+    for m, per_route in doc["totals"].items():
+        lines.append(f"| {m} | " + " | ".join(
+            f"{per_route[r]['recovered']} / {per_route[r]['falls']} / {per_route[r]['runs']}" for r in routes) + " |")
     return "\n".join(lines) + "\n"

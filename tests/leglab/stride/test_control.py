@@ -106,6 +106,13 @@ def test_inputs_are_clipped_to_their_stated_ranges():
     assert np.allclose(hi - lo, 2 * control.U_SCALE)  # Bryson's weights are the half-ranges
 
 
+@pytest.mark.parametrize("phase,wrapped,n", [(0.01, 0.01, 0), (-0.17, -0.17, 0), (0.19, 0.19 - 0.36, 1),
+                                              (0.8, 0.8 - 0.72, 2), (-0.2, -0.2 + 0.36, -1)])
+def test_the_phase_is_counted_from_the_nearest_planned_touch_down(phase, wrapped, n):
+    got, k = control.wrap_phase(phase, 0.36)  # a period of 0.36 s: half of it is 0.18 s
+    assert got == pytest.approx(wrapped, abs=1e-12) and k == n
+
+
 @pytest.mark.slow
 def test_the_closed_loop_map_contracts_faster_than_the_open_loop(gait_setup):
     pd, ref, theta, *_ = gait_setup

@@ -46,7 +46,9 @@ def test_a_leglab_run_writes_every_output_and_the_push_is_rejected_only_with_con
     assert names == ["config.toml", "control.json", "control.md", "control.rrd", "control_inputs.png", "control_states.png",
                      "timing.json"]
     doc = json.loads((out / "control.json").read_text())
-    assert {"command", "gait", "linearisation", "controllers", "cases", "strides", "routes"} <= set(doc)
+    assert {"command", "gait", "linearisation", "controllers", "cases", "totals", "strides", "routes"} <= set(doc)
+    assert doc["totals"]["variable"]["leglab"] == {"runs": 1, "falls": 0, "recovered": 1, "fell_in": [],
+                                                   "recovered_in": ["push_0p5Ns"]}
     runs = doc["cases"]["push_0p5Ns"]["runs"]
     assert set(runs) == {"open", "variable", "fixed"}
     assert runs["open"]["leglab"]["summary"]["recovered_at"] is None
