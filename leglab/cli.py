@@ -49,6 +49,17 @@ def seed(text: str) -> int:
     return v
 
 
+def number_list(allowed: str) -> Callable[[str], list[float]]:
+    """argparse type of a comma-separated list of numbers; ``allowed`` says what the list holds (its
+    units and an example) in the usage error."""
+    def parse(text: str) -> list[float]:
+        try:
+            return [float(x) for x in text.split(",")]
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r}: allowed: {allowed}") from None
+    return parse
+
+
 def add_config_args(parser: argparse.ArgumentParser) -> None:
     """--config FILE and repeatable --set section.key=value."""
     parser.add_argument("--config", metavar="FILE",

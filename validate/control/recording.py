@@ -12,18 +12,17 @@ speed a stride, every route and controller (``/{case}/per_stride/...``). Timelin
 
 from __future__ import annotations
 
-import os
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from leglab.errors import LeglabError
 from leglab.stride.disturbances import Disturbance
 from validate.control.figures import ROUTE_COLOUR
 from validate.control.routes import ANALYTIC_ROUTES
 from validate.output.record_style import COM_RGB, GROUND_RGB, SPRING_RGB
+from validate.output.rrd_file import rrd_file
 from validate.stride.engines import LEG_POINTS
 
 TIMELINE = "time"
@@ -93,15 +92,8 @@ def write_recording(path: Path, results: dict[tuple[str, str, str], dict[str, An
     """control.rrd from every run's rows and the engines' thinned legs; written under a temporary name."""
     import rerun as rr
 
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    rec = rr.RecordingStream("leglab_control", recording_id="control", send_properties=False)
-    if not rr.is_enabled(recording=rec):
-        raise LeglabError(f"recording '{path}': rerun logging is disabled (environment RERUN={os.environ.get('RERUN', '')!r}); "
-                          "unset RERUN or set RERUN=on to write the recording")
-    try:
-        rec.save(tmp, default_blueprint=_blueprint(cases))
-        rec.send_recording_name("leglab control: the controlled gait under disturbances")
+    with rrd_file(path, "leglab_control", "control", "leglab control: the controlled gait under disturbances",
+                  _blueprint(cases)) as rec:
         for c in cases:
             for engine in (r for r in routes if r not in ANALYTIC_ROUTES):
                 res = results[(c.name, SHOWN_MODE, engine)]
@@ -117,16 +109,6 @@ def write_recording(path: Path, results: dict[tuple[str, str, str], dict[str, An
                     rec.log(entity, rr.SeriesLines(names=f"{route}, {mode}", colors=[ROUTE_COLOUR[route]]), static=True)
                     rec.send_columns(entity, indexes=[rr.TimeColumn(TIMELINE, duration=_stride_times(res, k))],
                                      columns=rr.Scalars.columns(scalars=vals))
-        rec.flush()
-        rec.disconnect()
-        if not tmp.is_file():
-            raise LeglabError(f"recording '{path}': rerun wrote no file")
-        os.replace(tmp, path)
-    finally:
-        try:
-            rec.disconnect()
-        finally:
-            tmp.unlink(missing_ok=True)
     return path
 
 

@@ -10,7 +10,7 @@ import argparse
 import os
 from collections.abc import Callable
 
-from leglab.cli import plain
+from leglab.cli import number_list, plain
 from leglab.errors import ConfigError
 from leglab.model.defaults import GAITS
 from leglab.model.params import load_params
@@ -23,19 +23,12 @@ DEFAULT_SPEEDS = (0.2, 0.4, 0.6)  # [m/s] the speeds a family covers by default
 DEFAULT_GAIT = "periodic"
 
 
-def _speeds(text: str) -> list[float]:
-    try:
-        return [float(x) for x in text.split(",")]
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r}: allowed: speeds in m/s separated by commas (0.2,0.4,0.6)") from None
-
-
 def build_parser(add_config_args: Callable[[argparse.ArgumentParser], None]) -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m validate family", description=plain(__doc__))
     add_config_args(parser)
     parser.add_argument("--gait", choices=sorted(GAITS), default=DEFAULT_GAIT,
                         help=f"the named gait continued from (default {DEFAULT_GAIT}); --config, --set on top")
-    parser.add_argument("--speeds", type=_speeds, default=list(DEFAULT_SPEEDS), metavar="V,V,...",
+    parser.add_argument("--speeds", type=number_list("speeds in m/s separated by commas (0.2,0.4,0.6)"), default=list(DEFAULT_SPEEDS), metavar="V,V,...",
                         help=f"target forward speeds [m/s] (default {','.join(map(str, DEFAULT_SPEEDS))})")
     parser.add_argument("--along", choices=family.ALONG_KEYS, default=family.ALONG,
                         help=f"the stance axis freed for the speed (default {family.ALONG})")

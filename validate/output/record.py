@@ -36,7 +36,6 @@ ids are not, so two runs do not give identical bytes.
 
 from __future__ import annotations
 
-import os
 import re
 from collections.abc import Sequence
 from pathlib import Path
@@ -49,6 +48,7 @@ from validate.judge.compare import allowed_error
 from validate.output import record_leg
 from validate.output.contact_views import contact_tab, log_contact
 from validate.output.record_style import LOG_ERROR_FLOOR, contact_route_rgb, display, replay_rank, rgb, route
+from validate.output.rrd_file import rrd_file
 
 APPLICATION_ID = "leglab"
 TIMELINE = record_leg.TIMELINE
@@ -84,14 +84,8 @@ def write_recording(path: Path, cases: Sequence[Case], report_md: str, recording
     path = Path(path)
     if not path.parent.is_dir():
         raise LeglabError(f"recording '{path}': folder '{path.parent}' does not exist; allowed: a path in an existing folder")
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    rec = rr.RecordingStream(APPLICATION_ID, recording_id=recording_id, send_properties=False)
-    if not rr.is_enabled(recording=rec):
-        raise LeglabError(f"recording '{path}': rerun logging is disabled (environment RERUN={os.environ.get('RERUN', '')!r}); "
-                          "unset RERUN or set RERUN=on to write the recording")
-    try:
-        rec.save(tmp, default_blueprint=build_blueprint(cases, [f.stem for f in figures]))
-        rec.send_recording_name("leglab validation: plan vs MuJoCo")
+    with rrd_file(path, APPLICATION_ID, recording_id, "leglab validation: plan vs MuJoCo",
+                  build_blueprint(cases, [f.stem for f in figures])) as rec:
         rec.log("/report", rr.TextDocument(viewer_markdown(report_md), media_type=rr.MediaType.MARKDOWN), static=True)
         for f in figures:
             rec.log(f"/figures/{f.stem}", rr.EncodedImage(path=f), static=True)
@@ -103,16 +97,6 @@ def write_recording(path: Path, cases: Sequence[Case], report_md: str, recording
             record_leg.log_leg(rec, c)
         if _leg_cases(cases):
             record_leg.log_key(rec)
-        rec.flush()
-        rec.disconnect()  # closes the file and writes its footer
-        if not tmp.is_file():
-            raise LeglabError(f"recording '{path}': rerun wrote no file")
-        os.replace(tmp, path)
-    finally:
-        try:
-            rec.disconnect()  # no-op after success; closes the file after an error
-        finally:
-            tmp.unlink(missing_ok=True)
 
 
 def viewer_markdown(md: str) -> str:

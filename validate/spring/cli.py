@@ -11,7 +11,7 @@ import argparse
 import os
 from collections.abc import Callable
 
-from leglab.cli import plain
+from leglab.cli import number_list, plain
 from leglab.errors import ConfigError
 from leglab.model.defaults import GAITS
 from leglab.model.params import load_params
@@ -22,18 +22,11 @@ DEFAULT_K = tuple(float(k) for k in range(10_000, 30_001, 2_000))  # [N/m] the g
 K_RANGE = (1e3, 1e5)  # [N/m] a stiffness outside this is no spring of this leg's scale
 
 
-def _ks(text: str) -> list[float]:
-    try:
-        return [float(x) for x in text.split(",")]
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r}: allowed: stiffnesses in N/m separated by commas") from None
-
-
 def build_parser(add_config_args: Callable[[argparse.ArgumentParser], None]) -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m validate spring", description=plain(__doc__))
     add_config_args(parser)
     parser.add_argument("--gait", choices=sorted(GAITS), default="periodic", help="the named gait (default periodic)")
-    parser.add_argument("--k", type=_ks, default=list(DEFAULT_K), metavar="K,K,...",
+    parser.add_argument("--k", type=number_list("stiffnesses in N/m separated by commas"), default=list(DEFAULT_K), metavar="K,K,...",
                         help="fixed stiffnesses [N/m] (default 10000,12000,...,30000)")
     parser.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1),
                         help="processes: the grid's two sides (default: 2 or the CPUs; 0: this process)")

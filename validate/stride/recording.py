@@ -25,13 +25,11 @@ ground colours of validation.rrd). The blueprint opens on the legs, paused at th
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from leglab.errors import LeglabError
 from leglab.stride.stride import MIN_CLEARANCE
 from validate.output.record_style import (
     COM_RGB,
@@ -48,6 +46,7 @@ from validate.output.record_style import (
     stride_route_label,
     stride_route_rgb,
 )
+from validate.output.rrd_file import rrd_file
 
 TIMELINE = "time"
 PLAYBACK_SPEED = 0.25  # a 0.36 s stride plays in 1.5 s
@@ -261,14 +260,8 @@ def write_recording(path: Path, series: Mapping[str, Mapping[str, Any] | None], 
     legs = {k: legs[k] for k in LEG_ROUTES if legs.get(k) is not None and len(legs[k]["t"]) and "leg" in legs[k]}
     box = bounds(legs)
     path = Path(path)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    rec = rr.RecordingStream("leglab_stride", recording_id="stride", send_properties=False)
-    if not rr.is_enabled(recording=rec):
-        raise LeglabError(f"recording '{path}': rerun logging is disabled (environment RERUN={os.environ.get('RERUN', '')!r}); "
-                          "unset RERUN or set RERUN=on to write the recording")
-    try:
-        rec.save(tmp, default_blueprint=build_blueprint(box, list(series), list(legs), body_weight))
-        rec.send_recording_name("leglab stride: leglab vs MuJoCo vs Drake")
+    with rrd_file(path, "leglab_stride", "stride", "leglab stride: leglab vs MuJoCo vs Drake",
+                  build_blueprint(box, list(series), list(legs), body_weight)) as rec:
         for name, s in legs.items():
             _log_leg(rec, rr, name, s, routes.get(name, []), body_weight, box)
         _log_key(rec, rr)
@@ -286,14 +279,4 @@ def write_recording(path: Path, series: Mapping[str, Mapping[str, Any] | None], 
                 rec.send_columns(entity, indexes=_times(rr, [m[0] for m in marks]),
                                  columns=rr.Scalars.columns(scalars=np.asarray(values, float)))
         rec.log("/per_stride/table", rr.TextDocument(stride_table(routes), media_type=rr.MediaType.MARKDOWN), static=True)
-        rec.flush()
-        rec.disconnect()
-        if not tmp.is_file():
-            raise LeglabError(f"recording '{path}': rerun wrote no file")
-        os.replace(tmp, path)
-    finally:
-        try:
-            rec.disconnect()
-        finally:
-            tmp.unlink(missing_ok=True)
     return path

@@ -7,12 +7,11 @@ needs no engine and runs in seconds."""
 
 from __future__ import annotations
 
-from collections import defaultdict
-
 import numpy as np
 import pytest
 
 from leglab.stride.disturbances import CASES
+from tests.validate.output.rrd_reading import chunks, column
 from validate.control.recording import write_recording
 from validate.stride.engines import LEG_POINTS
 
@@ -29,27 +28,6 @@ def synthetic_run(step: float = 0.0) -> dict:
     return {"strides": rows, "fall": None, "legs": {"t": t, "leg": leg, "ground_z": ground}}
 
 
-def _read(path):
-    from rerun.chunk import RrdReader
-
-    rows, static = defaultdict(int), defaultdict(list)
-    for chunk in RrdReader(path).stream():
-        if chunk.is_static:
-            static[chunk.entity_path].append(chunk.to_record_batch())
-        else:
-            rows[chunk.entity_path] += chunk.num_rows
-    return rows, static
-
-
-def _values(batches, suffix: str) -> list:
-    out = []
-    for rb in batches:
-        for i, f in enumerate(rb.schema):
-            if f.name.endswith(suffix):
-                out += rb.column(i).to_pylist()
-    return out
-
-
 @pytest.fixture(scope="module")
 def recording(tmp_path_factory):
     cases = [CASES["step_down_2cm"], CASES["friction_patch"]]
@@ -63,15 +41,15 @@ def recording(tmp_path_factory):
 
 def test_legs_ground_patch_and_apex_labels(recording):
     path, cases = recording
-    rows, static = _read(path)
+    rows, static = chunks(path)
     assert sorted(p.name for p in path.parent.iterdir()) == ["control.rrd"]  # no temporary left over
     for c in cases:
         for engine in ("mujoco", "drake"):
             root = f"/{c.name}/legs/{engine}"
             assert rows[f"{root}/segments"] == int(np.ceil(N * PERIOD / DT)) and rows[f"{root}/spring"] > 0
-            labels = _values(static[f"{root}/apex"], ":labels")
+            labels = column(static[f"{root}/apex"], ":labels")
             assert [x for batch in labels for x in batch] == [str(k) for k in range(1, N + 1)]
-            ground = np.array(_values(static[f"{root}/ground"], ":strips")[0][0], float)
+            ground = np.array(column(static[f"{root}/ground"], ":strips")[0][0], float)
             assert sorted(set(np.round(ground[:, 2], 6))) == ([-0.02, 0.0] if c.kind == "step" else [0.0])
             assert (f"{root}/patch" in static) == (c.kind == "friction")
         for route in ("leglab", "mujoco", "drake"):

@@ -8,12 +8,10 @@ impact spike), so the test needs neither leglab's strides nor an engine and runs
 
 from __future__ import annotations
 
-from collections import defaultdict
-from pathlib import Path
-
 import numpy as np
 import pytest
 
+from tests.validate.output.rrd_reading import chunks, column
 from validate.output.record_style import GRF_M_PER_N, GRF_SHOWN_BW, STRIDE_ROUTE_RGB, stride_route_rgb
 from validate.stride.recording import LEG_ROUTES, contact_mode, write_recording
 
@@ -62,30 +60,9 @@ def stride_recording(tmp_path_factory):
     return path, series, routes
 
 
-def _chunks(path: Path):
-    from rerun.chunk import RrdReader
-
-    rows, static = defaultdict(int), defaultdict(list)
-    for chunk in RrdReader(path).stream():
-        if chunk.is_static:
-            static[chunk.entity_path].append(chunk.to_record_batch())
-        else:
-            rows[chunk.entity_path] += chunk.num_rows
-    return rows, static
-
-
-def _column(batches, suffix: str) -> list:
-    out = []
-    for rb in batches:
-        for i, f in enumerate(rb.schema):
-            if f.name.endswith(suffix):
-                out += rb.column(i).to_pylist()
-    return out
-
-
 def test_every_route_has_its_leg_four_bar_only_for_mujoco(stride_recording):
     path, _, _ = stride_recording
-    rows, static = _chunks(path)
+    rows, static = chunks(path)
     assert sorted(p.name for p in path.parent.iterdir()) == ["stride.rrd"]  # no temporary left over
     for route in LEG_ROUTES:
         for part in ("segments", "spring", "toe", "grf"):
@@ -100,9 +77,9 @@ def test_every_route_has_its_leg_four_bar_only_for_mujoco(stride_recording):
 
 def test_one_apex_label_per_stride(stride_recording):
     path, _, _ = stride_recording
-    _, static = _chunks(path)
+    _, static = chunks(path)
     for route in LEG_ROUTES:
-        labels = _column(static[f"/legs/{route}/apex"], ":labels")
+        labels = column(static[f"/legs/{route}/apex"], ":labels")
         assert [x for batch in labels for x in batch] == [f"{k}" for k in range(1, N_STRIDES + 1)]
 
 
@@ -115,7 +92,7 @@ def test_grf_arrows_at_validation_scale_and_cut(stride_recording):
     vectors = []
     for chunk in RrdReader(path).stream():
         if chunk.entity_path == "/legs/mujoco/grf" and not chunk.is_static:
-            vectors += _column([chunk.to_record_batch()], "Arrows3D:vectors")
+            vectors += column([chunk.to_record_batch()], "Arrows3D:vectors")
     v = np.array([x for batch in vectors for x in batch], float)
     length = np.linalg.norm(v, axis=1)
     assert np.isclose(length.max(), GRF_M_PER_N * GRF_SHOWN_BW * BW, rtol=1e-6)  # the spike, cut
