@@ -73,6 +73,54 @@ class Schedule:
         self.fill(j)
 
 
+class Events:
+    """What a run's steps amount to, step by step: its touch-downs (each confirmed LANDED_S after the
+    toe came down), the disturbance's kick and a fall."""
+
+    def __init__(self, case: Disturbance, t_kick: float, apex_z: float):
+        self.case, self.t_kick, self.apex_z = case, t_kick, apex_z
+        self.tds = [0.0]  # touch-down times [s], the run's start first
+        self.stride = 1  # the stride under way (1-based)
+        self.kicked = False
+        self.ground = 0.0  # the ground's height the leg has met [m]
+        self._pending: float | None = None  # a touch-down waiting for its landing window
+        self._flew_since: float | None = None
+
+    def landed(self, t: float, toe_z: float, period: float) -> float | None:
+        """The touch-down time [s] whose landing window ends at t, or None. A touch-down is the toe's first
+        step at or below MIN_CLEARANCE after a flight, at least MIN_STRIDE_FRACTION x period after the last."""
+        if toe_z > MIN_CLEARANCE:
+            self._flew_since = t if self._flew_since is None else self._flew_since
+        elif self._flew_since is not None:
+            if t - self.tds[-1] >= MIN_STRIDE_FRACTION * period and self._pending is None:
+                self._pending = t
+            self._flew_since = None
+        if self._pending is None or t < self._pending + LANDED_S - 1e-12:
+            return None
+        t_td, self._pending = self._pending, None
+        self.tds.append(t_td)
+        self.stride += 1
+        return t_td
+
+    def kick_due(self, t: float, toe_z: float, start_s: float) -> bool:
+        """Whether the disturbance's kick acts now: its stride, its time on the stride's clock, the toe in flight."""
+        return self.case.kicks(self.stride) and not self.kicked and t >= start_s + self.t_kick and toe_z > MIN_CLEARANCE
+
+    def kick_done(self) -> None:
+        self.kicked = True
+        self.ground += self.case.value if self.case.kind == "step" else 0.0
+
+    def fall(self, t: float, com_z: float, period: float) -> dict[str, Any] | None:
+        """The fall at t, or None: no touch-down within NO_TOUCHDOWN_PERIODS, or the COM below
+        COLLAPSE_FRACTION x the gait's apex height."""
+        if t - self.tds[-1] > NO_TOUCHDOWN_PERIODS * period:
+            return {"stride": self.stride, "t_s": t, "why": f"no touch-down within {NO_TOUCHDOWN_PERIODS:g} periods"}
+        if com_z < COLLAPSE_FRACTION * self.apex_z:
+            return {"stride": self.stride, "t_s": t,
+                    "why": f"the COM fell below {COLLAPSE_FRACTION:g} x the gait's apex height"}
+        return None
+
+
 def run(engine: str, p: Params, stance: Stance, ctl: control.Controller, case: Disturbance, n: int, t_kick: float,
         apex_z: float) -> dict[str, Any]:
     """n controlled strides of ``engine`` (mujoco, drake) under ``case``; per-stride rows, the fall (or
@@ -91,54 +139,41 @@ def run(engine: str, p: Params, stance: Stance, ctl: control.Controller, case: D
     leg.start(q0, qd0, qdd0, float(inverse["Fn"][0]))
     keep = {"t": [], "toe": [], "com": [], "Fn": [], "Ff": [], "tau": [], "speed": [], "k": [], "ground_z": [], "kicks": []}
     legs: dict[str, list] = {"t": [], "leg": [], "ground_z": []}
-    tds, fall, pending, flew_since, ground = [0.0], None, None, None, 0.0
-    kicked, i_stride = False, 1
+    ev, fall = Events(case, t_kick, apex_z), None
     _on_stride(leg, p, case, 1)
     try:
         for j in leg.steps(sched, sched.ff, t):
             s = leg.read()
             tj = float(t[j])
             for key, val in (("t", tj), ("toe", s["toe"]), ("com", s["com"]), ("Fn", s["Fn"]), ("Ff", s["Ff"]), ("tau", s["tau"]),
-                             ("speed", s["speed"]), ("k", sched.k[j]), ("ground_z", ground), ("kicks", float(kicked))):
+                             ("speed", s["speed"]), ("k", sched.k[j]), ("ground_z", ev.ground), ("kicks", float(ev.kicked))):
                 keep[key].append(val)
             if j % RECORD_EVERY == 0:
                 legs["t"].append(tj)
                 legs["leg"].append(leg.points())
-                legs["ground_z"].append(ground)
+                legs["ground_z"].append(ev.ground)
             z = float(s["toe"][1])
-            if z > MIN_CLEARANCE:
-                flew_since = tj if flew_since is None else flew_since
-            elif flew_since is not None:
-                if tj - tds[-1] >= MIN_STRIDE_FRACTION * sched.ref.period and pending is None:
-                    pending = tj
-                flew_since = None
-            if pending is not None and tj >= pending + LANDED_S - 1e-12:
-                tds.append(pending)
-                sched.touchdown(j + 1, pending, float(s["q"][2] - s["q"][0]), float(s["qd"][2] - s["qd"][0]))
-                pending, i_stride = None, i_stride + 1
-                if i_stride > n:
+            t_td = ev.landed(tj, z, sched.ref.period)
+            if t_td is not None:
+                sched.touchdown(j + 1, t_td, float(s["q"][2] - s["q"][0]), float(s["qd"][2] - s["qd"][0]))
+                if ev.stride > n:
                     break
-                _on_stride(leg, p, case, i_stride)
-            if case.kicks(i_stride) and not kicked and tj >= sched.start_s + t_kick and z > MIN_CLEARANCE:
-                dz, dvx = case.shift(z, leg.total_mass())
-                leg.shift(dz, dvx)
-                ground += case.value if case.kind == "step" else 0.0
-                kicked = True
-            if tj - tds[-1] > NO_TOUCHDOWN_PERIODS * sched.ref.period:
-                fall = {"stride": i_stride, "t_s": tj, "why": f"no touch-down within {NO_TOUCHDOWN_PERIODS:g} periods"}
-                break
-            if float(s["com"][1]) < COLLAPSE_FRACTION * apex_z:
-                fall = {"stride": i_stride, "t_s": tj, "why": f"the COM fell below {COLLAPSE_FRACTION:g} x the gait's apex height"}
+                _on_stride(leg, p, case, ev.stride)
+            if ev.kick_due(tj, z, sched.start_s):
+                leg.shift(*case.shift(z, leg.total_mass()))
+                ev.kick_done()
+            fall = ev.fall(tj, float(s["com"][1]), sched.ref.period)
+            if fall is not None:
                 break
         else:
-            fall = {"stride": i_stride, "t_s": float(t[-1]), "why": "the run's time ran out before the last touch-down"}
+            fall = {"stride": ev.stride, "t_s": float(t[-1]), "why": "the run's time ran out before the last touch-down"}
     except (SimulationError, RuntimeError) as exc:  # RuntimeError: Drake's discrete solver failed
-        fall = {"stride": i_stride, "t_s": float(keep["t"][-1]) if keep["t"] else 0.0,
+        fall = {"stride": ev.stride, "t_s": float(keep["t"][-1]) if keep["t"] else 0.0,
                 "why": f"{engine} stopped: {str(exc).splitlines()[0]}"}
     except LeglabError as exc:  # a step up the toe meets; a reference the inputs cannot make
-        fall = {"stride": i_stride, "t_s": float(keep["t"][-1]) if keep["t"] else 0.0, "why": str(exc)}
+        fall = {"stride": ev.stride, "t_s": float(keep["t"][-1]) if keep["t"] else 0.0, "why": str(exc)}
     series = {k: np.asarray(v, float) for k, v in keep.items()}
-    rows = stride_rows(p, series, tds, sched.xs, sched.us)
+    rows = stride_rows(p, series, ev.tds, sched.xs, sched.us)
     return {"strides": rows, "fall": fall, "series": series, "legs": {k: np.asarray(v, float) for k, v in legs.items()},
             "elapsed_s": time.perf_counter() - start}
 
