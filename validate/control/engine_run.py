@@ -4,8 +4,8 @@ own touch-down state, one decision a stride.
 The reference the servos follow is re-planned at every touch-down the engine makes: stride i
 runs the reference of its inputs u_i (:func:`leglab.stride.control.reference`) on the clock
 t - T_i, T_i its planned start: T_1 = 0, and T_{i+1} the planned touch-down nearest the engine's,
-T_i plus one period or a whole number more (:func:`leglab.stride.control.wrap_phase`), exactly as
-leglab's map does. A touch-down is the toe's first step at
+T_i plus the whole number of periods (usually one, possibly none) that puts it nearest
+(:func:`leglab.stride.control.wrap_phase`), exactly as leglab's map does. A touch-down is the toe's first step at
 or below MIN_CLEARANCE after at least MIN_STRIDE_FRACTION of a period in which it flew; its state
 x = (t_td - T_{i+1}, phi, phi') is read LANDED_S later (an engine's impact lasts a few steps,
 leglab's is an instant) and the new inputs act from that step. The disturbances act as
@@ -99,8 +99,11 @@ class Events:
             return None
         t_td, self._pending = self._pending, None
         self.tds.append(t_td)
-        self.stride += 1
         return t_td
+
+    def next_stride(self) -> None:
+        """The stride that ended at the last touch-down is done (its successor's reference is planned)."""
+        self.stride += 1
 
     def kick_due(self, t: float, toe_z: float, start_s: float) -> bool:
         """Whether the disturbance's kick acts now: its stride, its time on the stride's clock, the toe in flight."""
@@ -156,6 +159,7 @@ def run(engine: str, p: Params, stance: Stance, ctl: control.Controller, case: D
             t_td = ev.landed(tj, z, sched.ref.period)
             if t_td is not None:
                 sched.touchdown(j + 1, t_td, float(s["q"][2] - s["q"][0]), float(s["qd"][2] - s["qd"][0]))
+                ev.next_stride()
                 if ev.stride > n:
                     break
                 _on_stride(leg, p, case, ev.stride)

@@ -306,3 +306,15 @@ def test_figures_are_images_and_the_report_points_to_them(tmp_path):
     assert static["/figures/Ff"]["EncodedImage:blob"][0][0][:8] == list(png.read_bytes()[:8])
     text = static["/report"]["TextDocument:text"][0][0]
     assert "![" not in text and "`Ff`" in text  # rerun's markdown shows no images: the link names the tab
+
+
+def test_an_error_while_recording_propagates_and_leaves_no_file(tmp_path):
+    from validate.output.rrd_file import rrd_file
+
+    target = tmp_path / "x.rrd"
+    import rerun as rr
+
+    with pytest.raises(ZeroDivisionError), rrd_file(target, "leglab_test", "test", "a recording that fails", None) as rec:
+        rec.log("/a", rr.TextDocument("a"), static=True)
+        raise ZeroDivisionError("a log call that fails")
+    assert list(tmp_path.iterdir()) == []

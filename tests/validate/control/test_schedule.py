@@ -1,0 +1,40 @@
+"""validate.control.engine_run.Schedule: the engine's reference clock at a touch-down. Expected values from
+the definition (the phase is the touch-down's time from the planned touch-down nearest it), the same as
+leglab's map counts it (leglab.stride.control.next_state)."""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from leglab.model.defaults import GAITS
+from leglab.model.params import load_params
+from leglab.stride import control
+from validate.control import engine_run
+from validate.control.run import nominal
+
+
+@pytest.fixture(scope="module")
+def schedule():
+    base, swing, _ = GAITS["periodic"]
+    nom = nominal(load_params(None, [], base=base), swing)
+    ctl = control.design("open", nom["x_star"], nom["u_star"], np.eye(3), np.eye(3))
+    ref = nom["ref"]
+    t = np.arange(int(4 * ref.period / 1e-4)) * 1e-4
+    inverse = {"t": np.array([0.0, ref.te]), "tau1": np.zeros(2), "tau2": np.zeros(2)}  # no feed-forward: the clock only
+    return lambda: engine_run.Schedule(nom["p"], ref.stance, ctl, t, inverse), ref.period
+
+
+@pytest.mark.parametrize("late_s", [0.01, 0.25])
+def test_a_touch_down_is_counted_from_the_planned_touch_down_nearest_it(schedule, late_s):
+    make, period = schedule
+    sched = make()
+    t_td = period + late_s
+    sched.touchdown(round(t_td / 1e-4), t_td, 0.0, 0.0)
+    nearest = period if late_s < period / 2 else 2 * period  # 0.25 s is more than half the 0.363 s period late
+    assert sched.start_s == pytest.approx(nearest, abs=1e-12)
+    assert sched.xs[-1][0] == pytest.approx(t_td - nearest, abs=1e-12)
+    rec = SimpleNamespace(touchdown_s=t_td, phi_td=0.0, dphi_td=0.0, toe_dx_td=0.0)  # leglab's map, the same landing
+    assert control.next_state(rec, SimpleNamespace(period=period))[0] == pytest.approx(sched.xs[-1][0], abs=1e-12)
