@@ -26,7 +26,7 @@ from scipy.interpolate import CubicHermiteSpline
 
 from leglab.contact import modes as hybrid
 from leglab.errors import ConfigError, NoFlightError
-from leglab.model import consistent, kinematics
+from leglab.model import consistent, freetoe, kinematics
 from leglab.model.params import Params
 from leglab.stance.planner import Stance, plan_stance
 from leglab.stride import flight
@@ -236,6 +236,8 @@ def stride(p: Params, ref: Reference, t0: float, phi: float, dphi: float, toe_x:
         series = _series(p, grid, whole)
     y_td = run.y
     q1, qd1 = (y_td[2], y_td[7]) if servo is not None else (ref(t_td)[0][0], ref(t_td)[1][0])
+    v_after = np.concatenate([y_td[5:7], y_td[7:10] if servo is not None else [*ref(t_td)[1], y_td[9]]])
+    v_before = np.concatenate([fl["toe"][2:, -1], fl["qd"][:, -1]])
     impulse, td_mode = run.touchdown
     modes = [m for _, _, m, _ in run.segments[:first_flight]]
     traj = {"t_stance": ts, "phi3_stance": st["q"][2], "Ff": st["Ff"], "Fn": st["Fn"], "toe_x_stance": st["toe"][0],
@@ -245,10 +247,19 @@ def stride(p: Params, ref: Reference, t0: float, phi: float, dphi: float, toe_x:
         t0=t0, liftoff_s=float(t_lo), touchdown_s=float(t_td), apex_z_m=apex_z, apex_dx_mps=float(vcom[0]),
         max_Fn_N=float(st["Fn"].max()), slip_m=float(st["toe"][0, -1] - toe_x), max_friction_ratio=ratio,
         impact={"mode": hybrid.MODES[td_mode], "P_Ns": np.asarray(impulse).tolist(),
-                "toe_velocity_before_mps": fl["toe"][2:, -1].tolist()},
+                "toe_velocity_before_mps": fl["toe"][2:, -1].tolist(),
+                "motor_impulse_Nms": motor_impulse(p, fl["q"][:, -1], v_before, v_after).tolist()},
         phi_td=float(y_td[4] - q1), dphi_td=float(y_td[9] - qd1), toe_x_td=float(y_td[0]), toe_dx_td=float(y_td[5]),
         motors_td=(float(y_td[2]), float(y_td[3]), float(y_td[7]), float(y_td[8])),
         modes=sorted({hybrid.MODES[m] for m in modes}), transitions=run.transitions, kicked=kicked, traj=traj)
+
+
+def motor_impulse(p: Params, q: np.ndarray, v_before: np.ndarray, v_after: np.ndarray) -> np.ndarray:
+    """The motors' angular impulses (2,) [N m s] in a plastic touch-down at angles q (phi1, phi2, phi3):
+    the phi1, phi2 rows of M(q) (v+ - v-), v = Q' = (toe x', z', phi1', phi2', phi3') before and after.
+    The ground's impulse acts on the toe's rows only and the ankle's spring and damper give none, so
+    these rows are what the motors gave (ideal servos hold their rates through it; finite ones give 0)."""
+    return (freetoe.mass_matrix(p, np.asarray(q, float)) @ (np.asarray(v_after, float) - np.asarray(v_before, float)))[2:4]
 
 
 def _integrate(hy: hybrid.Hybrid, t0: float, t_end: float, y: np.ndarray, mode: int,

@@ -181,3 +181,38 @@ def test_a_reference_that_straightens_the_knee_is_refused():
         Reference(p, 0.19)
     default = default_params()
     Reference(default, SWING_S)  # the paper's stance keeps theta1 within 99-139 deg
+
+
+def test_the_motors_landing_impulse_is_the_rigid_impacts_with_pinocchios_mass_matrix():
+    """A plastic touch-down that sticks, solved independently: M dv = S^T lam with S picking the toe's x, z
+    and phi1, phi2 (the toe stops, ideal servos hold their rates), so lam = -(S M^-1 S^T)^-1 S v-, M from
+    Pinocchio's CRBA. lam's last two are the motors' impulses, its first two the ground's."""
+    import pinocchio as pin
+
+    from leglab.contact import modes
+    from leglab.stride.stride import motor_impulse
+    from tests.leglab.pinocchio_leg import free_toe_chain
+
+    p = default_params().replace(plan={"mu_s": 5.0, "mu_k": 5.0})  # the widest cone allowed: these stick
+    model, _, t = free_toe_chain(p)
+    data = model.createData()
+    rng = np.random.default_rng(3)
+    s = np.eye(5)[:4]
+    for _ in range(4):
+        q = rng.uniform([0.2, 0.1, 0.0], [0.8, 0.6, 0.4])
+        v = np.concatenate([rng.uniform([-0.5, -1.0], [0.5, -0.1]), rng.uniform(-5.0, 5.0, 3)])
+        m_pin = pin.crba(model, data, t @ np.concatenate([[0.0, 0.0], q]))
+        m = t.T @ (np.triu(m_pin) + np.triu(m_pin, 1).T) @ t
+        lam = -np.linalg.solve(s @ np.linalg.solve(m, s.T), s @ np.concatenate([v[:2], [0.0, 0.0], [0.0]]))
+        after, grf, mode = modes.impact(p, q, v, ideal=True)
+        assert mode == modes.STICK
+        np.testing.assert_allclose(grf, lam[:2], rtol=1e-9, atol=1e-12)
+        np.testing.assert_allclose(motor_impulse(p, q, v, after), lam[2:], rtol=1e-9, atol=1e-12)
+
+
+def test_finite_servos_give_no_landing_impulse():
+    """With the engines' servo law the impact law gives the motors no impulse, so their rows of M dv vanish."""
+    p, ref, _ = _one()
+    rec = stride(p, ref, 0.0, 0.0, 0.0, servo=(p.sim.kp, p.sim.kv))
+    scale = np.abs(rec.impact["P_Ns"]).max() * p.leg.l1  # the ground's impulse times a segment's length
+    assert np.abs(rec.impact["motor_impulse_Nms"]).max() < 1e-12 * scale
