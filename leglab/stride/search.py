@@ -141,10 +141,12 @@ def design_params(p: Params, x: np.ndarray) -> tuple[Params, float]:
 
 
 def judge(p: Params, x: np.ndarray, target: tuple[str, float] | None = None) -> dict[str, Any]:
-    """One design: the reason it is rejected (REASONS) or its residual, and its stride's numbers."""
+    """One design: the reason it is rejected (REASONS) or its residual, and its stride's numbers (screen.csv's
+    columns): apex height [m] and speed [m/s], k's range [N/m], the planned stance's peak motor torque [N m] and
+    the larger motor impulse of the stride's rigid landing [N m s] (what ideal servos give to hold their rates)."""
     row: dict[str, Any] = {"rejected": "", "why": "", "residual": float("nan"), "apex_z_m": float("nan"),
                            "apex_dx_mps": float("nan"), "k_lo": float("nan"), "k_hi": float("nan"),
-                           "torque_Nm": float("nan")}
+                           "torque_Nm": float("nan"), "landing_impulse_Nms": float("nan")}
     try:
         pd, swing = design_params(p, x)
         ref = Reference(pd, swing)
@@ -171,7 +173,7 @@ def judge(p: Params, x: np.ndarray, target: tuple[str, float] | None = None) -> 
         return {**row, "rejected": "stride", "why": str(exc)}
     theta = (pd.plan.phi0_deg, pd.plan.dphi0, swing)
     row.update(residual=float(np.linalg.norm(gait.error(rec, ref, theta) / gait.SCALE)), apex_z_m=rec.apex_z_m,
-               apex_dx_mps=rec.apex_dx_mps)
+               apex_dx_mps=rec.apex_dx_mps, landing_impulse_Nms=float(np.abs(rec.impact["motor_impulse_Nms"]).max()))
     if target is not None:
         name, value = target
         got = rec.apex_dx_mps if name == "speed" else rec.apex_z_m

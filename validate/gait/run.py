@@ -64,7 +64,7 @@ def run(p: Params, swing_s: float, space: dict[str, tuple[float, float]], budget
         write_json(stage / "gait.json", doc)
         write_json(stage / "timing.json", timing)
         cols = {k: res["x"][:, i] for i, k in enumerate(search.AXES)}
-        for key in ("residual", "apex_z_m", "apex_dx_mps", "k_lo", "k_hi", "torque_Nm"):
+        for key in ("residual", "apex_z_m", "apex_dx_mps", "k_lo", "k_hi", "torque_Nm", "landing_impulse_Nms"):
             cols[key] = np.array([r[key] for r in res["rows"]], float)
         cols["rejected"] = np.array([search.REASONS.index(r["rejected"]) + 1 if r["rejected"] else 0 for r in res["rows"]])
         write_csv(stage / "screen.csv", cols)
