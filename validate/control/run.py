@@ -115,7 +115,8 @@ def report(doc: dict[str, Any]) -> str:
     lines = [f"# validate control: {doc['strides']} strides", "", f"Command: `{doc['command']}`", "",
              (f"Gait: apex {doc['gait']['apex_z_m']:.4f} m, speed {doc['gait']['apex_dx_mps']:.4f} m/s (residual "
               f"{doc['gait']['residual']:.2g}). Recovered: every later stride within {RECOVERED_PCT:g} % of the gait's "
-              "apex height and speed; worst: the largest deviation from the disturbed stride on."), "",
+              "apex height and speed; worst: the largest deviation from the disturbed stride on. A stride with no flight has "
+              "no apex: it counts as outside the band, and worst skips it."), "",
              "| disturbance | controller | " + " | ".join(f"{r}: recovered at / worst height, speed % / fall" for r in routes) + " |",
              "|---|---|" + "---|" * len(routes)]
     for name, entry in doc["cases"].items():
