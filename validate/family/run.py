@@ -113,7 +113,10 @@ def _report(doc: dict[str, Any]) -> str:
         lim = pt["limits"]
         krange = f"{lim['k_min']['value'] / 1e3:.4g}-{lim['k_max']['value'] / 1e3:.4g}" if lim else "-"
         torque = f"{max(lim['torque']['value']):.3g}" if lim else "-"
-        lines.append(f"| {pt['target_mps']:g} | {'yes' if pt['periodic'] else 'NO'} | {pt['design'][along]:.5g} | "
+        if not pt["periodic"]:  # its design is where the failed solve stopped: no gait to describe
+            lines.append(f"| {pt['target_mps']:g} | NO | - | - | - | - | - | - | - |")
+            continue
+        lines.append(f"| {pt['target_mps']:g} | yes | {pt['design'][along]:.5g} | "
                      f"{pt['design']['swing_s']:.4g} | {eig:.3g} | {pt['stable']} | {pt['cost_of_transport']:.3g} | {krange} | {torque} |")
     lines += ["", "What binds:", ""]
     for pt in doc["points"]:
