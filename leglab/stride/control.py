@@ -43,6 +43,8 @@ RETRACT_RANGE_DEG = 5.0  # [deg] the retraction within +- this of the gait's
 U_SCALE = np.array([0.5 * (K_SCALE_RANGE[1] - K_SCALE_RANGE[0]), SWING_RANGE_S, RETRACT_RANGE_DEG])
 U_FD = np.array([1e-3, 1e-5, 1e-2])  # central-difference steps of the inputs
 X_FD = np.array([1e-6, 1e-5, 1e-5])  # and of the state [s, rad, rad/s] (the steps of the gait's eigenvalues)
+# a landing this soon (x the period) after the stride's touch-down is a bounce of it, in every route
+MIN_STRIDE_FRACTION = 0.5
 
 
 def bumped_stance(stance: Stance, k_scale: float) -> Stance:
@@ -70,7 +72,7 @@ def controlled_stride(p: Params, stance: Stance, x: np.ndarray, u: np.ndarray, k
     ref = reference(p, stance, u)
     toe_dx = float(x[3]) if len(x) > 3 else 0.0
     rec = stride(input_params(p, u), ref, float(x[0]), float(x[1]), float(x[2]), 0.0, toe_dx, kick=kick, servo=servo,
-                 motors=motors)
+                 motors=motors, min_duration=MIN_STRIDE_FRACTION * ref.period)
     return rec, ref
 
 

@@ -197,7 +197,7 @@ Kick = tuple[float, Callable[[np.ndarray], np.ndarray]]  # (time [s], flight sta
 
 def stride(p: Params, ref: Reference, t0: float, phi: float, dphi: float, toe_x: float = 0.0,
            toe_dx: float = 0.0, samples: int = 200, servo: tuple[float, float] | None = None,
-           motors=None, with_series: bool = False, kick: Kick | None = None) -> StrideRecord:
+           motors=None, with_series: bool = False, kick: Kick | None = None, min_duration: float = 0.0) -> StrideRecord:
     """One stride from a touch-down at time t0 [s]: toe at (toe_x, 0) moving at toe_dx [m/s], ankle
     deflection phi = phi3 - phi1 [rad] and rate phi' [rad/s], all after the impact. ``servo``:
     None for ideal servos, or (kp, kv) for the engines' servo law (:class:`_ReferenceDrive`; the
@@ -205,10 +205,18 @@ def stride(p: Params, ref: Reference, t0: float, phi: float, dphi: float, toe_x:
     ``with_series``: also sample the whole stride every SERIES_DT (traj["series"]: t, Ff, Fn, toe, com,
     tau, speed). ``kick``: at its time, if the toe is then in flight, the state y (10,) is replaced
     by what the function returns (a disturbance: the toe's height for a step in the ground, its
-    velocity for a push); the apex and speed are then the flight's after it."""
+    velocity for a push); the apex and speed are then the flight's after it. ``min_duration`` [s]: a
+    landing sooner than this after t0 is a bounce of the stance (the stride goes on through it), as the
+    engines' stride runs count one (:data:`leglab.stride.control.MIN_STRIDE_FRACTION`); 0: every landing
+    after a flight ends the stride."""
     hy = hybrid.Hybrid(p, _ReferenceDrive(p, ref, servo))
     y, mode = _start(hy, t0, phi, dphi, toe_x, toe_dx, motors)
     run, split = _integrate(hy, t0, t0 + 2 * ref.period, y, mode, kick)
+    while run.touchdown is not None and run.t - t0 < min_duration:  # a bounce: the stride goes on from its impact
+        more, more_split = _integrate(hy, run.t, run.t + 2 * ref.period, run.y, run.mode, None if split is not None else kick)
+        split = split if more_split is None else len(run.segments) + more_split
+        run = hybrid.Run(run.segments + more.segments, run.transitions + more.transitions, more.t, more.y, more.mode,
+                         more.touchdown)
     if run.touchdown is None:
         raise NoFlightError(f"no stride from t = {t0:.4g} s: the toe does not leave the ground (rising "
                         f">= {1e3 * MIN_CLEARANCE} mm) and land again within two periods")

@@ -6,7 +6,7 @@ runs the reference of its inputs u_i (:func:`leglab.stride.control.reference`) o
 t - T_i, T_i its planned start: T_1 = 0, and T_{i+1} the planned touch-down nearest the engine's,
 T_i plus the whole number of periods (usually one, possibly none) that puts it nearest
 (:func:`leglab.stride.control.wrap_phase`), exactly as leglab's map does. A touch-down is the toe's first step at
-or below MIN_CLEARANCE after at least MIN_STRIDE_FRACTION of a period in which it flew; its state
+or below MIN_CLEARANCE after at least MIN_STRIDE_FRACTION (:mod:`leglab.stride.control`) of a period in which it flew; its state
 x = (t_td - T_{i+1}, phi, phi') is read LANDED_S later (an engine's impact lasts a few steps,
 leglab's is an instant) and the new inputs act from that step. The disturbances act as
 :mod:`leglab.stride.disturbances` defines them, at the same times as in leglab.
@@ -32,7 +32,6 @@ from validate.stride.engines import feedforward, initial_state
 from validate.stride.periods import LANDING_WINDOW_S, spells
 
 LANDED_S = LANDING_WINDOW_S  # [s] after a landing: when the touch-down state is read and the inputs change
-MIN_STRIDE_FRACTION = 0.5  # a landing this soon (x the period) after the last touch-down is a bounce of it
 NO_TOUCHDOWN_PERIODS = 2.0  # no touch-down this long (x the period) after the last: a fall
 COLLAPSE_FRACTION = 0.5  # the COM below this fraction of the gait's apex height: a fall
 RECORD_EVERY = 20  # the leg's points are kept every 20th step (2 ms at 1e-4 s), for the recording
@@ -88,11 +87,11 @@ class Events:
 
     def landed(self, t: float, toe_z: float, period: float) -> float | None:
         """The touch-down time [s] whose landing window ends at t, or None. A touch-down is the toe's first
-        step at or below MIN_CLEARANCE after a flight, at least MIN_STRIDE_FRACTION x period after the last."""
+        step at or below MIN_CLEARANCE after a flight, at least control.MIN_STRIDE_FRACTION x period after the last."""
         if toe_z > MIN_CLEARANCE:
             self._flew_since = t if self._flew_since is None else self._flew_since
         elif self._flew_since is not None:
-            if t - self.tds[-1] >= MIN_STRIDE_FRACTION * period and self._pending is None:
+            if t - self.tds[-1] >= control.MIN_STRIDE_FRACTION * period and self._pending is None:
                 self._pending = t
             self._flew_since = None
         if self._pending is None or t < self._pending + LANDED_S - 1e-12:

@@ -216,3 +216,16 @@ def test_finite_servos_give_no_landing_impulse():
     rec = stride(p, ref, 0.0, 0.0, 0.0, servo=(p.sim.kp, p.sim.kv))
     scale = np.abs(rec.impact["P_Ns"]).max() * p.leg.l1  # the ground's impulse times a segment's length
     assert np.abs(rec.impact["motor_impulse_Nms"]).max() < 1e-12 * scale
+
+
+def test_a_landing_sooner_than_min_duration_is_a_bounce_the_stride_goes_on_through():
+    """Continuing through a landing equals the next stride started from that landing's post-impact state
+    (ideal servos, a sticking impact: the state is t, phi, phi' and the toe's place, which does not matter)."""
+    p, ref, first = _one()
+    second = stride(p, ref, first.touchdown_s, first.phi_td, first.dphi_td, toe_dx=first.toe_dx_td)
+    assert first.impact["mode"] == "stick"
+    through = stride(p, ref, 0.0, 0.0, 0.0, min_duration=first.touchdown_s + 1e-3)
+    assert through.touchdown_s == pytest.approx(second.touchdown_s, rel=1e-6)
+    assert through.apex_z_m == pytest.approx(second.apex_z_m, rel=1e-6)
+    assert through.apex_dx_mps == pytest.approx(second.apex_dx_mps, rel=1e-6)
+    assert through.liftoff_s == pytest.approx(second.liftoff_s, rel=1e-6)
