@@ -135,6 +135,9 @@ class StrideRecord:
     max_Fn_N: float
     slip_m: float  # the toe's displacement from touch-down to lift-off [m]
     max_friction_ratio: float  # max |Ff|/Fn in stance (<= mu_s: the toe slides rather than exceed it)
+    # the closing touch-down: mode, ground impulse P_Ns (x, z) [N s], toe_velocity_before_mps, the motors'
+    # impulses motor_impulse_Nms [N m s], the angles q_td_rad and Q' = (toe x', z', phi1', phi2', phi3')
+    # before and after it (qdot_before, qdot_after) [m/s, rad/s]
     impact: dict[str, Any] = field(default_factory=dict)
     phi_td: float = 0.0  # ankle deflection at the closing touch-down [rad]
     dphi_td: float = 0.0  # and its rate after the impact [rad/s]
@@ -206,14 +209,15 @@ def stride(p: Params, ref: Reference, t0: float, phi: float, dphi: float, toe_x:
     tau, speed). ``kick``: at its time, if the toe is then in flight, the state y (10,) is replaced
     by what the function returns (a disturbance: the toe's height for a step in the ground, its
     velocity for a push); the apex and speed are then the flight's after it. ``min_duration`` [s]: a
-    landing sooner than this after t0 is a bounce of the stance (the stride goes on through it), as the
+    landing sooner than this after t0 is a bounce of the stance (the stride goes on through it, within the
+    same two periods, and its stance numbers (slip, max Fn, friction ratio, modes) span the bounce), as the
     engines' stride runs count one (:data:`leglab.stride.control.MIN_STRIDE_FRACTION`); 0: every landing
     after a flight ends the stride."""
     hy = hybrid.Hybrid(p, _ReferenceDrive(p, ref, servo))
     y, mode = _start(hy, t0, phi, dphi, toe_x, toe_dx, motors)
     run, split = _integrate(hy, t0, t0 + 2 * ref.period, y, mode, kick)
     while run.touchdown is not None and run.t - t0 < min_duration:  # a bounce: the stride goes on from its impact
-        more, more_split = _integrate(hy, run.t, run.t + 2 * ref.period, run.y, run.mode, None if split is not None else kick)
+        more, more_split = _integrate(hy, run.t, t0 + 2 * ref.period, run.y, run.mode, None if split is not None else kick)
         split = split if more_split is None else len(run.segments) + more_split
         run = hybrid.Run(run.segments + more.segments, run.transitions + more.transitions, more.t, more.y, more.mode,
                          more.touchdown)
@@ -256,7 +260,8 @@ def stride(p: Params, ref: Reference, t0: float, phi: float, dphi: float, toe_x:
         max_Fn_N=float(st["Fn"].max()), slip_m=float(st["toe"][0, -1] - toe_x), max_friction_ratio=ratio,
         impact={"mode": hybrid.MODES[td_mode], "P_Ns": np.asarray(impulse).tolist(),
                 "toe_velocity_before_mps": fl["toe"][2:, -1].tolist(),
-                "motor_impulse_Nms": motor_impulse(p, fl["q"][:, -1], v_before, v_after).tolist()},
+                "motor_impulse_Nms": motor_impulse(p, fl["q"][:, -1], v_before, v_after).tolist(),
+                "q_td_rad": fl["q"][:, -1].tolist(), "qdot_before": v_before.tolist(), "qdot_after": v_after.tolist()},
         phi_td=float(y_td[4] - q1), dphi_td=float(y_td[9] - qd1), toe_x_td=float(y_td[0]), toe_dx_td=float(y_td[5]),
         motors_td=(float(y_td[2]), float(y_td[3]), float(y_td[7]), float(y_td[8])),
         modes=sorted({hybrid.MODES[m] for m in modes}), transitions=run.transitions, kicked=kicked, traj=traj)

@@ -15,7 +15,7 @@ import functools
 import numpy as np
 import pytest
 
-from leglab.errors import ConfigError
+from leglab.errors import ConfigError, NoFlightError
 from leglab.model.params import default_params
 from leglab.stance.planner import plan_stance
 from leglab.stride.stride import Reference, stride
@@ -229,3 +229,25 @@ def test_a_landing_sooner_than_min_duration_is_a_bounce_the_stride_goes_on_throu
     assert through.apex_z_m == pytest.approx(second.apex_z_m, rel=1e-6)
     assert through.apex_dx_mps == pytest.approx(second.apex_dx_mps, rel=1e-6)
     assert through.liftoff_s == pytest.approx(second.liftoff_s, rel=1e-6)
+    assert "flight" in through.modes and through.max_Fn_N >= second.max_Fn_N  # its stance spans the bounce
+    with pytest.raises(NoFlightError):  # still within two periods of t0: the engines' fall rule
+        stride(p, ref, 0.0, 0.0, 0.0, min_duration=2 * ref.period)
+
+
+def test_the_recorded_landing_obeys_the_impact_law_with_pinocchios_mass_matrix():
+    """The stride's own before and after velocities: M (v+ - v-) is the ground's impulse on the toe's rows,
+    the recorded motor impulses on phi1, phi2 and nothing on phi3 (the ankle has only its spring and damper)."""
+    import pinocchio as pin
+
+    from tests.leglab.pinocchio_leg import free_toe_chain
+
+    p, _, rec = _one()
+    model, _, t = free_toe_chain(p)
+    imp = rec.impact
+    m_pin = pin.crba(model, model.createData(), t @ np.concatenate([[0.0, 0.0], imp["q_td_rad"]]))
+    gen = t.T @ (np.triu(m_pin) + np.triu(m_pin, 1).T) @ t @ (np.array(imp["qdot_after"]) - np.array(imp["qdot_before"]))
+    scale = np.abs(imp["P_Ns"]).max()
+    np.testing.assert_allclose(gen[:2], imp["P_Ns"], rtol=0, atol=1e-7 * scale)
+    np.testing.assert_allclose(gen[2:4], imp["motor_impulse_Nms"], rtol=0, atol=1e-7 * scale)
+    assert abs(gen[4]) < 1e-7 * scale
+    assert abs(imp["motor_impulse_Nms"][1]) > 1e-3 * scale  # ideal servos do give an impulse here

@@ -94,4 +94,8 @@ def test_a_short_search_refinds_the_named_gait(tmp_path):
     assert not any(e["binding"] for e in doc["limits"].values())
     for f in ("screen.csv", "gait.md", "gait.png", "timing.json"):
         assert (out / f).stat().st_size > 0
+    import csv
+
+    ranked = [r for r in csv.DictReader((out / "screen.csv").open()) if float(r["rejected"]) == 0]
+    assert ranked and all(float(r["landing_impulse_Nms"]) > 0 for r in ranked)  # the rigid landing's, ideal servos
     assert doc["command"].startswith("python -m validate gait --gait periodic --set spring.k_min=10000")
