@@ -107,6 +107,15 @@ DEFAULTS: dict[str, dict[str, tuple[Any, str]]] = {
         "retract_deg": (0.0, "knee retraction at mid-swing [deg]: 64 D tau^3 (1 - tau)^3 added to phi2 over the swing "
                              "(zero rate and acceleration at both ends, so the reference stays C2); 0 = pure minimum jerk"),
     },
+    # The stride-to-stride controller's inputs (leglab.stride.control): each one's allowed range, which is also
+    # its LQR weight (Bryson's rule: the half-range).
+    "control": {
+        "k_scale_min": (0.8, "assumption: the stance's k(t) scaled down at most 20 % a stride (the spring's own range "
+                             "is a margin, reported per stride)"),
+        "k_scale_max": (1.2, "assumption: the stance's k(t) scaled up at most 20 % a stride"),
+        "swing_range_s": (0.03, "assumption: the swing time within +- 30 ms of the gait's [s] (about 15 % of it)"),
+        "retract_range_deg": (5.0, "assumption: the swing's knee retraction within +- 5 deg of the gait's [deg]"),
+    },
     # The second engine (validate/drake/model.py); chosen by measurement: `python -m validate.studies.drake`.
     "drake": {
         "time_step": (1e-4, "Drake discrete time step [s] (validate.studies.drake)"),
@@ -283,6 +292,16 @@ RULES: dict[str, dict[str, Rule]] = {
     "stride": {
         "retract_deg": number(-60.0, 60.0, "a knee bump of at most 60 deg either way: beyond, the swing leaves the "
                                            "leg's working range"),
+    },
+    "control": {
+        "k_scale_min": number(0.0, 1.0, "a scale of k(t) that keeps it positive and allows the gait's own (1)",
+                              lo_open=True, hi_open=True),
+        "k_scale_max": number(1.0, 10.0, "a scale of k(t) above the gait's own (1), at most 10 (beyond, no spring "
+                                         "of the leg's range)", lo_open=True),
+        "swing_range_s": number(0.0, 0.1, "a swing change above 0 and at most 100 ms (half a swing: beyond, the flight "
+                                          "is another gait)", lo_open=True),
+        "retract_range_deg": number(0.0, 30.0, "a retraction change above 0 and at most 30 deg (beyond, the knee bump "
+                                               "leaves the leg's working range)", lo_open=True),
     },
     "drake": {
         "time_step": number(1e-6, 1e-2, "Drake's discrete step, 1 us to 10 ms; te / 20 bounds it too"),

@@ -9,9 +9,10 @@ from __future__ import annotations
 import copy
 import math
 import re
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Iterable, Mapping
+from typing import Any
 
 from leglab.errors import ConfigError
 from leglab.model.defaults import DEFAULTS, RULES, Rule
@@ -63,6 +64,7 @@ class Params:
     sim: Section
     drake: Section
     stride: Section
+    control: Section
     derived: frozenset[str] = frozenset()  # "section.key" values computed from others (J_i)
 
     def to_dict(self) -> dict[str, dict[str, Any]]:
@@ -85,7 +87,7 @@ class Params:
         """(m + m1 + m2 + m3) g [N]: the scale of every force comparison."""
         return self.total_mass * self.leg.g
 
-    def replace(self, **sections: Mapping[str, Any]) -> "Params":
+    def replace(self, **sections: Mapping[str, Any]) -> Params:
         """A copy with some keys changed, re-validated: ``p.replace(plan={"s": 0.9})``.
 
         Derived values (J_i = m_i l_i^2 / 12 when not given) are derived again, so a changed

@@ -14,7 +14,8 @@ map without toe', which is 0 when the impacts stick). Linearisation about the ga
 x+ - x* = A (x - x*) + B (u - u*), central differences of the map
 (:func:`leglab.stride.gait.central_differences`). Gain: discrete LQR,
 K = (R + B^T P B)^-1 B^T P A with P from scipy.linalg.solve_discrete_are, Q = diag(1 / SCALE^2)
-(gait.SCALE: 0.01 s, 1 deg, 1 rad/s) and R = diag(1 / U_SCALE^2) (Bryson's rule: each input's allowed half-range); u = clip(u* - K (x - x*)).
+(gait.SCALE: 0.01 s, 1 deg, 1 rad/s) and R = diag(1 / u_scale^2) (Bryson's rule: each input's allowed half-range,
+the ``[control]`` section's ranges: :func:`input_bounds`); u = clip(u* - K (x - x*)).
 """
 
 from __future__ import annotations
@@ -36,15 +37,19 @@ from leglab.stride.stride import Reference, StrideRecord, knee_bump, stride
 
 INPUTS = ("k_scale", "swing_s", "retract_deg")
 MODES = {"open": (), "variable": INPUTS, "fixed": ("swing_s", "retract_deg")}  # fixed: the stiffness held
-K_SCALE_RANGE = (0.8, 1.2)  # the scale's stated range (the spring's own range is a margin, reported per stride)
-SWING_RANGE_S = 0.03  # [s] the swing time within +- this of the gait's
-RETRACT_RANGE_DEG = 5.0  # [deg] the retraction within +- this of the gait's
-# LQR's input weights by Bryson's rule: each input's allowed half-range (the state's are gait.SCALE)
-U_SCALE = np.array([0.5 * (K_SCALE_RANGE[1] - K_SCALE_RANGE[0]), SWING_RANGE_S, RETRACT_RANGE_DEG])
 U_FD = np.array([1e-3, 1e-5, 1e-2])  # central-difference steps of the inputs
 X_FD = np.array([1e-6, 1e-5, 1e-5])  # and of the state [s, rad, rad/s] (the steps of the gait's eigenvalues)
 # a landing this soon (x the period) after the stride's touch-down is a bounce of it, in every route
 MIN_STRIDE_FRACTION = 0.5
+
+
+def input_bounds(p: Params, u_star: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Each input's allowed (low, high): k_scale in [control.k_scale_min, k_scale_max], the swing time [s] and
+    the retraction [deg] within +- control.swing_range_s, retract_range_deg of the gait's u*."""
+    c = p.control
+    lo = np.array([c.k_scale_min, u_star[1] - c.swing_range_s, u_star[2] - c.retract_range_deg])
+    hi = np.array([c.k_scale_max, u_star[1] + c.swing_range_s, u_star[2] + c.retract_range_deg])
+    return lo, hi
 
 
 def bumped_stance(stance: Stance, k_scale: float) -> Stance:
@@ -111,48 +116,46 @@ def lqr(a: np.ndarray, b: np.ndarray, u_scale: np.ndarray) -> np.ndarray:
 
 @dataclass
 class Controller:
-    """u = clip(u* - K (x - x*)) on the inputs it uses (the others held at u*)."""
+    """u = clip(u* - K (x - x*), lo, hi) on the inputs it uses (the others held at u*)."""
 
     mode: str
     x_star: np.ndarray  # (3,)
     u_star: np.ndarray  # (3,) k_scale, swing_s, retract_deg
     gain: np.ndarray  # (len(used), 3)
+    lo: np.ndarray  # (3,) each input's allowed low and high (:func:`input_bounds`)
+    hi: np.ndarray
     used: tuple[str, ...] = ()
     a: np.ndarray | None = None
     b: np.ndarray | None = None
     info: dict[str, Any] = field(default_factory=dict)
-
-    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        """Each input's allowed (low, high)."""
-        lo = np.array([K_SCALE_RANGE[0], self.u_star[1] - SWING_RANGE_S, self.u_star[2] - RETRACT_RANGE_DEG])
-        hi = np.array([K_SCALE_RANGE[1], self.u_star[1] + SWING_RANGE_S, self.u_star[2] + RETRACT_RANGE_DEG])
-        return lo, hi
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
         u = self.u_star.copy()
         if self.used:
             cols = [INPUTS.index(n) for n in self.used]
             u[cols] = self.u_star[cols] - self.gain @ (np.asarray(x, float)[:3] - self.x_star)
-        lo, hi = self.bounds()
-        return np.clip(u, lo, hi)
+        return np.clip(u, self.lo, self.hi)
 
     def to_dict(self) -> dict[str, Any]:
         return {"mode": self.mode, "inputs": list(self.used), "x_star": self.x_star.tolist(), "u_star": self.u_star.tolist(),
-                "gain": self.gain.tolist(), "bounds": [b.tolist() for b in self.bounds()], **self.info}
+                "gain": self.gain.tolist(), "bounds": [self.lo.tolist(), self.hi.tolist()], **self.info}
 
 
-def design(mode: str, x_star: np.ndarray, u_star: np.ndarray, a: np.ndarray, b: np.ndarray) -> Controller:
-    """The controller of ``mode`` (MODES: open, variable, fixed) from the map's Jacobians A, B (all inputs)."""
+def design(mode: str, x_star: np.ndarray, u_star: np.ndarray, a: np.ndarray, b: np.ndarray,
+           bounds: tuple[np.ndarray, np.ndarray]) -> Controller:
+    """The controller of ``mode`` (MODES: open, variable, fixed) from the map's Jacobians A, B (all inputs) and
+    the inputs' (low, high) ``bounds`` (:func:`input_bounds`), whose half-ranges weigh them."""
     if mode not in MODES:
         raise ConfigError(f"control mode = {mode!r}: unknown; allowed: {', '.join(MODES)}")
     used = MODES[mode]
+    lo, hi = (np.asarray(v, float) for v in bounds)
     if not used:
-        return Controller(mode, x_star, u_star, np.zeros((0, 3)), used, a, b,
+        return Controller(mode, x_star, u_star, np.zeros((0, 3)), lo, hi, used, a, b,
                           {"closed_loop_eigenvalues": _eig(a)})
     cols = [INPUTS.index(n) for n in used]
     bu = b[:, cols]
-    k = lqr(a, bu, U_SCALE[cols])
-    return Controller(mode, x_star, u_star, k, used, a, bu, {"closed_loop_eigenvalues": _eig(a - bu @ k)})
+    k = lqr(a, bu, 0.5 * (hi - lo)[cols])
+    return Controller(mode, x_star, u_star, k, lo, hi, used, a, bu, {"closed_loop_eigenvalues": _eig(a - bu @ k)})
 
 
 def _eig(m: np.ndarray) -> list[list[float]]:

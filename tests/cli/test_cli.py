@@ -58,7 +58,7 @@ def test_plan_writes_csv_with_the_exact_header(default_run):
 def test_plan_json_has_the_interface_keys(default_run):
     _, data, summary = _read(default_run)
     assert JSON_KEYS <= set(summary)
-    assert set(summary["parameters"]) == {"leg", "spring", "plan", "sim", "stride", "drake"}
+    assert set(summary["parameters"]) == {"leg", "spring", "plan", "sim", "stride", "control", "drake"}
     assert summary["parameters"]["plan"]["formulation"] == "consistent"
     assert summary["solver"]["method"] == "RK45"
     assert summary["solver"]["rtol"] == 1e-10 and summary["solver"]["atol"] == 1e-12

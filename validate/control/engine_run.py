@@ -133,7 +133,7 @@ def run(engine: str, p: Params, stance: Stance, ctl: control.Controller, case: D
     dt = leg.dt
     ref0 = control.reference(p, stance, ctl(ctl.x_star))
     # room for n strides of the longest a stride may take before it counts as a fall
-    longest = NO_TOUCHDOWN_PERIODS * (ref0.period + control.SWING_RANGE_S)
+    longest = NO_TOUCHDOWN_PERIODS * (ref0.period + ctl.hi[1] - ctl.u_star[1])
     t = np.arange(int(np.ceil((n + 1) * longest / dt)) + 1) * dt
     inverse = leg.inverse(mj_replay.resample(stance, t[t <= ref0.te + 1e-12]))
     sched = Schedule(p, stance, ctl, t, inverse)

@@ -61,7 +61,8 @@ def run(p: Params, swing: float, cases: list[Disturbance], n: int, routes: tuple
     nom = nominal(p, swing)
     pd, stance = nom["p"], nom["ref"].stance
     a, b = control.linearise(pd, stance, nom["x_star"], nom["u_star"])
-    ctls = {m: control.design(m, nom["x_star"], nom["u_star"], a, b) for m in control.MODES}
+    bounds = control.input_bounds(pd, nom["u_star"])
+    ctls = {m: control.design(m, nom["x_star"], nom["u_star"], a, b, bounds) for m in control.MODES}
     jobs = [(pd.to_dict(), stance, ctls[m], c, r, n, nom["t_kick_s"], nom["gait"]["apex_z_m"])
             for c in cases for m in control.MODES for r in routes]
     results: dict[tuple[str, str, str], dict[str, Any]] = {}

@@ -94,13 +94,13 @@ def test_replace_revalidates():
     assert str(info.value) == "plan.s = 1.0: resonance (Eq. 9 divides by 1 - s^2); allowed: 0.1 <= s <= 10 and s != 1"
     with pytest.raises(ConfigError) as info:
         p.replace(legs={"m": 1.0})
-    assert str(info.value) == "unknown section [legs]; allowed sections: leg, spring, plan, sim, stride, drake (did you mean leg?)"
+    assert str(info.value) == "unknown section [legs]; allowed sections: leg, spring, plan, sim, stride, control, drake (did you mean leg?)"
 
 
 def test_to_dict_roundtrips_through_load(tmp_path):
     p = load_params(sets=["leg.m1=0.3", "plan.formulation=printed"])
     d = p.to_dict()
-    assert set(d) == {"leg", "spring", "plan", "sim", "stride", "drake"}
+    assert set(d) == {"leg", "spring", "plan", "sim", "stride", "control", "drake"}
     d["plan"]["phi2_coeffs_deg"].append(0.0)  # a copy: the params are not changed through it
     assert p.plan.phi2_coeffs_deg == [2124.4, -2082.2, 503.1346, 18.6]
 
@@ -123,13 +123,13 @@ def test_unknown_key_in_file(tmp_path):
 
 
 def test_unknown_section():
-    assert _error("legs.m=2") == "unknown section [legs]; allowed sections: leg, spring, plan, sim, stride, drake (did you mean leg?)"
+    assert _error("legs.m=2") == "unknown section [legs]; allowed sections: leg, spring, plan, sim, stride, control, drake (did you mean leg?)"
 
 
 def test_unknown_section_in_file(tmp_path):
     cfg = tmp_path / "p.toml"
     cfg.write_text("[robot]\nm = 3\n")
-    assert _error(config=cfg) == f"config file '{cfg}': unknown section [robot]; allowed sections: leg, spring, plan, sim, stride, drake"
+    assert _error(config=cfg) == f"config file '{cfg}': unknown section [robot]; allowed sections: leg, spring, plan, sim, stride, control, drake"
 
 
 def test_section_that_is_not_a_table(tmp_path):

@@ -91,19 +91,40 @@ def test_lqr_matches_the_scalar_dare_for_decoupled_states():
     us = np.array([0.1, 0.02, 3.0])
     k = control.lqr(a, b, us)
     for i in range(3):
-        q, r = 1 / gait.SCALE[i] ** 2, 1 / us[i] ** 2
-        # P = a^2 P - a^2 b^2 P^2 / (r + b^2 P) + q: b^2 P^2 + (r - a^2 r - q b^2) P - q r = 0
-        c1 = r * (1 - a[i, i] ** 2) - q * b[i, i] ** 2
-        pp = (-c1 + np.sqrt(c1**2 + 4 * b[i, i] ** 2 * q * r)) / (2 * b[i, i] ** 2)
-        assert k[i, i] == pytest.approx(a[i, i] * b[i, i] * pp / (r + b[i, i] ** 2 * pp), rel=1e-9)
+        assert k[i, i] == pytest.approx(_scalar_lqr(a[i, i], b[i, i], 1 / gait.SCALE[i] ** 2, 1 / us[i] ** 2), rel=1e-9)
     assert np.abs(k - np.diag(np.diag(k))).max() < 1e-9 * np.abs(k).max()
 
 
-def test_inputs_are_clipped_to_their_stated_ranges():
-    ctl = control.Controller("variable", np.zeros(3), np.array([1.0, 0.2, 0.0]), np.eye(3) * -1e3, control.INPUTS)
-    lo, hi = ctl.bounds()
+def _scalar_lqr(a: float, b: float, q: float, r: float) -> float:
+    """The scalar DARE's gain: P = a^2 P - a^2 b^2 P^2 / (r + b^2 P) + q, i.e. b^2 P^2 + (r - a^2 r - q b^2) P - q r = 0,
+    and K = a b P / (r + b^2 P)."""
+    c1 = r * (1 - a**2) - q * b**2
+    pp = (-c1 + np.sqrt(c1**2 + 4 * b**2 * q * r)) / (2 * b**2)
+    return a * b * pp / (r + b**2 * pp)
+
+
+@pytest.mark.parametrize("sets,lo,hi", [
+    ([], [0.8, 0.17, -5.0], [1.2, 0.23, 5.0]),  # the defaults' stated ranges: 0.8-1.2, +-30 ms, +-5 deg
+    (["control.k_scale_min=0.5", "control.swing_range_s=0.01", "control.retract_range_deg=12"],
+     [0.5, 0.19, -12.0], [1.2, 0.21, 12.0])])
+def test_inputs_are_clipped_to_the_configured_ranges(sets, lo, hi):
+    p = load_params(None, sets)
+    u_star = np.array([1.0, 0.2, 0.0])
+    bounds = control.input_bounds(p, u_star)
+    assert np.allclose(bounds[0], lo) and np.allclose(bounds[1], hi)
+    ctl = control.Controller("variable", np.zeros(3), u_star, np.eye(3) * -1e3, *bounds, control.INPUTS)
     assert np.allclose(ctl(np.ones(3)), hi) and np.allclose(ctl(-np.ones(3)), lo)
-    assert np.allclose(hi - lo, 2 * control.U_SCALE)  # Bryson's weights are the half-ranges
+
+
+def test_the_lqr_weighs_each_input_by_its_half_range():
+    # decoupled states: each controlled state's gain is the scalar DARE's with r = 1 / half-range^2 (Bryson)
+    a, b = np.diag([0.9, 0.8, 0.7]), np.diag([0.3, 0.02, 0.4])
+    lo, hi = np.array([0.8, 0.17, -12.0]), np.array([1.2, 0.23, 12.0])
+    ctl = control.design("fixed", np.zeros(3), np.array([1.0, 0.2, 0.0]), a, b, (lo, hi))
+    for row, i in enumerate((1, 2)):  # fixed: the swing (state 1) and the retraction (state 2)
+        assert ctl.gain[row, i] == pytest.approx(_scalar_lqr(a[i, i], b[i, i], 1 / gait.SCALE[i] ** 2,
+                                                             1 / (0.5 * (hi[i] - lo[i])) ** 2), rel=1e-9)
+    assert ctl.gain[:, 0] == pytest.approx(0.0, abs=1e-12)
 
 
 @pytest.mark.parametrize("phase,wrapped,n", [(0.01, 0.01, 0), (-0.17, -0.17, 0), (0.19, 0.19 - 0.36, 1),
@@ -123,7 +144,7 @@ def test_the_closed_loop_map_contracts_faster_than_the_open_loop(gait_setup):
     start = x_star + np.array([0.002, 0.0, 0.0])  # touching down 2 ms late
     e0 = np.linalg.norm((start - x_star) / gait.SCALE[:3])
     for mode in ("variable", "fixed"):
-        ctl = control.design(mode, x_star, u_star, a, b)
+        ctl = control.design(mode, x_star, u_star, a, b, control.input_bounds(pd, u_star))
         x = np.append(start, 0.0)
         for _ in range(4):
             rec, ref_i = control.controlled_stride(pd, ref.stance, x, ctl(x))

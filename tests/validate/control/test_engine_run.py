@@ -32,7 +32,8 @@ pytestmark = pytest.mark.slow
 def setup():
     base, swing, _ = GAITS["periodic"]
     nom = nominal(load_params(None, [], base=base), swing)
-    open_loop = control.design("open", nom["x_star"], nom["u_star"], np.eye(3), np.eye(3))
+    open_loop = control.design("open", nom["x_star"], nom["u_star"], np.eye(3), np.eye(3),
+                               control.input_bounds(nom["p"], nom["u_star"]))
     return nom, open_loop
 
 

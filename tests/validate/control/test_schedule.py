@@ -20,7 +20,8 @@ from validate.control.run import nominal
 def schedule():
     base, swing, _ = GAITS["periodic"]
     nom = nominal(load_params(None, [], base=base), swing)
-    ctl = control.design("open", nom["x_star"], nom["u_star"], np.eye(3), np.eye(3))
+    ctl = control.design("open", nom["x_star"], nom["u_star"], np.eye(3), np.eye(3),
+                         control.input_bounds(nom["p"], nom["u_star"]))
     ref = nom["ref"]
     t = np.arange(int(4 * ref.period / 1e-4)) * 1e-4
     inverse = {"t": np.array([0.0, ref.te]), "tau1": np.zeros(2), "tau2": np.zeros(2)}  # no feed-forward: the clock only

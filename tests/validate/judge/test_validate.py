@@ -139,7 +139,7 @@ def test_printed_formulation_disagrees_with_physics(default_run):
 @pytest.mark.slow
 def test_metrics_schema(default_run):
     m = _metrics(default_run)
-    assert m["schema"] == 1 and set(m["parameters"]) == {"leg", "spring", "plan", "sim", "stride", "drake"}
+    assert m["schema"] == 1 and set(m["parameters"]) == {"leg", "spring", "plan", "sim", "stride", "control", "drake"}
     for c in m["cases"]:
         assert {"id", "formulation", "replay", "ground", "signals", "ankle_residual_max", "constraints", "pass"} <= set(c)
         expected = {"Ff", "Fn", "tau1", "tau2"} | ({"phi", "x", "z"} if c["replay"] == "forward" else set())
