@@ -115,6 +115,9 @@ DEFAULTS: dict[str, dict[str, tuple[Any, str]]] = {
         "k_scale_max": (1.2, "assumption: the stance's k(t) scaled up at most 20 % a stride"),
         "swing_range_s": (0.03, "assumption: the swing time within +- 30 ms of the gait's [s] (about 15 % of it)"),
         "retract_range_deg": (5.0, "assumption: the swing's knee retraction within +- 5 deg of the gait's [deg]"),
+        "read_delay_s": (1e-3, "the touch-down state is read this long after the touch-down, in every route [s]: an "
+                               "engine's impact lasts a few steps (validate.stride.periods.LANDING_WINDOW_S, its landing "
+                               "window), so leglab's map reads its own as late"),
     },
     # The second engine (validate/drake/model.py); chosen by measurement: `python -m validate.studies.drake`.
     "drake": {
@@ -302,6 +305,9 @@ RULES: dict[str, dict[str, Rule]] = {
                                           "is another gait)", lo_open=True),
         "retract_range_deg": number(0.0, 30.0, "a retraction change above 0 and at most 30 deg (beyond, the knee bump "
                                                "leaves the leg's working range)", lo_open=True),
+        "read_delay_s": number(1e-4, 0.02, "a reading at least one engine step (1e-4 s) after the touch-down, when its "
+                                           "impact has acted, and at most 20 ms (a tenth of the stance: later, the stance "
+                                           "has moved on)"),
     },
     "drake": {
         "time_step": number(1e-6, 1e-2, "Drake's discrete step, 1 us to 10 ms; te / 20 bounds it too"),

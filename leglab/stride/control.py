@@ -33,7 +33,7 @@ from leglab.model.params import Params
 from leglab.stance.planner import Stance
 from leglab.stride import gait
 from leglab.stride.disturbances import Disturbance, kick_state
-from leglab.stride.stride import Reference, StrideRecord, knee_bump, stride
+from leglab.stride.stride import Reference, StrideRecord, ground_series, knee_bump, stride
 
 INPUTS = ("k_scale", "swing_s", "retract_deg")
 MODES = {"open": (), "variable": INPUTS, "fixed": ("swing_s", "retract_deg")}  # fixed: the stiffness held
@@ -95,6 +95,17 @@ def next_state(rec: StrideRecord, ref: Reference) -> np.ndarray:
     return np.array([phase, rec.phi_td, rec.dphi_td, rec.toe_dx_td])
 
 
+def measure(p: Params, ref: Reference, x: np.ndarray, delay: float, servo=None, motors=None) -> np.ndarray:
+    """The touch-down state as the controller reads it: (phase, phi [rad], phi' [rad/s]), phi and phi' ``delay`` [s]
+    after the touch-down, from its post-impact state x = (phase, phi, phi'[, toe']) under the reference ``ref`` of
+    the stride that landed (``servo``, ``motors`` as :func:`controlled_stride`'s). The engines read theirs so
+    (their impact lasts a few steps); with finite servos the motors ring after a landing, so this is not x."""
+    toe_dx = float(x[3]) if len(x) > 3 else 0.0
+    s = ground_series(p, ref, float(x[0]), float(x[1]), float(x[2]), 0.0, toe_dx, delay, servo, motors)
+    q, qd = s["q"][-1], s["qd"][-1]
+    return np.array([float(x[0]), q[2] - q[0], qd[2] - qd[0]])
+
+
 def linearise(p: Params, stance: Stance, x_star: np.ndarray, u_star: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(A (3, 3), B (3, 3)): the map's Jacobians in the state and in every input at (x*, u*)."""
     def f_x(x):
@@ -116,7 +127,8 @@ def lqr(a: np.ndarray, b: np.ndarray, u_scale: np.ndarray) -> np.ndarray:
 
 @dataclass
 class Controller:
-    """u = clip(u* - K (x - x*), lo, hi) on the inputs it uses (the others held at u*)."""
+    """u = clip(u* - K (y - y*), lo, hi) on the inputs it uses (the others held at u*): y the touch-down state as
+    read (:func:`measure`), y* the gait's, x* the gait's post-impact state (where a run starts)."""
 
     mode: str
     x_star: np.ndarray  # (3,)
@@ -128,34 +140,38 @@ class Controller:
     a: np.ndarray | None = None
     b: np.ndarray | None = None
     info: dict[str, Any] = field(default_factory=dict)
+    y_star: np.ndarray | None = None  # (3,) the gait's touch-down state as read (None: x*)
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
         u = self.u_star.copy()
         if self.used:
             cols = [INPUTS.index(n) for n in self.used]
-            u[cols] = self.u_star[cols] - self.gain @ (np.asarray(x, float)[:3] - self.x_star)
+            y_star = self.x_star if self.y_star is None else self.y_star
+            u[cols] = self.u_star[cols] - self.gain @ (np.asarray(x, float)[:3] - y_star)
         return np.clip(u, self.lo, self.hi)
 
     def to_dict(self) -> dict[str, Any]:
         return {"mode": self.mode, "inputs": list(self.used), "x_star": self.x_star.tolist(), "u_star": self.u_star.tolist(),
-                "gain": self.gain.tolist(), "bounds": [self.lo.tolist(), self.hi.tolist()], **self.info}
+                "y_star": (self.x_star if self.y_star is None else self.y_star).tolist(), "gain": self.gain.tolist(), "bounds": [self.lo.tolist(), self.hi.tolist()], **self.info}
 
 
 def design(mode: str, x_star: np.ndarray, u_star: np.ndarray, a: np.ndarray, b: np.ndarray,
-           bounds: tuple[np.ndarray, np.ndarray]) -> Controller:
+           bounds: tuple[np.ndarray, np.ndarray], y_star: np.ndarray | None = None) -> Controller:
     """The controller of ``mode`` (MODES: open, variable, fixed) from the map's Jacobians A, B (all inputs) and
-    the inputs' (low, high) ``bounds`` (:func:`input_bounds`), whose half-ranges weigh them."""
+    the inputs' (low, high) ``bounds`` (:func:`input_bounds`), whose half-ranges weigh them; ``y_star`` the gait's
+    touch-down state as read (:func:`measure`; None: x*). The gain is the post-impact state's: the reading
+    differs from it by 0.03 % in phi' on the gait (ideal servos, 1 ms; tests/validate/control/test_schedule.py)."""
     if mode not in MODES:
         raise ConfigError(f"control mode = {mode!r}: unknown; allowed: {', '.join(MODES)}")
     used = MODES[mode]
     lo, hi = (np.asarray(v, float) for v in bounds)
     if not used:
         return Controller(mode, x_star, u_star, np.zeros((0, 3)), lo, hi, used, a, b,
-                          {"closed_loop_eigenvalues": _eig(a)})
+                          {"closed_loop_eigenvalues": _eig(a)}, y_star)
     cols = [INPUTS.index(n) for n in used]
     bu = b[:, cols]
     k = lqr(a, bu, 0.5 * (hi - lo)[cols])
-    return Controller(mode, x_star, u_star, k, lo, hi, used, a, bu, {"closed_loop_eigenvalues": _eig(a - bu @ k)})
+    return Controller(mode, x_star, u_star, k, lo, hi, used, a, bu, {"closed_loop_eigenvalues": _eig(a - bu @ k)}, y_star)
 
 
 def _eig(m: np.ndarray) -> list[list[float]]:
@@ -177,15 +193,17 @@ def row(i: int, x: np.ndarray, u: np.ndarray, apex_z: float, apex_dx: float, dur
 
 def run_map(p: Params, stance: Stance, ctl: Controller, case: Disturbance, n: int, t_kick: float,
             servo: tuple[float, float] | None = None) -> dict[str, Any]:
-    """n controlled strides of leglab's map under ``case``: per-stride rows and the fall (None: none).
-    Stride i runs case.params_at(p, i); its flight gets the kick at t_kick [s] of its clock when
-    case.kicks(i). ``servo``: None for ideal servos, (kp, kv) for the engines' servo law (the
-    motors start on the reference and carry their state from stride to stride)."""
+    """n controlled strides of leglab's map under ``case``: per-stride rows (the touch-down state as read,
+    :func:`measure`, control.read_delay_s after it) and the fall (None: none). Stride i runs
+    case.params_at(p, i); its flight gets the kick at t_kick [s] of its clock when case.kicks(i). ``servo``:
+    None for ideal servos, (kp, kv) for the engines' servo law (the motors start on the reference and carry
+    their state from stride to stride)."""
     rows: list[dict[str, Any]] = []
     fall, motors = None, None
     x = np.append(ctl.x_star, 0.0)
+    y = ctl.x_star if ctl.y_star is None else ctl.y_star
     for i in range(1, n + 1):
-        u = ctl(x)
+        u = ctl(y)
         pi = case.params_at(p, i)
         kick = (t_kick, lambda y, m=pi.total_mass: kick_state(case, y, m)) if case.kicks(i) else None
         try:
@@ -194,8 +212,13 @@ def run_map(p: Params, stance: Stance, ctl: Controller, case: Disturbance, n: in
             fall = {"stride": i, "why": str(exc)}
             break
         k = ref.arrays(np.linspace(x[0], rec.touchdown_s, 200))["k"]
-        rows.append(row(i, x, u, rec.apex_z_m, rec.apex_dx_mps, rec.touchdown_s - x[0], limits.margins(pi, k),
+        rows.append(row(i, y, u, rec.apex_z_m, rec.apex_dx_mps, rec.touchdown_s - x[0], limits.margins(pi, k),
                         kicked=bool(rec.kicked)))
         x = next_state(rec, ref)
         motors = rec.motors_td if servo is not None else None
+        try:
+            y = measure(pi, ref, x, p.control.read_delay_s, servo, motors)
+        except LeglabError as exc:
+            fall = {"stride": i + 1, "why": str(exc)}
+            break
     return {"strides": rows, "fall": fall}

@@ -7,8 +7,8 @@ t - T_i, T_i its planned start: T_1 = 0, and T_{i+1} the planned touch-down near
 T_i plus the whole number of periods (usually one, possibly none) that puts it nearest
 (:func:`leglab.stride.control.wrap_phase`), exactly as leglab's map does. A touch-down is the toe's first step at
 or below MIN_CLEARANCE after at least MIN_STRIDE_FRACTION (:mod:`leglab.stride.control`) of a period in which it flew; its state
-x = (t_td - T_{i+1}, phi, phi') is read LANDED_S later (an engine's impact lasts a few steps,
-leglab's is an instant) and the new inputs act from that step. The disturbances act as
+x = (t_td - T_{i+1}, phi, phi') is read control.read_delay_s later (an engine's impact lasts a few steps;
+leglab's map reads its own as late, :func:`leglab.stride.control.measure`) and the new inputs act from that step. The disturbances act as
 :mod:`leglab.stride.disturbances` defines them, at the same times as in leglab.
 """
 
@@ -29,9 +29,8 @@ from leglab.stride.stride import MIN_CLEARANCE
 from validate.control.legs import LEGS
 from validate.mujoco import replay as mj_replay
 from validate.stride.engines import feedforward, initial_state
-from validate.stride.periods import LANDING_WINDOW_S, spells
+from validate.stride.periods import spells
 
-LANDED_S = LANDING_WINDOW_S  # [s] after a landing: when the touch-down state is read and the inputs change
 NO_TOUCHDOWN_PERIODS = 2.0  # no touch-down this long (x the period) after the last: a fall
 COLLAPSE_FRACTION = 0.5  # the COM below this fraction of the gait's apex height: a fall
 RECORD_EVERY = 20  # the leg's points are kept every 20th step (2 ms at 1e-4 s), for the recording
@@ -46,8 +45,9 @@ class Schedule:
         self.q, self.qd, self.qdd, self.k, self.ff = (np.zeros((2, n)), np.zeros((2, n)), np.zeros((2, n)), np.zeros(n),
                                                       np.zeros((2, n)))
         self.start_s = 0.0
-        self.xs = [ctl.x_star.copy()]
-        self.us = [ctl(ctl.x_star)]
+        y_star = ctl.x_star if ctl.y_star is None else ctl.y_star
+        self.xs = [y_star.copy()]
+        self.us = [ctl(y_star)]
         self.ref = control.reference(p, stance, self.us[0])
         self.fill(0)
 
@@ -73,11 +73,11 @@ class Schedule:
 
 
 class Events:
-    """What a run's steps amount to, step by step: its touch-downs (each confirmed LANDED_S after the
-    toe came down), the disturbance's kick and a fall."""
+    """What a run's steps amount to, step by step: its touch-downs (each confirmed ``read_delay`` [s] after the
+    toe came down, when its state is read), the disturbance's kick and a fall."""
 
-    def __init__(self, case: Disturbance, t_kick: float, apex_z: float):
-        self.case, self.t_kick, self.apex_z = case, t_kick, apex_z
+    def __init__(self, case: Disturbance, t_kick: float, apex_z: float, read_delay: float):
+        self.case, self.t_kick, self.apex_z, self.read_delay = case, t_kick, apex_z, read_delay
         self.tds = [0.0]  # touch-down times [s], the run's start first
         self.stride = 1  # the stride under way (1-based)
         self.kicked = False
@@ -94,7 +94,7 @@ class Events:
             if t - self.tds[-1] >= control.MIN_STRIDE_FRACTION * period and self._pending is None:
                 self._pending = t
             self._flew_since = None
-        if self._pending is None or t < self._pending + LANDED_S - 1e-12:
+        if self._pending is None or t < self._pending + self.read_delay - 1e-12:
             return None
         t_td, self._pending = self._pending, None
         self.tds.append(t_td)
@@ -141,7 +141,7 @@ def run(engine: str, p: Params, stance: Stance, ctl: control.Controller, case: D
     leg.start(q0, qd0, qdd0, float(inverse["Fn"][0]))
     keep = {"t": [], "toe": [], "com": [], "Fn": [], "Ff": [], "tau": [], "speed": [], "k": [], "ground_z": [], "kicks": []}
     legs: dict[str, list] = {"t": [], "leg": [], "ground_z": []}
-    ev, fall = Events(case, t_kick, apex_z), None
+    ev, fall = Events(case, t_kick, apex_z, p.control.read_delay_s), None
     _on_stride(leg, p, case, 1)
     try:
         for j in leg.steps(sched, sched.ff, t):

@@ -36,7 +36,8 @@ def nominal(p: Params, swing: float) -> dict[str, Any]:
     rec, _ = gait.one_stride(pd, theta)
     err = gait.error(rec, ref, theta)
     t_kick = float(rec.traj["t_flight"][int(np.argmax(rec.traj["com_z_flight"]))])
-    return {"p": pd, "ref": ref, "x_star": np.array([0.0, np.deg2rad(theta[0]), theta[1]]),
+    x_star = np.array([0.0, np.deg2rad(theta[0]), theta[1]])
+    return {"p": pd, "ref": ref, "x_star": x_star, "y_star": control.measure(pd, ref, x_star, pd.control.read_delay_s),
             "u_star": np.array([1.0, sw, pd.stride.retract_deg]), "residual": float(np.linalg.norm(err / gait.SCALE)),
             "gait": {"apex_z_m": rec.apex_z_m, "apex_dx_mps": rec.apex_dx_mps}, "t_kick_s": t_kick}
 
@@ -62,7 +63,7 @@ def run(p: Params, swing: float, cases: list[Disturbance], n: int, routes: tuple
     pd, stance = nom["p"], nom["ref"].stance
     a, b = control.linearise(pd, stance, nom["x_star"], nom["u_star"])
     bounds = control.input_bounds(pd, nom["u_star"])
-    ctls = {m: control.design(m, nom["x_star"], nom["u_star"], a, b, bounds) for m in control.MODES}
+    ctls = {m: control.design(m, nom["x_star"], nom["u_star"], a, b, bounds, nom["y_star"]) for m in control.MODES}
     jobs = [(pd.to_dict(), stance, ctls[m], c, r, n, nom["t_kick_s"], nom["gait"]["apex_z_m"])
             for c in cases for m in control.MODES for r in routes]
     results: dict[tuple[str, str, str], dict[str, Any]] = {}
@@ -87,7 +88,8 @@ def run(p: Params, swing: float, cases: list[Disturbance], n: int, routes: tuple
         doc_cases[c.name] = entry
     result = {
         "schema": 1, "command": command, "strides": n, "routes": list(routes), "parameters": pd.to_dict(),
-        "gait": {**nom["gait"], "residual": nom["residual"], "x_star": nom["x_star"].tolist(), "u_star": nom["u_star"].tolist(),
+        "gait": {**nom["gait"], "residual": nom["residual"], "x_star": nom["x_star"].tolist(), "y_star": nom["y_star"].tolist(),
+                 "read_delay_s": pd.control.read_delay_s, "u_star": nom["u_star"].tolist(),
                  "kick_time_s": nom["t_kick_s"]},
         "linearisation": {"state": ["phase_s", "phi_rad", "dphi_radps"], "inputs": list(control.INPUTS), "A": a.tolist(),
                           "B": b.tolist(), "open_loop_eigenvalues": ctls["open"].info["closed_loop_eigenvalues"],

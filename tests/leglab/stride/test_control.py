@@ -151,3 +151,30 @@ def test_the_closed_loop_map_contracts_faster_than_the_open_loop(gait_setup):
             x = control.next_state(rec, ref_i)
         e4 = np.linalg.norm((x[:3] - x_star) / gait.SCALE[:3])
         assert e4 < 0.5 * 0.90**4 * e0, (mode, e4 / e0)  # at least twice the open loop's contraction over 4 strides
+
+
+def test_the_ideal_maps_reading_is_its_post_impact_state_moved_on_by_the_delay(gait_setup):
+    # with ideal servos nothing rings after the impact: 1 ms later phi' is within 1 % of its post-impact value
+    # (0.03 % measured) and phi has moved on by phi' x 1 ms (to first order: phi'' ~ 0.3 rad/s^2 adds ~1e-7 rad)
+    pd, ref, theta, *_ = gait_setup
+    x = np.array([0.0, np.deg2rad(theta[0]), theta[1], 0.0])
+    y = control.measure(pd, ref, x, 1e-3)
+    assert y[0] == x[0]
+    assert y[2] == pytest.approx(x[2], rel=0.01)
+    assert y[1] - x[1] == pytest.approx(x[2] * 1e-3, rel=0.01)
+
+
+def test_the_reading_is_the_strides_own_state_a_delay_after_its_touch_down(gait_setup):
+    # the servo law's motors after a landing (off their reference: they got no impulse): measure() and the stride
+    # that follows, sampled at the same instant, are the same integration of the same physics
+    pd, ref, theta, *_ = gait_setup
+    servo = (pd.sim.kp, pd.sim.kv)
+    landed = stride(pd, ref, 0.0, np.deg2rad(theta[0]), theta[1], servo=servo)
+    x = control.next_state(landed, ref)
+    y = control.measure(pd, ref, x, 1e-3, servo, landed.motors_td)
+    series = stride(pd, ref, x[0], x[1], x[2], 0.0, x[3], servo=servo, motors=landed.motors_td, with_series=True).traj["series"]
+    t, q, qd = np.asarray(series["t"]), np.asarray(series["q"]), np.asarray(series["qd"])
+    k = int(np.argmin(np.abs(t - (x[0] + 1e-3))))
+    assert abs(t[k] - (x[0] + 1e-3)) < 1e-9  # the series' grid (SERIES_DT) has the instant
+    assert y[1] == pytest.approx(q[k, 2] - q[k, 0], rel=1e-5) and y[2] == pytest.approx(qd[k, 2] - qd[k, 0], rel=1e-5)
+    assert abs(y[2] - x[2]) > 0.5 * abs(x[2])  # and it is not the post-impact state: the motors ring

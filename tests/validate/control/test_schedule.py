@@ -39,3 +39,4 @@ def test_a_touch_down_is_counted_from_the_planned_touch_down_nearest_it(schedule
     assert sched.xs[-1][0] == pytest.approx(t_td - nearest, abs=1e-12)
     rec = SimpleNamespace(touchdown_s=t_td, phi_td=0.0, dphi_td=0.0, toe_dx_td=0.0)  # leglab's map, the same landing
     assert control.next_state(rec, SimpleNamespace(period=period))[0] == pytest.approx(sched.xs[-1][0], abs=1e-12)
+
