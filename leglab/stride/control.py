@@ -106,6 +106,14 @@ def measure(p: Params, ref: Reference, x: np.ndarray, delay: float, servo=None, 
     return np.array([float(x[0]), q[2] - q[0], qd[2] - qd[0]])
 
 
+def servo_reading(p: Params, ref: Reference, x_star: np.ndarray, delay: float, servo: tuple[float, float]) -> np.ndarray:
+    """The gait's touch-down state as a leg with finite servos reads it (:func:`measure`): the gait's post-impact
+    ankle state x* with the motors as one stride of the servo law from x* lands them (they get no impulse, so
+    they leave their reference and ring). The reference reading of every route whose servos are finite."""
+    landed = stride(p, ref, float(x_star[0]), float(x_star[1]), float(x_star[2]), servo=servo)
+    return measure(p, ref, x_star, delay, servo, landed.motors_td)
+
+
 def linearise(p: Params, stance: Stance, x_star: np.ndarray, u_star: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(A (3, 3), B (3, 3)): the map's Jacobians in the state and in every input at (x*, u*)."""
     def f_x(x):

@@ -7,6 +7,7 @@ each is a pure function of its inputs, so the numbers do not depend on the worke
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from pathlib import Path
 from typing import Any
@@ -22,14 +23,15 @@ from leglab.stride.stride import Reference
 from validate.control import engine_run, recovery
 from validate.control.figures import write_figures
 from validate.control.recording import write_recording
-from validate.control.routes import ANALYTIC_ROUTES
+from validate.control.routes import ANALYTIC_ROUTES, IDEAL_SERVO_ROUTES
 from validate.executors import run_jobs
 from validate.judge.tolerances import RECOVERED_PCT
 
 
 def nominal(p: Params, swing: float) -> dict[str, Any]:
     """The gait's design, reference, fixed point and its stride (the disturbances' kick time: the
-    COM's apex in its flight)."""
+    COM's apex in its flight), and its touch-down state as read with ideal servos (y_star) and with the
+    engines' servo law (y_star_servo: :func:`leglab.stride.control.servo_reading`)."""
     theta = np.array([p.plan.phi0_deg, p.plan.dphi0, swing])
     pd, sw = gait.design_params(p, theta)
     ref = Reference(pd, sw)
@@ -37,7 +39,9 @@ def nominal(p: Params, swing: float) -> dict[str, Any]:
     err = gait.error(rec, ref, theta)
     t_kick = float(rec.traj["t_flight"][int(np.argmax(rec.traj["com_z_flight"]))])
     x_star = np.array([0.0, np.deg2rad(theta[0]), theta[1]])
-    return {"p": pd, "ref": ref, "x_star": x_star, "y_star": control.measure(pd, ref, x_star, pd.control.read_delay_s),
+    delay = pd.control.read_delay_s
+    return {"p": pd, "ref": ref, "x_star": x_star, "y_star": control.measure(pd, ref, x_star, delay),
+            "y_star_servo": control.servo_reading(pd, ref, x_star, delay, (pd.sim.kp, pd.sim.kv)),
             "u_star": np.array([1.0, sw, pd.stride.retract_deg]), "residual": float(np.linalg.norm(err / gait.SCALE)),
             "gait": {"apex_z_m": rec.apex_z_m, "apex_dx_mps": rec.apex_dx_mps}, "t_kick_s": t_kick}
 
@@ -64,8 +68,10 @@ def run(p: Params, swing: float, cases: list[Disturbance], n: int, routes: tuple
     a, b = control.linearise(pd, stance, nom["x_star"], nom["u_star"])
     bounds = control.input_bounds(pd, nom["u_star"])
     ctls = {m: control.design(m, nom["x_star"], nom["u_star"], a, b, bounds, nom["y_star"]) for m in control.MODES}
-    jobs = [(pd.to_dict(), stance, ctls[m], c, r, n, nom["t_kick_s"], nom["gait"]["apex_z_m"])
-            for c in cases for m in control.MODES for r in routes]
+    # a route with finite servos regulates the reading its servos give at the gait (the same gain)
+    finite = {m: dataclasses.replace(c, y_star=nom["y_star_servo"]) for m, c in ctls.items()}
+    jobs = [(pd.to_dict(), stance, (ctls if r in IDEAL_SERVO_ROUTES else finite)[m], c, r, n, nom["t_kick_s"],
+             nom["gait"]["apex_z_m"]) for c in cases for m in control.MODES for r in routes]
     results: dict[tuple[str, str, str], dict[str, Any]] = {}
     bar = tqdm(total=len(jobs), desc="validate control", unit="run", disable=not progress)
 
@@ -89,6 +95,7 @@ def run(p: Params, swing: float, cases: list[Disturbance], n: int, routes: tuple
     result = {
         "schema": 1, "command": command, "strides": n, "routes": list(routes), "parameters": pd.to_dict(),
         "gait": {**nom["gait"], "residual": nom["residual"], "x_star": nom["x_star"].tolist(), "y_star": nom["y_star"].tolist(),
+                 "y_star_servo": nom["y_star_servo"].tolist(),
                  "read_delay_s": pd.control.read_delay_s, "u_star": nom["u_star"].tolist(),
                  "kick_time_s": nom["t_kick_s"]},
         "linearisation": {"state": ["phase_s", "phi_rad", "dphi_radps"], "inputs": list(control.INPUTS), "A": a.tolist(),
