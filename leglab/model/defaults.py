@@ -117,7 +117,11 @@ DEFAULTS: dict[str, dict[str, tuple[Any, str]]] = {
         "retract_range_deg": (5.0, "assumption: the swing's knee retraction within +- 5 deg of the gait's [deg]"),
         "read_delay_s": (1e-3, "the touch-down state is read this long after the touch-down, in every route [s]: an "
                                "engine's impact lasts a few steps (validate.stride.periods.LANDING_WINDOW_S, its landing "
-                               "window), so leglab's map reads its own as late"),
+                               "window), so leglab's map reads its own as late; 0: the post-impact instant (leglab's "
+                               "map only)"),
+        "reference_reading": ("servo", "the gait's reading a route with finite servos (leglab_servo, the engines) "
+                                       "regulates: 'servo', as the servo law reads it (the motors ring after a landing: "
+                                       "leglab.stride.control.servo_reading), or 'ideal', as ideal servos read it"),
     },
     # The second engine (validate/drake/model.py); chosen by measurement: `python -m validate.studies.drake`.
     "drake": {
@@ -305,9 +309,10 @@ RULES: dict[str, dict[str, Rule]] = {
                                           "is another gait)", lo_open=True),
         "retract_range_deg": number(0.0, 30.0, "a retraction change above 0 and at most 30 deg (beyond, the knee bump "
                                                "leaves the leg's working range)", lo_open=True),
-        "read_delay_s": number(1e-4, 0.02, "a reading at least one engine step (1e-4 s) after the touch-down, when its "
-                                           "impact has acted, and at most 20 ms (a tenth of the stance: later, the stance "
-                                           "has moved on)"),
+        "read_delay_s": number(0.0, 0.02, "a reading at or after the touch-down (0: the post-impact instant, which "
+                                          "only leglab's map has) and at most 20 ms (a tenth of the stance: later, the "
+                                          "stance has moved on)"),
+        "reference_reading": choice(("servo", "ideal"), "the servo models leglab's map has"),
     },
     "drake": {
         "time_step": number(1e-6, 1e-2, "Drake's discrete step, 1 us to 10 ms; te / 20 bounds it too"),

@@ -100,6 +100,8 @@ def measure(p: Params, ref: Reference, x: np.ndarray, delay: float, servo=None, 
     after the touch-down, from its post-impact state x = (phase, phi, phi'[, toe']) under the reference ``ref`` of
     the stride that landed (``servo``, ``motors`` as :func:`controlled_stride`'s). The engines read theirs so
     (their impact lasts a few steps); with finite servos the motors ring after a landing, so this is not x."""
+    if delay == 0.0:  # the post-impact instant
+        return np.asarray(x, float)[:3].copy()
     toe_dx = float(x[3]) if len(x) > 3 else 0.0
     s = ground_series(p, ref, float(x[0]), float(x[1]), float(x[2]), 0.0, toe_dx, delay, servo, motors)
     q, qd = s["q"][-1], s["qd"][-1]

@@ -19,7 +19,7 @@ from leglab.model.params import load_params
 from leglab.outputs import check_out_dir
 from leglab.stride import gait
 from leglab.stride.disturbances import CASES, check_names
-from validate.control.routes import ALL_ROUTES, ROUTES
+from validate.control.routes import ALL_ROUTES, ANALYTIC_ROUTES, ROUTES
 from validate.out_dirs import default_out
 
 DEFAULT_GAIT = "periodic"
@@ -73,6 +73,10 @@ def main(args: argparse.Namespace) -> int:
     check_args(args, cases)
     base, swing, _ = GAITS[args.gait]
     params = load_params(args.config, args.sets, base=base)
+    engines = [r for r in args.routes if r not in ANALYTIC_ROUTES]
+    if engines and params.control.read_delay_s == 0.0:
+        raise ConfigError(f"control.read_delay_s = 0: out of range for the route {engines[0]}; allowed: > 0 with an "
+                          "engine route (an engine's impact lasts a few steps: it has no post-impact instant)")
     out = check_out_dir(args.out if args.out is not None else default_out("control"), "validate control", args.overwrite)
     command = ("python -m validate control " + " ".join(
         [f"--config {args.config}"] * bool(args.config) + [f"--gait {args.gait}"] + [f"--set {s}" for s in args.sets]

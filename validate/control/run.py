@@ -69,7 +69,8 @@ def run(p: Params, swing: float, cases: list[Disturbance], n: int, routes: tuple
     bounds = control.input_bounds(pd, nom["u_star"])
     ctls = {m: control.design(m, nom["x_star"], nom["u_star"], a, b, bounds, nom["y_star"]) for m in control.MODES}
     # a route with finite servos regulates the reading its servos give at the gait (the same gain)
-    finite = {m: dataclasses.replace(c, y_star=nom["y_star_servo"]) for m, c in ctls.items()}
+    y_finite = nom["y_star_servo"] if pd.control.reference_reading == "servo" else nom["y_star"]
+    finite = {m: dataclasses.replace(c, y_star=y_finite) for m, c in ctls.items()}
     jobs = [(pd.to_dict(), stance, (ctls if r in IDEAL_SERVO_ROUTES else finite)[m], c, r, n, nom["t_kick_s"],
              nom["gait"]["apex_z_m"]) for c in cases for m in control.MODES for r in routes]
     results: dict[tuple[str, str, str], dict[str, Any]] = {}

@@ -159,6 +159,7 @@ def test_the_ideal_maps_reading_is_its_post_impact_state_moved_on_by_the_delay(g
     pd, ref, theta, *_ = gait_setup
     x = np.array([0.0, np.deg2rad(theta[0]), theta[1], 0.0])
     y = control.measure(pd, ref, x, 1e-3)
+    assert np.array_equal(control.measure(pd, ref, x, 0.0), x[:3])  # no delay: the post-impact instant itself
     assert y[0] == x[0]
     assert y[2] == pytest.approx(x[2], rel=0.01)
     assert y[1] - x[1] == pytest.approx(x[2] * 1e-3, rel=0.01)

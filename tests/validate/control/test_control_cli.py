@@ -16,6 +16,9 @@ from validate.__main__ import main
     (["--workers", "-1"], "--workers = -1: out of range"),
     (["--routes", "mujoco,mujoco"], "a route given twice"),
     (["--set", "spring.k_min=-5"], "spring.k_min = -5"),
+    (["--set", "control.read_delay_s=0"], "control.read_delay_s = 0: out of range for the route mujoco; allowed: > 0"),
+    (["--set", "control.read_delay_s=0.05"], "control.read_delay_s = 0.05"),
+    (["--set", "control.reference_reading=engine"], "control.reference_reading = 'engine'"),
 ])
 def test_bad_input_exits_2_and_writes_nothing(tmp_path, capsys, argv, message):
     out = tmp_path / "out"
