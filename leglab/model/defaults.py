@@ -119,9 +119,11 @@ DEFAULTS: dict[str, dict[str, tuple[Any, str]]] = {
                                "engine's impact lasts a few steps (validate.stride.periods.LANDING_WINDOW_S, its landing "
                                "window), so leglab's map reads its own as late; 0: the post-impact instant (leglab's "
                                "map only)"),
-        "reference_reading": ("servo", "the gait's reading a route with finite servos (leglab_servo, the engines) "
-                                       "regulates: 'servo', as the servo law reads it (the motors ring after a landing: "
-                                       "leglab.stride.control.servo_reading), or 'ideal', as ideal servos read it"),
+        "reference_reading": ("ideal", "the gait's reading a route with finite servos (leglab_servo, the engines) "
+                                       "regulates: 'ideal', as ideal servos read it (the controller's design), or "
+                                       "'servo', as the servo law reads it (its motors ring after a landing: "
+                                       "leglab.stride.control.servo_reading); measured: 'servo' drifts further in every "
+                                       "finite-servo route (README, the control bullet)"),
     },
     # The second engine (validate/drake/model.py); chosen by measurement: `python -m validate.studies.drake`.
     "drake": {

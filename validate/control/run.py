@@ -68,7 +68,7 @@ def run(p: Params, swing: float, cases: list[Disturbance], n: int, routes: tuple
     a, b = control.linearise(pd, stance, nom["x_star"], nom["u_star"])
     bounds = control.input_bounds(pd, nom["u_star"])
     ctls = {m: control.design(m, nom["x_star"], nom["u_star"], a, b, bounds, nom["y_star"]) for m in control.MODES}
-    # a route with finite servos regulates the reading its servos give at the gait (the same gain)
+    # a route with finite servos regulates the gait's reading as control.reference_reading says (the same gain)
     y_finite = nom["y_star_servo"] if pd.control.reference_reading == "servo" else nom["y_star"]
     finite = {m: dataclasses.replace(c, y_star=y_finite) for m, c in ctls.items()}
     jobs = [(pd.to_dict(), stance, (ctls if r in IDEAL_SERVO_ROUTES else finite)[m], c, r, n, nom["t_kick_s"],
