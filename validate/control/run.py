@@ -128,6 +128,11 @@ def report(doc: dict[str, Any]) -> str:
               f"{doc['gait']['residual']:.2g}). Recovered: every later stride within {RECOVERED_PCT:g} % of the gait's "
               "apex height and speed; worst: the largest deviation from the disturbed stride on. A stride with no flight has "
               "no apex: it counts as outside the band, and worst skips it."), "",
+             (f"Each route's controller reads the touch-down state (phase, phi, phi') {1e3 * doc['gait']['read_delay_s']:g} ms "
+              f"after the touch-down (control.read_delay_s). The gait's reading: phi' {doc['gait']['y_star'][2]:.4g} rad/s "
+              f"with ideal servos, {doc['gait']['y_star_servo'][2]:.4g} rad/s with the engines' servo law (its motors ring "
+              f"after a landing); the finite-servo routes regulate the {doc['parameters']['control']['reference_reading']} "
+              "one (control.reference_reading)."), "",
              "| disturbance | controller | " + " | ".join(f"{r}: recovered at / worst height, speed % / fall" for r in routes) + " |",
              "|---|---|" + "---|" * len(routes)]
     for name, entry in doc["cases"].items():
