@@ -111,7 +111,7 @@ def measure(p: Params, ref: Reference, x: np.ndarray, delay: float, servo=None, 
 def servo_reading(p: Params, ref: Reference, x_star: np.ndarray, delay: float, servo: tuple[float, float]) -> np.ndarray:
     """The gait's touch-down state as a leg with finite servos reads it (:func:`measure`): the gait's post-impact
     ankle state x* with the motors as one stride of the servo law from x* lands them (they get no impulse, so
-    they leave their reference and ring). The reference reading of every route whose servos are finite."""
+    they leave their reference and ring). What the finite-servo routes regulate with control.reference_reading = 'servo'."""
     landed = stride(p, ref, float(x_star[0]), float(x_star[1]), float(x_star[2]), servo=servo)
     return measure(p, ref, x_star, delay, servo, landed.motors_td)
 
@@ -170,7 +170,8 @@ def design(mode: str, x_star: np.ndarray, u_star: np.ndarray, a: np.ndarray, b: 
     """The controller of ``mode`` (MODES: open, variable, fixed) from the map's Jacobians A, B (all inputs) and
     the inputs' (low, high) ``bounds`` (:func:`input_bounds`), whose half-ranges weigh them; ``y_star`` the gait's
     touch-down state as read (:func:`measure`; None: x*). The gain is the post-impact state's: the reading
-    differs from it by 0.03 % in phi' on the gait (ideal servos, 1 ms; tests/validate/control/test_schedule.py)."""
+    differs from it by 0.03 % in phi' on the gait (ideal servos, 1 ms; tests/leglab/stride/test_control.py checks
+    under 1 %)."""
     if mode not in MODES:
         raise ConfigError(f"control mode = {mode!r}: unknown; allowed: {', '.join(MODES)}")
     used = MODES[mode]
@@ -226,6 +227,8 @@ def run_map(p: Params, stance: Stance, ctl: Controller, case: Disturbance, n: in
                         kicked=bool(rec.kicked)))
         x = next_state(rec, ref)
         motors = rec.motors_td if servo is not None else None
+        if i == n:  # the last stride's reading would feed no decision
+            break
         try:
             y = measure(pi, ref, x, p.control.read_delay_s, servo, motors)
         except LeglabError as exc:

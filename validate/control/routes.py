@@ -4,4 +4,4 @@ MuJoCo and Drake by default, and leglab's map with the engines' servo law on req
 ROUTES = ("leglab", "mujoco", "drake")  # the default routes
 ANALYTIC_ROUTES = ("leglab", "leglab_servo")  # leglab's map: ideal servos, and the engines' servo law (slow: BDF)
 ALL_ROUTES = ROUTES + ("leglab_servo",)
-IDEAL_SERVO_ROUTES = ("leglab",)  # the others' servos are finite: their controller regulates y_star_servo
+IDEAL_SERVO_ROUTES = ("leglab",)  # the others' servos are finite: they regulate control.reference_reading's y*
