@@ -150,19 +150,23 @@ class Controller:
     a: np.ndarray | None = None
     b: np.ndarray | None = None
     info: dict[str, Any] = field(default_factory=dict)
-    y_star: np.ndarray | None = None  # (3,) the gait's touch-down state as read (None: x*)
+    y_star: np.ndarray | None = None  # (3,) the gait's touch-down state as read (None given: x*)
+
+    def __post_init__(self) -> None:
+        if self.y_star is None:
+            self.y_star = self.x_star
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
         u = self.u_star.copy()
         if self.used:
             cols = [INPUTS.index(n) for n in self.used]
-            y_star = self.x_star if self.y_star is None else self.y_star
-            u[cols] = self.u_star[cols] - self.gain @ (np.asarray(x, float)[:3] - y_star)
+            u[cols] = self.u_star[cols] - self.gain @ (np.asarray(x, float)[:3] - self.y_star)
         return np.clip(u, self.lo, self.hi)
 
     def to_dict(self) -> dict[str, Any]:
         return {"mode": self.mode, "inputs": list(self.used), "x_star": self.x_star.tolist(), "u_star": self.u_star.tolist(),
-                "y_star": (self.x_star if self.y_star is None else self.y_star).tolist(), "gain": self.gain.tolist(), "bounds": [self.lo.tolist(), self.hi.tolist()], **self.info}
+                "y_star": self.y_star.tolist(), "gain": self.gain.tolist(), "bounds": [self.lo.tolist(), self.hi.tolist()],
+                **self.info}
 
 
 def design(mode: str, x_star: np.ndarray, u_star: np.ndarray, a: np.ndarray, b: np.ndarray,
@@ -212,7 +216,7 @@ def run_map(p: Params, stance: Stance, ctl: Controller, case: Disturbance, n: in
     rows: list[dict[str, Any]] = []
     fall, motors = None, None
     x = np.append(ctl.x_star, 0.0)
-    y = ctl.x_star if ctl.y_star is None else ctl.y_star
+    y = ctl.y_star
     for i in range(1, n + 1):
         u = ctl(y)
         pi = case.params_at(p, i)

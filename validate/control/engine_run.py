@@ -45,9 +45,8 @@ class Schedule:
         self.q, self.qd, self.qdd, self.k, self.ff = (np.zeros((2, n)), np.zeros((2, n)), np.zeros((2, n)), np.zeros(n),
                                                       np.zeros((2, n)))
         self.start_s = 0.0
-        y_star = ctl.x_star if ctl.y_star is None else ctl.y_star
-        self.xs = [y_star.copy()]
-        self.us = [ctl(y_star)]
+        self.xs = [ctl.y_star.copy()]
+        self.us = [ctl(ctl.y_star)]
         self.ref = control.reference(p, stance, self.us[0])
         self.fill(0)
 
@@ -131,7 +130,7 @@ def run(engine: str, p: Params, stance: Stance, ctl: control.Controller, case: D
     start = time.perf_counter()
     leg = LEGS[engine](p)
     dt = leg.dt
-    ref0 = control.reference(p, stance, ctl(ctl.x_star if ctl.y_star is None else ctl.y_star))  # the first stride's
+    ref0 = control.reference(p, stance, ctl(ctl.y_star))  # the first stride's
     # room for n strides of the longest a stride may take before it counts as a fall
     longest = NO_TOUCHDOWN_PERIODS * (ref0.period + ctl.hi[1] - ctl.u_star[1])
     t = np.arange(int(np.ceil((n + 1) * longest / dt)) + 1) * dt
