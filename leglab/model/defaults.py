@@ -123,7 +123,11 @@ DEFAULTS: dict[str, dict[str, tuple[Any, str]]] = {
                                        "regulates: 'ideal', as ideal servos read it (the controller's design), or "
                                        "'servo', as the servo law reads it (its motors ring after a landing: "
                                        "leglab.stride.control.servo_reading); measured: 'servo' drifts further in every "
-                                       "finite-servo route (README, the control bullet)"),
+                                       "finite-servo route (README, the control bullet); with plant = 'servo' the "
+                                       "reading regulated is that design's own"),
+        "plant": ("ideal", "the map a route with finite servos (leglab_servo, the engines) has its controller designed on: "
+                           "'ideal', leglab's map with ideal servos (the leglab route's, always), or 'servo', the servo "
+                           "law's own map with the motors' states and the apex's integral (leglab.stride.servo_plant)"),
     },
     # The second engine (validate/drake/model.py); chosen by measurement: `python -m validate.studies.drake`.
     "drake": {
@@ -315,6 +319,7 @@ RULES: dict[str, dict[str, Rule]] = {
                                           "only leglab's map has) and at most 20 ms (a tenth of the stance: later, the "
                                           "stance has moved on)"),
         "reference_reading": choice(("servo", "ideal"), "the servo models leglab's map has"),
+        "plant": choice(("servo", "ideal"), "the servo models leglab's map has"),
     },
     "drake": {
         "time_step": number(1e-6, 1e-2, "Drake's discrete step, 1 us to 10 ms; te / 20 bounds it too"),

@@ -95,17 +95,24 @@ def next_state(rec: StrideRecord, ref: Reference) -> np.ndarray:
     return np.array([phase, rec.phi_td, rec.dphi_td, rec.toe_dx_td])
 
 
+READING = ("phase_s", "phi_rad", "dphi_radps", "phi1_rad", "phi2_rad", "dphi1_radps", "dphi2_radps")
+
+
 def measure(p: Params, ref: Reference, x: np.ndarray, delay: float, servo=None, motors=None) -> np.ndarray:
-    """The touch-down state as the controller reads it: (phase, phi [rad], phi' [rad/s]), phi and phi' ``delay`` [s]
-    after the touch-down, from its post-impact state x = (phase, phi, phi'[, toe']) under the reference ``ref`` of
-    the stride that landed (``servo``, ``motors`` as :func:`controlled_stride`'s). The engines read theirs so
-    (their impact lasts a few steps); with finite servos the motors ring after a landing, so this is not x."""
+    """The touch-down state as the controller reads it (READING): phase [s], then phi [rad], phi' [rad/s] and
+    the motors' phi1, phi2 [rad] and rates [rad/s], ``delay`` [s] after the touch-down, from its post-impact state
+    x = (phase, phi, phi'[, toe']) under the reference ``ref`` of the stride that landed (``servo``, ``motors`` as
+    :func:`controlled_stride`'s; no ``motors``: on the reference). The engines read theirs so (their impact lasts a
+    few steps); with finite servos the motors ring after a landing, so this is not x."""
+    x = np.asarray(x, float)
     if delay == 0.0:  # the post-impact instant
-        return np.asarray(x, float)[:3].copy()
+        m = np.asarray(motors, float) if motors is not None else np.concatenate(
+            [(r := ref.arrays(np.array([x[0]])))["q12"][:, 0], r["qd12"][:, 0]])
+        return np.concatenate([x[:3], m])
     toe_dx = float(x[3]) if len(x) > 3 else 0.0
     s = ground_series(p, ref, float(x[0]), float(x[1]), float(x[2]), 0.0, toe_dx, delay, servo, motors)
     q, qd = s["q"][-1], s["qd"][-1]
-    return np.array([float(x[0]), q[2] - q[0], qd[2] - qd[0]])
+    return np.array([float(x[0]), q[2] - q[0], qd[2] - qd[0], q[0], q[1], qd[0], qd[1]])
 
 
 def servo_reading(p: Params, ref: Reference, x_star: np.ndarray, delay: float, servo: tuple[float, float]) -> np.ndarray:
@@ -127,9 +134,11 @@ def linearise(p: Params, stance: Stance, x_star: np.ndarray, u_star: np.ndarray)
     return gait.central_differences(f_x, x_star, X_FD), gait.central_differences(f_u, u_star, U_FD)
 
 
-def lqr(a: np.ndarray, b: np.ndarray, u_scale: np.ndarray) -> np.ndarray:
-    """The discrete LQR gain K (m, 3) for x+ = A x + B u, Q = diag(1 / gait.SCALE^2), R = diag(1 / u_scale^2)."""
-    q = np.diag(1.0 / gait.SCALE[:3] ** 2)
+def lqr(a: np.ndarray, b: np.ndarray, u_scale: np.ndarray, x_scale: np.ndarray | None = None) -> np.ndarray:
+    """The discrete LQR gain K (m, n) for x+ = A x + B u, Q = diag(1 / x_scale^2) (None: gait.SCALE, the
+    first n), R = diag(1 / u_scale^2)."""
+    x_scale = gait.SCALE[:a.shape[0]] if x_scale is None else np.asarray(x_scale, float)
+    q = np.diag(1.0 / x_scale ** 2)
     r = np.diag(1.0 / np.asarray(u_scale, float) ** 2)
     s = solve_discrete_are(a, b, q, r)
     return np.linalg.solve(r + b.T @ s @ b, b.T @ s @ a)
@@ -138,58 +147,80 @@ def lqr(a: np.ndarray, b: np.ndarray, u_scale: np.ndarray) -> np.ndarray:
 @dataclass
 class Controller:
     """u = clip(u* - K (y - y*), lo, hi) on the inputs it uses (the others held at u*): y the touch-down state as
-    read (:func:`measure`), y* the gait's, x* the gait's post-impact state (where a run starts)."""
+    read (:func:`measure`; the first d = K's columns of it), y* the one regulated, x* the gait's post-impact state
+    (where a run starts)."""
 
     mode: str
     x_star: np.ndarray  # (3,)
     u_star: np.ndarray  # (3,) k_scale, swing_s, retract_deg
-    gain: np.ndarray  # (len(used), 3)
+    gain: np.ndarray  # (len(used), d): d = 3 (phase, phi, phi') designed on ideal servos, 7 (READING) on the servo law
     lo: np.ndarray  # (3,) each input's allowed low and high (:func:`input_bounds`)
     hi: np.ndarray
     used: tuple[str, ...] = ()
     a: np.ndarray | None = None
     b: np.ndarray | None = None
     info: dict[str, Any] = field(default_factory=dict)
-    y_star: np.ndarray | None = None  # (3,) the gait's touch-down state as read (None given: x*)
+    y_star: np.ndarray | None = None  # the reading regulated (READING; its first d parts are used; None given: x*)
+    integral_gain: np.ndarray | None = None  # (len(used), 2) on xi, the summed relative apex errors (None: none)
+    apex_star: np.ndarray | None = None  # (2,) the apex height [m] and speed [m/s] xi sums the errors from
 
     def __post_init__(self) -> None:
         if self.y_star is None:
             self.y_star = self.x_star
 
-    def __call__(self, x: np.ndarray) -> np.ndarray:
+    def __call__(self, y: np.ndarray, xi: np.ndarray | None = None) -> np.ndarray:
+        """The inputs for the reading y and the integral xi (:meth:`accumulate`; None: zero)."""
         u = self.u_star.copy()
         if self.used:
-            cols = [INPUTS.index(n) for n in self.used]
-            u[cols] = self.u_star[cols] - self.gain @ (np.asarray(x, float)[:3] - self.y_star)
+            cols, d = [INPUTS.index(n) for n in self.used], self.gain.shape[1]  # d: the reading's part the gain weighs
+            u[cols] = self.u_star[cols] - self.gain @ (np.asarray(y, float)[:d] - self.y_star[:d])
+            if self.integral_gain is not None and xi is not None:
+                u[cols] -= self.integral_gain @ xi
         return np.clip(u, self.lo, self.hi)
 
+    def accumulate(self, xi: np.ndarray, apex: tuple[float, float], u: np.ndarray) -> np.ndarray:
+        """xi after a stride of apex (height [m], speed [m/s]) under inputs u: xi + apex / apex* - 1, held (the
+        anti-windup) while a used input sits on its bound or the stride had no flight (NaN apex)."""
+        if self.integral_gain is None:
+            return xi
+        cols = [INPUTS.index(n) for n in self.used]
+        e = np.asarray(apex, float) / self.apex_star - 1.0
+        if not np.all(np.isfinite(e)) or np.any(np.isclose(u[cols], self.lo[cols]) | np.isclose(u[cols], self.hi[cols])):
+            return xi
+        return xi + e
+
     def to_dict(self) -> dict[str, Any]:
+        integral = {} if self.integral_gain is None else {"integral_gain": self.integral_gain.tolist(),
+                                                            "apex_star": self.apex_star.tolist()}
         return {"mode": self.mode, "inputs": list(self.used), "x_star": self.x_star.tolist(), "u_star": self.u_star.tolist(),
-                "y_star": self.y_star.tolist(), "gain": self.gain.tolist(), "bounds": [self.lo.tolist(), self.hi.tolist()],
-                **self.info}
+                "y_star": self.y_star.tolist(), "gain": self.gain.tolist(), **integral,
+                "bounds": [self.lo.tolist(), self.hi.tolist()], **self.info}
 
 
 def design(mode: str, x_star: np.ndarray, u_star: np.ndarray, a: np.ndarray, b: np.ndarray,
-           bounds: tuple[np.ndarray, np.ndarray], y_star: np.ndarray | None = None) -> Controller:
-    """The controller of ``mode`` (MODES: open, variable, fixed) from the map's Jacobians A, B (all inputs) and
-    the inputs' (low, high) ``bounds`` (:func:`input_bounds`), whose half-ranges weigh them; ``y_star`` the gait's
-    touch-down state as read (:func:`measure`; None: x*). The gain is the post-impact state's: the reading
-    differs from it by 0.03 % in phi' on the gait (ideal servos, 1 ms; tests/leglab/stride/test_control.py checks
-    under 1 %)."""
+           bounds: tuple[np.ndarray, np.ndarray], y_star: np.ndarray | None = None, x_scale: np.ndarray | None = None,
+           info: dict[str, Any] | None = None) -> Controller:
+    """The controller of ``mode`` (MODES: open, variable, fixed) from the map's Jacobians A (n, n), B (n, 3: all
+    inputs) in the reading's coordinates, the inputs' (low, high) ``bounds`` (:func:`input_bounds`), whose half-ranges
+    weigh them, and the state's ``x_scale`` (:func:`lqr`); ``y_star`` the reading regulated (:func:`measure`;
+    None: x*), ``info`` what the design adds to control.json. Designed on ideal servos (n = 3) the gain is the
+    post-impact state's: the reading differs from it by 0.03 % in phi' on the gait (1 ms;
+    tests/leglab/stride/test_control.py checks under 1 %)."""
     if mode not in MODES:
         raise ConfigError(f"control mode = {mode!r}: unknown; allowed: {', '.join(MODES)}")
-    used = MODES[mode]
+    used, info = MODES[mode], dict(info or {})
     lo, hi = (np.asarray(v, float) for v in bounds)
     if not used:
-        return Controller(mode, x_star, u_star, np.zeros((0, 3)), lo, hi, used, a, b,
-                          {"closed_loop_eigenvalues": _eig(a)}, y_star)
+        return Controller(mode, x_star, u_star, np.zeros((0, a.shape[0])), lo, hi, used, a, b,
+                          {**info, "closed_loop_eigenvalues": eigenvalues(a)}, y_star)
     cols = [INPUTS.index(n) for n in used]
     bu = b[:, cols]
-    k = lqr(a, bu, 0.5 * (hi - lo)[cols])
-    return Controller(mode, x_star, u_star, k, lo, hi, used, a, bu, {"closed_loop_eigenvalues": _eig(a - bu @ k)}, y_star)
+    k = lqr(a, bu, 0.5 * (hi - lo)[cols], x_scale)
+    return Controller(mode, x_star, u_star, k, lo, hi, used, a, bu, {**info, "closed_loop_eigenvalues": eigenvalues(a - bu @ k)},
+                      y_star)
 
 
-def _eig(m: np.ndarray) -> list[list[float]]:
+def eigenvalues(m: np.ndarray) -> list[list[float]]:
     """Eigenvalues as [re, im], largest modulus first."""
     ev = sorted(np.linalg.eigvals(m), key=lambda z: -abs(z))
     return [[float(z.real), float(z.imag)] for z in ev]
@@ -216,9 +247,9 @@ def run_map(p: Params, stance: Stance, ctl: Controller, case: Disturbance, n: in
     rows: list[dict[str, Any]] = []
     fall, motors = None, None
     x = np.append(ctl.x_star, 0.0)
-    y = ctl.y_star
+    y, xi = ctl.y_star, np.zeros(2)
     for i in range(1, n + 1):
-        u = ctl(y)
+        u = ctl(y, xi)
         pi = case.params_at(p, i)
         kick = (t_kick, lambda y, m=pi.total_mass: kick_state(case, y, m)) if case.kicks(i) else None
         try:
@@ -230,6 +261,7 @@ def run_map(p: Params, stance: Stance, ctl: Controller, case: Disturbance, n: in
         rows.append(row(i, y, u, rec.apex_z_m, rec.apex_dx_mps, rec.touchdown_s - x[0], limits.margins(pi, k),
                         kicked=bool(rec.kicked)))
         x = next_state(rec, ref)
+        xi = ctl.accumulate(xi, (rec.apex_z_m, rec.apex_dx_mps), u)
         motors = rec.motors_td if servo is not None else None
         if i == n:  # the last stride's reading would feed no decision
             break

@@ -45,8 +45,9 @@ class Schedule:
         self.q, self.qd, self.qdd, self.k, self.ff = (np.zeros((2, n)), np.zeros((2, n)), np.zeros((2, n)), np.zeros(n),
                                                       np.zeros((2, n)))
         self.start_s = 0.0
+        self.xi = np.zeros(2)  # the controller's integral of the apex errors (:meth:`Controller.accumulate`)
         self.xs = [ctl.y_star.copy()]
-        self.us = [ctl(ctl.y_star)]
+        self.us = [ctl(ctl.y_star, self.xi)]
         self.ref = control.reference(p, stance, self.us[0])
         self.fill(0)
 
@@ -59,12 +60,14 @@ class Schedule:
         self.q[:, j:hi], self.qd[:, j:hi], self.qdd[:, j:hi], self.k[j:hi] = r["q12"], r["qd12"], r["qdd12"], r["k"]
         self.ff[:, j:hi] = feedforward(self.ref, self.inverse, s)
 
-    def touchdown(self, j: int, t_td: float, phi: float, dphi: float) -> None:
-        """The stride that ends at t_td is over: the next one's state, inputs and reference from step j."""
+    def touchdown(self, j: int, t_td: float, q: np.ndarray, qd: np.ndarray, apex: tuple[float, float]) -> None:
+        """The stride that ends at t_td is over (its flight's apex height [m] and speed [m/s]): the next one's
+        reading (control.READING, from the joints' q, qd: phi1, phi2, phi3), inputs and reference from step j."""
         phase, periods = control.wrap_phase(t_td - self.start_s - self.ref.period, self.ref.period)
         self.start_s += (1 + periods) * self.ref.period
-        x = np.array([phase, phi, dphi])
-        u = self.ctl(x)
+        x = np.array([phase, q[2] - q[0], qd[2] - qd[0], q[0], q[1], qd[0], qd[1]])
+        self.xi = self.ctl.accumulate(self.xi, apex, self.us[-1])
+        u = self.ctl(x, self.xi)
         self.xs.append(x)
         self.us.append(u)
         self.ref = control.reference(self.p, self.stance, u)
@@ -130,7 +133,7 @@ def run(engine: str, p: Params, stance: Stance, ctl: control.Controller, case: D
     start = time.perf_counter()
     leg = LEGS[engine](p)
     dt = leg.dt
-    ref0 = control.reference(p, stance, ctl(ctl.y_star))  # the first stride's
+    ref0 = control.reference(p, stance, ctl(ctl.y_star, np.zeros(2)))  # the first stride's
     # room for n strides of the longest a stride may take before it counts as a fall
     longest = NO_TOUCHDOWN_PERIODS * (ref0.period + ctl.hi[1] - ctl.u_star[1])
     t = np.arange(int(np.ceil((n + 1) * longest / dt)) + 1) * dt
@@ -156,7 +159,13 @@ def run(engine: str, p: Params, stance: Stance, ctl: control.Controller, case: D
             z = float(s["toe"][1])
             t_td = ev.landed(tj, z, sched.ref.period)
             if t_td is not None:
-                sched.touchdown(j + 1, t_td, float(s["q"][2] - s["q"][0]), float(s["qd"][2] - s["qd"][0]))
+                # the stride that ended: its samples from its touch-down (the read delay's steps after it
+                # stay in it, as in stride_rows)
+                i0 = int(np.searchsorted(keep["t"], ev.tds[-2] - 1e-12))
+                i1 = int(np.searchsorted(keep["t"], t_td - 1e-12))
+                apex = flight_apex(np.asarray(keep["t"][i0:i1]), np.asarray(keep["toe"][i0:i1])[:, 1],
+                                   np.asarray(keep["com"][i0:i1]), np.asarray(keep["kicks"][i0:i1]))
+                sched.touchdown(j + 1, t_td, np.asarray(s["q"], float), np.asarray(s["qd"], float), apex[:2])
                 ev.next_stride()
                 if ev.stride > n:
                     break
@@ -189,26 +198,32 @@ def _on_stride(leg, p: Params, case: Disturbance, i: int) -> None:
         leg.set_mass(float(pi.leg.m))
 
 
+def flight_apex(t: np.ndarray, toe_z: np.ndarray, com: np.ndarray, kicks: np.ndarray) -> tuple[float, float, float]:
+    """A stride's (apex height [m], speed [m/s], apex x [m]) from its samples: the longest flight's highest COM
+    sample and the COM's mean speed over it (of a kicked flight, the part after the kick, as leglab's); NaN when
+    it has no flight."""
+    flights = spells(toe_z > MIN_CLEARANCE)
+    if not flights:
+        return float("nan"), float("nan"), float("nan")
+    a, b = max(flights, key=lambda ab: ab[1] - ab[0])
+    b -= 1
+    a = max(a, b - int(np.sum(kicks[a:b + 1] == kicks[b])) + 1)  # after a kick: its part only (as leglab)
+    top = a + int(np.argmax(com[a:b + 1, 1]))
+    speed = float((com[b, 0] - com[a, 0]) / (t[b] - t[a])) if b > a else float("nan")
+    return float(com[top, 1]), speed, float(com[top, 0])
+
+
 def stride_rows(p: Params, series: dict[str, np.ndarray], tds: list[float], xs: list[np.ndarray],
                 us: list[np.ndarray]) -> list[dict[str, Any]]:
-    """Per completed stride (touch-down to touch-down): its touch-down state, inputs, the longest
-    flight's apex height (highest COM sample) and speed (the COM's mean over it; of a kicked flight,
-    the part after the kick, as leglab's), the limits' margins."""
-    t, toe, com = series["t"], series["toe"], series["com"]
+    """Per completed stride (touch-down to touch-down): its touch-down state, inputs, the flight's apex
+    (:func:`flight_apex`), the limits' margins."""
+    t = series["t"]
     rows = []
     for i in range(len(tds) - 1):
         sel = np.flatnonzero((t >= tds[i]) & (t < tds[i + 1]))
-        air = toe[sel, 1] > MIN_CLEARANCE
-        flights = spells(air)
-        a, b = max(flights, key=lambda ab: ab[1] - ab[0]) if flights else (0, 1)
-        a, b = sel[a], sel[b - 1]
-        a = max(a, b - int(np.sum(series["kicks"][a:b + 1] == series["kicks"][b])) + 1)  # after a kick: its part only (as leglab)
-        top = a + int(np.argmax(com[a:b + 1, 1])) if flights else a
+        apex_z, apex_dx, apex_x = flight_apex(t[sel], series["toe"][sel, 1], series["com"][sel], series["kicks"][sel])
         rows.append(control.row(
-            i + 1, xs[i], us[i], float(com[top, 1]) if flights else float("nan"),
-            float((com[b, 0] - com[a, 0]) / (t[b] - t[a])) if flights and b > a else float("nan"), tds[i + 1] - tds[i],
+            i + 1, xs[i], us[i], apex_z, apex_dx, tds[i + 1] - tds[i],
             limits.margins(p, series["k"][sel], series["tau"][sel].T, series["speed"][sel].T),
-            t_td_s=float(tds[i]), apex_x_m=float(com[top, 0]) if flights else float("nan"),
-            kicked=bool(np.any(np.diff(series["kicks"][sel]) > 0))))
+            t_td_s=float(tds[i]), apex_x_m=apex_x, kicked=bool(np.any(np.diff(series["kicks"][sel]) > 0))))
     return rows
-

@@ -17,7 +17,8 @@ from tqdm import tqdm
 
 from leglab.model.params import Params, load_params, to_toml
 from leglab.outputs import staged_output, write_json
-from leglab.stride import control, gait
+from leglab.stride import control, gait, servo_plant
+from leglab.stance.planner import Stance
 from leglab.stride.disturbances import Disturbance
 from leglab.stride.stride import Reference
 from validate.control import engine_run, recovery
@@ -46,6 +47,18 @@ def nominal(p: Params, swing: float) -> dict[str, Any]:
             "gait": {"apex_z_m": rec.apex_z_m, "apex_dx_mps": rec.apex_dx_mps}, "t_kick_s": t_kick}
 
 
+def _finite_servo_controllers(p: Params, stance: Stance, nom: dict[str, Any], ctls: dict[str, control.Controller], bounds,
+                              routes: tuple[str, ...]) -> tuple[dict[str, control.Controller], dict[str, Any] | None]:
+    """The controllers of the routes with finite servos and the servo law's design (None: not made). With
+    control.plant = 'ideal' they are leglab's with the gait's reading as control.reference_reading says (the same
+    gain); with 'servo', :func:`leglab.stride.servo_plant.design`'s."""
+    if p.control.plant == "servo" and any(r not in IDEAL_SERVO_ROUTES for r in routes):
+        apex = np.array([nom["gait"]["apex_z_m"], nom["gait"]["apex_dx_mps"]])
+        return servo_plant.design(p, stance, nom["x_star"], nom["u_star"], bounds, apex)
+    y_finite = nom["y_star_servo"] if p.control.reference_reading == "servo" else nom["y_star"]
+    return {m: dataclasses.replace(c, y_star=y_finite) for m, c in ctls.items()}, None
+
+
 def _job(job: tuple) -> dict[str, Any]:
     """One (disturbance, controller, route) run."""
     p_dict, stance, ctl, case, route, n, t_kick, apex_z = job
@@ -68,9 +81,7 @@ def run(p: Params, swing: float, cases: list[Disturbance], n: int, routes: tuple
     a, b = control.linearise(pd, stance, nom["x_star"], nom["u_star"])
     bounds = control.input_bounds(pd, nom["u_star"])
     ctls = {m: control.design(m, nom["x_star"], nom["u_star"], a, b, bounds, nom["y_star"]) for m in control.MODES}
-    # a route with finite servos regulates the gait's reading as control.reference_reading says (the same gain)
-    y_finite = nom["y_star_servo"] if pd.control.reference_reading == "servo" else nom["y_star"]
-    finite = {m: dataclasses.replace(c, y_star=y_finite) for m, c in ctls.items()}
+    finite, servo_design = _finite_servo_controllers(pd, stance, nom, ctls, bounds, routes)
     jobs = [(pd.to_dict(), stance, (ctls if r in IDEAL_SERVO_ROUTES else finite)[m], c, r, n, nom["t_kick_s"],
              nom["gait"]["apex_z_m"]) for c in cases for m in control.MODES for r in routes]
     results: dict[tuple[str, str, str], dict[str, Any]] = {}
@@ -103,6 +114,8 @@ def run(p: Params, swing: float, cases: list[Disturbance], n: int, routes: tuple
                           "B": b.tolist(), "open_loop_eigenvalues": ctls["open"].info["closed_loop_eigenvalues"],
                           "x_steps": control.X_FD.tolist(), "u_steps": control.U_FD.tolist()},
         "controllers": {m: c.to_dict() for m, c in ctls.items()},
+        "finite_servo_controllers": {m: c.to_dict() for m, c in finite.items()},
+        "servo_design": servo_design,
         "cases": doc_cases,
         "totals": recovery.totals(doc_cases),
         "units": "SI: s, rad, rad/s, m, m/s; k_scale a factor, retract_deg in degrees; deviation_pct = 100 (route - gait) "

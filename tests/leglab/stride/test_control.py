@@ -159,8 +159,13 @@ def test_the_ideal_maps_reading_is_its_post_impact_state_moved_on_by_the_delay(g
     pd, ref, theta, *_ = gait_setup
     x = np.array([0.0, np.deg2rad(theta[0]), theta[1], 0.0])
     y = control.measure(pd, ref, x, 1e-3)
-    assert np.array_equal(control.measure(pd, ref, x, 0.0), x[:3])  # no delay: the post-impact instant itself
+    y0 = control.measure(pd, ref, x, 0.0)
+    assert np.array_equal(y0[:3], x[:3])  # no delay: the post-impact instant itself, the motors on the reference
+    r = ref.arrays(np.array([x[0]]))
+    assert np.array_equal(y0[3:], np.concatenate([r["q12"][:, 0], r["qd12"][:, 0]]))
     assert y[0] == x[0]
+    r1 = ref.arrays(np.array([x[0] + 1e-3]))  # ideal servos: the motors are on their reference 1 ms on
+    assert y[3:] == pytest.approx(np.concatenate([r1["q12"][:, 0], r1["qd12"][:, 0]]), rel=1e-6)
     assert y[2] == pytest.approx(x[2], rel=0.01)
     assert y[1] - x[1] == pytest.approx(x[2] * 1e-3, rel=0.01)
 
@@ -178,4 +183,34 @@ def test_the_reading_is_the_strides_own_state_a_delay_after_its_touch_down(gait_
     k = int(np.argmin(np.abs(t - (x[0] + 1e-3))))
     assert abs(t[k] - (x[0] + 1e-3)) < 1e-9  # the series' grid (SERIES_DT) has the instant
     assert y[1] == pytest.approx(q[k, 2] - q[k, 0], rel=1e-5) and y[2] == pytest.approx(qd[k, 2] - qd[k, 0], rel=1e-5)
+    assert y[3:] == pytest.approx(np.concatenate([q[k, :2], qd[k, :2]]), rel=1e-5)  # the motors' own state
     assert abs(y[2] - x[2]) > 0.5 * abs(x[2])  # and it is not the post-impact state: the motors ring
+
+
+def _integral_controller(gain=np.array([[0.0, 0.0, 0.0]]), ki=np.array([[0.5, -1.0]])):
+    """A one-input (swing) controller with an integral gain, the gait's apex (0.4 m, 0.5 m/s)."""
+    u_star = np.array([1.0, 0.2, 0.0])
+    c = control.Controller("fixed", np.zeros(3), u_star, gain, np.array([0.8, 0.17, -5.0]), np.array([1.2, 0.23, 5.0]),
+                           ("swing_s",), integral_gain=ki, apex_star=np.array([0.4, 0.5]))
+    return c, u_star
+
+
+def test_the_integral_sums_relative_apex_errors_and_acts_through_its_gain():
+    # by the definition: xi+ = xi + apex / apex* - 1, u = u* - K (y - y*) - Ki xi
+    c, u_star = _integral_controller()
+    xi = c.accumulate(np.zeros(2), (0.404, 0.49), u_star)
+    assert xi == pytest.approx([0.01, -0.02])
+    assert c(np.zeros(3), xi)[1] == pytest.approx(0.2 - (0.5 * 0.01 - 1.0 * -0.02))  # 0.175, inside the bounds
+    assert c(np.zeros(3))[1] == 0.2  # no integral given: u*
+
+
+def test_the_integral_holds_while_an_input_is_on_its_bound_or_there_was_no_flight():
+    c, u_star = _integral_controller()
+    on_bound = u_star.copy()
+    on_bound[1] = 0.23
+    xi = np.array([0.1, 0.2])
+    assert np.array_equal(c.accumulate(xi, (0.5, 0.6), on_bound), xi)  # anti-windup
+    assert np.array_equal(c.accumulate(xi, (float("nan"), float("nan")), u_star), xi)
+    assert np.array_equal(control.Controller("open", np.zeros(3), u_star, np.zeros((0, 3)), c.lo, c.hi).accumulate(
+        xi, (0.5, 0.6), u_star), xi)  # no integral gain: nothing to sum
+

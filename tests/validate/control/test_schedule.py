@@ -33,10 +33,25 @@ def test_a_touch_down_is_counted_from_the_planned_touch_down_nearest_it(schedule
     make, period = schedule
     sched = make()
     t_td = period + late_s
-    sched.touchdown(round(t_td / 1e-4), t_td, 0.0, 0.0)
+    sched.touchdown(round(t_td / 1e-4), t_td, np.zeros(3), np.zeros(3), (float("nan"), float("nan")))
     nearest = period if late_s < period / 2 else 2 * period  # 0.25 s is more than half the 0.363 s period late
     assert sched.start_s == pytest.approx(nearest, abs=1e-12)
     assert sched.xs[-1][0] == pytest.approx(t_td - nearest, abs=1e-12)
     rec = SimpleNamespace(touchdown_s=t_td, phi_td=0.0, dphi_td=0.0, toe_dx_td=0.0)  # leglab's map, the same landing
     assert control.next_state(rec, SimpleNamespace(period=period))[0] == pytest.approx(sched.xs[-1][0], abs=1e-12)
+
+
+def test_a_flights_apex_is_its_highest_com_sample_and_its_mean_speed():
+    # a ballistic flight sampled at 1 ms between two stances: z = 0.3 + 0.5 s - g s^2 / 2 (s = t - 0.03), x = 0.4 t, the toe
+    # 5 cm under the COM; the apex at t = 0.03 + 0.5 / g, z = 0.3 + 0.125 / g, the mean speed 0.4 m/s (expected by hand)
+    g = 9.81
+    t = np.arange(0, 0.2, 1e-3)
+    z = np.where((t > 0.02) & (t < 0.12), 0.3 + 0.5 * (t - 0.03) - g * (t - 0.03) ** 2 / 2, 0.25)
+    com = np.column_stack([0.4 * t, z])
+    toe_z = np.where((t > 0.02) & (t < 0.12), 0.01, 0.0)
+    apex_z, speed, apex_x = engine_run.flight_apex(t, toe_z, com, np.zeros_like(t))
+    assert apex_z == pytest.approx(0.3 + 0.125 / g, abs=2e-6)  # the 1 ms sample nearest the apex
+    assert speed == pytest.approx(0.4, rel=1e-9)
+    assert apex_x == pytest.approx(0.4 * (0.03 + 0.5 / g), abs=1e-3 * 0.4)
+    assert all(np.isnan(engine_run.flight_apex(t, np.zeros_like(t), com, np.zeros_like(t))))  # no flight: NaN
 

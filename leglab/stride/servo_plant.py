@@ -1,0 +1,100 @@
+"""The stride-to-stride controller of a leg with finite servos, designed on the servo law's own map.
+
+With the engines' servo law (PD + feed-forward, sim.kp and sim.kv, torques saturated at leg.motor_torque_max) the
+motors get no impulse at a landing, so they leave their reference and the map's touch-down state carries them:
+z = (phase [s], phi [rad], phi' [rad/s], phi1, phi2 [rad], phi1', phi2' [rad/s]) after the impact
+(:func:`leglab.stride.control.controlled_stride` with ``motors``). The design linearises that map at the gait's
+inputs u* about z_s, the state one landing from the gait gives (:func:`operating_point`),
+z+ - z_s = A (z - z_s) + B (u - u*), and the stride's apex (height, speed) a = a_s + D (z - z_s) + E (u - u*), by
+central differences. The controller reads the state control.read_delay_s after the touch-down, y = h(z)
+(:func:`leglab.stride.control.measure`: the same seven numbers, read later), so the design is carried into the
+reading's coordinates, C = dh/dz: y+ - y_s = C A C^-1 (y - y_s) + C B (u - u*). Two integral states, xi+ = xi +
+a / a* - 1 (a* the gait's apex), take out what a constant difference between this linearisation and a route leaves
+(z_s is not the map's fixed point; an engine's landing is not leglab's): the LQR gain
+(:func:`leglab.stride.control.lqr`) is designed on (y, xi) with the motors' states weighed by MOTOR_SCALE and xi
+by INTEGRAL_SCALE.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+import numpy as np
+
+from leglab.model.params import Params
+from leglab.stance.planner import Stance
+from leglab.stride import control, gait
+
+# Bryson's scales of the motors' states in the LQR weight (assumption: a motor 0.01 rad (0.6 deg) or 10 rad/s
+# off its fixed point costs as much as the ankle 1 deg or 1 rad/s off its own)
+MOTOR_SCALE = np.array([0.01, 0.01, 10.0, 10.0])
+STATE_SCALE = np.concatenate([gait.SCALE[:3], MOTOR_SCALE])  # of z and of the reading y [s, rad, rad/s]
+INTEGRAL_SCALE = 0.01  # Bryson's scale of each summed relative apex error (1 %, the recovery band)
+# central-difference steps of z: the servo law's map has steps (a motor's torque bound met or not, a stick-slip
+# switch) of ~1e-4 of a rate: steps of 1e-5 rad/s in phi2' give a slope 25x those of 1e-6 and 1e-4 (measured)
+Z_FD = np.array([1e-5, 1e-4, 1e-3, 1e-4, 1e-4, 1e-3, 1e-3])
+
+
+def step(p: Params, stance: Stance, z: np.ndarray, u: np.ndarray, servo: tuple[float, float]) -> np.ndarray:
+    """(F(z, u), apex): the post-impact state (7,) of the next touch-down after one stride from z under inputs u,
+    then the stride's apex height [m] and speed [m/s] (9,)."""
+    rec, ref = control.controlled_stride(p, stance, np.append(z[:3], 0.0), u, servo=servo, motors=z[3:])
+    return np.concatenate([control.next_state(rec, ref)[:3], rec.motors_td, [rec.apex_z_m, rec.apex_dx_mps]])
+
+
+def operating_point(p: Params, stance: Stance, x_star: np.ndarray, u_star: np.ndarray,
+                    servo: tuple[float, float]) -> tuple[np.ndarray, float]:
+    """(z_s, residual): the state one landing from the gait's x* gives under the servo law (the motors as they ring),
+    where the design linearises the map, and max |F(z_s) - z_s| / STATE_SCALE, how far it is from a fixed point.
+    Not a fixed point: from there Newton's and chord steps leave it (the map has steps; measured, residual 0.3 ->
+    1.2 -> 4.3 in three chord steps) and least squares stops at 5.8 (motor 2's angle); the integral states take
+    out the offset a linearisation off the fixed point leaves."""
+    z = step(p, stance, np.concatenate([x_star, _on_reference(p, stance, x_star, u_star)]), u_star, servo)[:7]
+    return z, float(np.max(np.abs((step(p, stance, z, u_star, servo)[:7] - z) / STATE_SCALE)))
+
+
+def jacobian_z(p: Params, stance: Stance, z: np.ndarray, u: np.ndarray, servo: tuple[float, float]) -> np.ndarray:
+    """d(F, apex)/dz (9, 7) by central differences (steps Z_FD)."""
+    return gait.central_differences(lambda zz: step(p, stance, zz, u, servo), z, Z_FD)
+
+
+def _on_reference(p: Params, stance: Stance, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """The motors' (phi1, phi2, phi1', phi2') on the reference at the touch-down of phase x[0]."""
+    r = control.reference(p, stance, u).arrays(np.array([x[0]]))
+    return np.concatenate([r["q12"][:, 0], r["qd12"][:, 0]])
+
+
+def design(p: Params, stance: Stance, x_star: np.ndarray, u_star: np.ndarray, bounds: tuple[np.ndarray, np.ndarray],
+           apex_star: np.ndarray) -> tuple[dict[str, control.Controller], dict[str, Any]]:
+    """The three controllers (control.MODES) designed on the servo law's map at u* in the reading's coordinates
+    with the apex's integral states (the module docstring), each regulating the fixed point's reading y_s and
+    the gait's apex ``apex_star`` (height [m], speed [m/s]), and what the design found for control.json."""
+    servo = (p.sim.kp, p.sim.kv)
+    z_s, residual = operating_point(p, stance, x_star, u_star, servo)
+    jz = jacobian_z(p, stance, z_s, u_star, servo)
+    ju = gait.central_differences(lambda u: step(p, stance, z_s, u, servo), u_star, control.U_FD)
+    a, d, b, e = jz[:7], jz[7:], ju[:7], ju[7:]
+    ref = control.reference(p, stance, u_star)
+    delay = p.control.read_delay_s
+
+    def read(z):
+        return control.measure(p, ref, z[:3], delay, servo, z[3:])
+
+    c = gait.central_differences(read, z_s, Z_FD)
+    y_s, c_inv, w = read(z_s), np.linalg.inv(c), np.diag(1.0 / np.asarray(apex_star, float))
+    a_aug = np.block([[c @ a @ c_inv, np.zeros((7, 2))], [w @ d @ c_inv, np.eye(2)]])
+    b_aug = np.vstack([c @ b, w @ e])
+    scale = np.concatenate([STATE_SCALE, [INTEGRAL_SCALE] * 2])
+    info = {"plant": "servo", "z_s": z_s.tolist(), "operating_point_residual": residual}
+    ctls = {}
+    for m in control.MODES:
+        full = control.design(m, x_star, u_star, a_aug, b_aug, bounds, y_s, scale, info)
+        ctls[m] = dataclasses.replace(full, gain=full.gain[:, :7], integral_gain=full.gain[:, 7:],
+                                      apex_star=np.asarray(apex_star, float))
+    found = {"state": list(control.READING), "z_s": z_s.tolist(), "operating_point_residual": residual, "y_s": y_s.tolist(),
+             "apex_s": (step(p, stance, z_s, u_star, servo)[7:]).tolist(), "A": a.tolist(), "B": b.tolist(),
+             "C": c.tolist(), "D": d.tolist(), "E": e.tolist(), "open_loop_eigenvalues": control.eigenvalues(a),
+             "z_steps": Z_FD.tolist(), "u_steps": control.U_FD.tolist(), "motor_scale": MOTOR_SCALE.tolist(),
+             "integral_scale": INTEGRAL_SCALE}
+    return ctls, found
