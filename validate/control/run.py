@@ -17,8 +17,8 @@ from tqdm import tqdm
 
 from leglab.model.params import Params, load_params, to_toml
 from leglab.outputs import staged_output, write_json
-from leglab.stride import control, gait, servo_plant
 from leglab.stance.planner import Stance
+from leglab.stride import control, gait, servo_plant
 from leglab.stride.disturbances import Disturbance
 from leglab.stride.stride import Reference
 from validate.control import engine_run, recovery
@@ -144,8 +144,7 @@ def report(doc: dict[str, Any]) -> str:
              (f"Each route's controller reads the touch-down state (phase, phi, phi') {1e3 * doc['gait']['read_delay_s']:g} ms "
               f"after the touch-down (control.read_delay_s). The gait's reading: phi' {doc['gait']['y_star'][2]:.4g} rad/s "
               f"with ideal servos, {doc['gait']['y_star_servo'][2]:.4g} rad/s with the engines' servo law (its motors ring "
-              f"after a landing); the finite-servo routes regulate the {doc['parameters']['control']['reference_reading']} "
-              "one (control.reference_reading)."), "",
+              f"after a landing). {_finite_servo_sentence(doc)}"), "",
              "| disturbance | controller | " + " | ".join(f"{r}: recovered at / worst height, speed % / fall" for r in routes) + " |",
              "|---|---|" + "---|" * len(routes)]
     for name, entry in doc["cases"].items():
@@ -163,3 +162,20 @@ def report(doc: dict[str, Any]) -> str:
         lines.append(f"| {m} | " + " | ".join(
             f"{per_route[r]['recovered']} / {per_route[r]['falls']} / {per_route[r]['runs']}" for r in routes) + " |")
     return "\n".join(lines) + "\n"
+
+
+def _finite_servo_sentence(doc: dict[str, Any]) -> str:
+    """What control.md says the finite-servo routes' controller regulates."""
+    design = doc["servo_design"]
+    if design is None:
+        return (f"The finite-servo routes regulate the {doc['parameters']['control']['reference_reading']} one with leglab's "
+                "gain (control.reference_reading).")
+    return ("The finite-servo routes' controller is designed on the servo law's own map (control.plant = servo): it "
+            f"reads the motors too, regulates the reading {_fmt(design['y_s'])} (control.json servo_design.state) of the "
+            "state one landing from the gait gives (its residual from a fixed point "
+            f"{design['operating_point_residual']:.3g}) and sums the apex's relative errors (the integral).")
+
+
+def _fmt(v: list[float]) -> str:
+    return "(" + ", ".join(f"{x:.4g}" for x in v) + ")"
+

@@ -187,11 +187,13 @@ def test_the_reading_is_the_strides_own_state_a_delay_after_its_touch_down(gait_
     assert abs(y[2] - x[2]) > 0.5 * abs(x[2])  # and it is not the post-impact state: the motors ring
 
 
-def _integral_controller(gain=np.array([[0.0, 0.0, 0.0]]), ki=np.array([[0.5, -1.0]])):
-    """A one-input (swing) controller with an integral gain, the gait's apex (0.4 m, 0.5 m/s)."""
+def _integral_controller():
+    """A one-input (swing) controller with no state gain, an integral gain (0.5, -1) and the gait's apex (0.4 m,
+    0.5 m/s)."""
     u_star = np.array([1.0, 0.2, 0.0])
-    c = control.Controller("fixed", np.zeros(3), u_star, gain, np.array([0.8, 0.17, -5.0]), np.array([1.2, 0.23, 5.0]),
-                           ("swing_s",), integral_gain=ki, apex_star=np.array([0.4, 0.5]))
+    c = control.Controller("fixed", np.zeros(3), u_star, np.zeros((1, 3)), np.array([0.8, 0.17, -5.0]),
+                           np.array([1.2, 0.23, 5.0]), ("swing_s",), integral_gain=np.array([[0.5, -1.0]]),
+                           apex_star=np.array([0.4, 0.5]))
     return c, u_star
 
 

@@ -19,6 +19,7 @@ from validate.__main__ import main
     (["--set", "control.read_delay_s=0"], "control.read_delay_s = 0: out of range for the route mujoco; allowed: > 0"),
     (["--set", "control.read_delay_s=0.05"], "control.read_delay_s = 0.05"),
     (["--set", "control.reference_reading=engine"], "control.reference_reading = 'engine'"),
+    (["--set", "control.plant=engine"], "control.plant = 'engine'"),
 ])
 def test_bad_input_exits_2_and_writes_nothing(tmp_path, capsys, argv, message):
     out = tmp_path / "out"
