@@ -26,9 +26,12 @@ from leglab.model.params import Params
 from leglab.stance.planner import Stance
 from leglab.stride import control, gait
 
-# Bryson's scales of the motors' states in the LQR weight (assumption: a motor 0.01 rad (0.6 deg) or 10 rad/s
-# off its fixed point costs as much as the ankle 1 deg or 1 rad/s off its own)
-MOTOR_SCALE = np.array([0.01, 0.01, 10.0, 10.0])
+# Bryson's scales of the motors' states in the LQR weight: a motor 0.1 rad or 100 rad/s off costs as much as the
+# ankle 1 deg or 1 rad/s off. Chosen by measurement (`python -m validate control --disturbance engine_servos --routes
+# mujoco,drake --set leg.motor_torque_max=10000 --set control.plant=servo`, the stiffness held): with 0.01 rad and
+# 10 rad/s both engines left the gait by stride 10 (Drake 81 % slow, MuJoCo 171 %); with these Drake stays within
+# 1.2 % to stride 48. The engines' motors ring otherwise than leglab's, so a gain that leans on them does not carry.
+MOTOR_SCALE = np.array([0.1, 0.1, 100.0, 100.0])
 STATE_SCALE = np.concatenate([gait.SCALE[:3], MOTOR_SCALE])  # of z and of the reading y [s, rad, rad/s]
 INTEGRAL_SCALE = 0.01  # Bryson's scale of each summed relative apex error (1 %, the recovery band)
 # central-difference steps of z: the servo law's map has steps (a motor's torque bound met or not, a stick-slip
