@@ -35,7 +35,8 @@ MOTOR_SCALE = np.array([0.1, 0.1, 100.0, 100.0])
 STATE_SCALE = np.concatenate([gait.SCALE[:3], MOTOR_SCALE])  # of z and of the reading y [s, rad, rad/s]
 INTEGRAL_SCALE = 0.01  # Bryson's scale of each summed relative apex error (1 %, the recovery band)
 # central-difference steps of z: the servo law's map has steps (a motor's torque bound met or not, a stick-slip
-# switch) of ~1e-4 of a rate: steps of 1e-5 rad/s in phi2' give a slope 25x those of 1e-6 and 1e-4 (measured)
+# switch) of ~1e-4 of a rate: steps of 1e-5 rad/s in phi2' give a slope 25x those of 1e-6 and 1e-4 (measured at
+# the 17 N m bound)
 Z_FD = np.array([1e-5, 1e-4, 1e-3, 1e-4, 1e-4, 1e-3, 1e-3])
 
 
@@ -50,9 +51,9 @@ def operating_point(p: Params, stance: Stance, x_star: np.ndarray, u_star: np.nd
                     servo: tuple[float, float]) -> tuple[np.ndarray, float]:
     """(z_s, residual): the state one landing from the gait's x* gives under the servo law (the motors as they ring),
     where the design linearises the map, and max |F(z_s) - z_s| / STATE_SCALE, how far it is from a fixed point.
-    Not a fixed point: from there Newton's and chord steps leave it (the map has steps; measured, residual 0.3 ->
-    1.2 -> 4.3 in three chord steps) and least squares stops at 5.8 (motor 2's angle); the integral states take
-    out the offset a linearisation off the fixed point leaves."""
+    Not a fixed point: from there chord steps leave it (the map has steps; measured with the torque bound lifted,
+    residual 0.3 -> 1.2 -> 4.3 in three chord steps) and least squares stops at 5.8 (motor 2's angle, at the
+    17 N m bound); the integral states take out the offset a linearisation off the fixed point leaves."""
     z = step(p, stance, np.concatenate([x_star, _on_reference(p, stance, x_star, u_star)]), u_star, servo)[:7]
     return z, float(np.max(np.abs((step(p, stance, z, u_star, servo)[:7] - z) / STATE_SCALE)))
 
