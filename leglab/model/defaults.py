@@ -319,7 +319,7 @@ RULES: dict[str, dict[str, Rule]] = {
                                           "only leglab's map has) and at most 20 ms (a tenth of the stance: later, the "
                                           "stance has moved on)"),
         "reference_reading": choice(("servo", "ideal"), "the servo models leglab's map has"),
-        "plant": choice(("servo", "ideal"), "the servo models leglab's map has"),
+        "plant": choice(("servo", "ideal"), "the controller designs leglab.stride has"),
     },
     "drake": {
         "time_step": number(1e-6, 1e-2, "Drake's discrete step, 1 us to 10 ms; te / 20 bounds it too"),

@@ -146,8 +146,9 @@ def lqr(a: np.ndarray, b: np.ndarray, u_scale: np.ndarray, x_scale: np.ndarray |
 
 @dataclass
 class Controller:
-    """u = clip(u* - K (y - y*), lo, hi) on the inputs it uses (the others held at u*): y the touch-down state as
-    read (:func:`measure`; the first d = K's columns of it), y* the one regulated, x* the gait's post-impact state
+    """u = clip(u* - K (y - y*) - Ki xi, lo, hi) on the inputs it uses (the others held at u*): y the touch-down
+    state as read (:func:`measure`; the first d = K's columns of it), y* the one regulated, xi the integral of the
+    apex's relative errors (:meth:`accumulate`; only with an integral gain Ki), x* the gait's post-impact state
     (where a run starts)."""
 
     mode: str

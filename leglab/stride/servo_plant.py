@@ -72,7 +72,7 @@ def _on_reference(p: Params, stance: Stance, x: np.ndarray, u: np.ndarray) -> np
 def design(p: Params, stance: Stance, x_star: np.ndarray, u_star: np.ndarray, bounds: tuple[np.ndarray, np.ndarray],
            apex_star: np.ndarray) -> tuple[dict[str, control.Controller], dict[str, Any]]:
     """The three controllers (control.MODES) designed on the servo law's map at u* in the reading's coordinates
-    with the apex's integral states (the module docstring), each regulating the fixed point's reading y_s and
+    with the apex's integral states (the module docstring), each regulating the operating point's reading y_s and
     the gait's apex ``apex_star`` (height [m], speed [m/s]), and what the design found for control.json."""
     servo = (p.sim.kp, p.sim.kv)
     z_s, residual = operating_point(p, stance, x_star, u_star, servo)

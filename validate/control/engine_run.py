@@ -7,7 +7,7 @@ t - T_i, T_i its planned start: T_1 = 0, and T_{i+1} the planned touch-down near
 T_i plus the whole number of periods (usually one, possibly none) that puts it nearest
 (:func:`leglab.stride.control.wrap_phase`), exactly as leglab's map does. A touch-down is the toe's first step at
 or below MIN_CLEARANCE after at least MIN_STRIDE_FRACTION (:mod:`leglab.stride.control`) of a period in which it flew; its state
-x = (t_td - T_{i+1}, phi, phi') is read control.read_delay_s later (an engine's impact lasts a few steps;
+x = (t_td - T_{i+1}, phi, phi', phi1, phi2, phi1', phi2') (:data:`leglab.stride.control.READING`) is read control.read_delay_s later (an engine's impact lasts a few steps;
 leglab's map reads its own as late, :func:`leglab.stride.control.measure`) and the new inputs act from that step. The disturbances act as
 :mod:`leglab.stride.disturbances` defines them, at the same times as in leglab.
 """

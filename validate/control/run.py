@@ -141,7 +141,9 @@ def report(doc: dict[str, Any]) -> str:
               f"{doc['gait']['residual']:.2g}). Recovered: every later stride within {RECOVERED_PCT:g} % of the gait's "
               "apex height and speed; worst: the largest deviation from the disturbed stride on. A stride with no flight has "
               "no apex: it counts as outside the band, and worst skips it."), "",
-             (f"Each route's controller reads the touch-down state (phase, phi, phi') {1e3 * doc['gait']['read_delay_s']:g} ms "
+             (f"Each route reads the touch-down state (phase, phi, phi', the motors' angles and rates; a design on ideal "
+              "servos weighs the first three) "
+              f"{1e3 * doc['gait']['read_delay_s']:g} ms "
               f"after the touch-down (control.read_delay_s). The gait's reading: phi' {doc['gait']['y_star'][2]:.4g} rad/s "
               f"with ideal servos, {doc['gait']['y_star_servo'][2]:.4g} rad/s with the engines' servo law (its motors ring "
               f"after a landing). {_finite_servo_sentence(doc)}"), "",
