@@ -98,6 +98,18 @@ def next_state(rec: StrideRecord, ref: Reference) -> np.ndarray:
 READING = ("phase_s", "phi_rad", "dphi_radps", "phi1_rad", "phi2_rad", "dphi1_radps", "dphi2_radps")
 
 
+def reading(phase: float, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+    """READING from the phase [s] and the joints' angles q [rad] and rates qd [rad/s] (phi1, phi2, phi3): phi is
+    phi3 - phi1, the motors are phi1, phi2."""
+    return np.array([float(phase), q[2] - q[0], qd[2] - qd[0], q[0], q[1], qd[0], qd[1]], float)
+
+
+def reference_motors(ref: Reference, t: float) -> np.ndarray:
+    """The motors' (phi1, phi2 [rad], phi1', phi2' [rad/s]) on the reference ``ref`` at t [s] of its clock."""
+    r = ref.arrays(np.array([t]))
+    return np.concatenate([r["q12"][:, 0], r["qd12"][:, 0]])
+
+
 def measure(p: Params, ref: Reference, x: np.ndarray, delay: float, servo=None, motors=None) -> np.ndarray:
     """The touch-down state as the controller reads it (READING): phase [s], then phi [rad], phi' [rad/s] and
     the motors' phi1, phi2 [rad] and rates [rad/s], ``delay`` [s] after the touch-down, from its post-impact state
@@ -106,13 +118,11 @@ def measure(p: Params, ref: Reference, x: np.ndarray, delay: float, servo=None, 
     few steps); with finite servos the motors ring after a landing, so this is not x."""
     x = np.asarray(x, float)
     if delay == 0.0:  # the post-impact instant
-        m = np.asarray(motors, float) if motors is not None else np.concatenate(
-            [(r := ref.arrays(np.array([x[0]])))["q12"][:, 0], r["qd12"][:, 0]])
+        m = np.asarray(motors, float) if motors is not None else reference_motors(ref, float(x[0]))
         return np.concatenate([x[:3], m])
     toe_dx = float(x[3]) if len(x) > 3 else 0.0
     s = ground_series(p, ref, float(x[0]), float(x[1]), float(x[2]), 0.0, toe_dx, delay, servo, motors)
-    q, qd = s["q"][-1], s["qd"][-1]
-    return np.array([float(x[0]), q[2] - q[0], qd[2] - qd[0], q[0], q[1], qd[0], qd[1]])
+    return reading(float(x[0]), s["q"][-1], s["qd"][-1])
 
 
 def servo_reading(p: Params, ref: Reference, x_star: np.ndarray, delay: float, servo: tuple[float, float]) -> np.ndarray:

@@ -48,25 +48,22 @@ def step(p: Params, stance: Stance, z: np.ndarray, u: np.ndarray, servo: tuple[f
 
 
 def operating_point(p: Params, stance: Stance, x_star: np.ndarray, u_star: np.ndarray,
-                    servo: tuple[float, float]) -> tuple[np.ndarray, float]:
-    """(z_s, residual): the state one landing from the gait's x* gives under the servo law (the motors as they ring),
-    where the design linearises the map, and max |F(z_s) - z_s| / STATE_SCALE, how far it is from a fixed point.
+                    servo: tuple[float, float]) -> tuple[np.ndarray, float, np.ndarray]:
+    """(z_s, residual, apex): the state one landing from the gait's x* gives under the servo law (the motors as they ring),
+    where the design linearises the map, max |F(z_s) - z_s| / STATE_SCALE, how far it is from a fixed point, and the apex
+    (height [m], speed [m/s]) of the stride from it.
     Not a fixed point: from there chord steps leave it (the map has steps; measured with the torque bound lifted,
     residual 0.3 -> 1.2 -> 4.3 in three chord steps) and least squares stops at 5.8 (motor 2's angle, at the
     17 N m bound); the integral states take out the offset a linearisation off the fixed point leaves."""
-    z = step(p, stance, np.concatenate([x_star, _on_reference(p, stance, x_star, u_star)]), u_star, servo)[:7]
-    return z, float(np.max(np.abs((step(p, stance, z, u_star, servo)[:7] - z) / STATE_SCALE)))
+    on_reference = control.reference_motors(control.reference(p, stance, u_star), float(x_star[0]))
+    z = step(p, stance, np.concatenate([x_star, on_reference]), u_star, servo)[:7]
+    after = step(p, stance, z, u_star, servo)
+    return z, float(np.max(np.abs((after[:7] - z) / STATE_SCALE))), after[7:]
 
 
 def jacobian_z(p: Params, stance: Stance, z: np.ndarray, u: np.ndarray, servo: tuple[float, float]) -> np.ndarray:
     """d(F, apex)/dz (9, 7) by central differences (steps Z_FD)."""
     return gait.central_differences(lambda zz: step(p, stance, zz, u, servo), z, Z_FD)
-
-
-def _on_reference(p: Params, stance: Stance, x: np.ndarray, u: np.ndarray) -> np.ndarray:
-    """The motors' (phi1, phi2, phi1', phi2') on the reference at the touch-down of phase x[0]."""
-    r = control.reference(p, stance, u).arrays(np.array([x[0]]))
-    return np.concatenate([r["q12"][:, 0], r["qd12"][:, 0]])
 
 
 def design(p: Params, stance: Stance, x_star: np.ndarray, u_star: np.ndarray, bounds: tuple[np.ndarray, np.ndarray],
@@ -75,7 +72,7 @@ def design(p: Params, stance: Stance, x_star: np.ndarray, u_star: np.ndarray, bo
     with the apex's integral states (the module docstring), each regulating the operating point's reading y_s and
     the gait's apex ``apex_star`` (height [m], speed [m/s]), and what the design found for control.json."""
     servo = (p.sim.kp, p.sim.kv)
-    z_s, residual = operating_point(p, stance, x_star, u_star, servo)
+    z_s, residual, apex_s = operating_point(p, stance, x_star, u_star, servo)
     jz = jacobian_z(p, stance, z_s, u_star, servo)
     ju = gait.central_differences(lambda u: step(p, stance, z_s, u, servo), u_star, control.U_FD)
     a, d, b, e = jz[:7], jz[7:], ju[:7], ju[7:]
@@ -90,14 +87,14 @@ def design(p: Params, stance: Stance, x_star: np.ndarray, u_star: np.ndarray, bo
     a_aug = np.block([[c @ a @ c_inv, np.zeros((7, 2))], [w @ d @ c_inv, np.eye(2)]])
     b_aug = np.vstack([c @ b, w @ e])
     scale = np.concatenate([STATE_SCALE, [INTEGRAL_SCALE] * 2])
-    info = {"plant": "servo", "z_s": z_s.tolist(), "operating_point_residual": residual}
+    info = {"plant": "servo"}  # the design itself is control.json's servo_design
     ctls = {}
     for m in control.MODES:
         full = control.design(m, x_star, u_star, a_aug, b_aug, bounds, y_s, scale, info)
         ctls[m] = dataclasses.replace(full, gain=full.gain[:, :7], integral_gain=full.gain[:, 7:],
                                       apex_star=np.asarray(apex_star, float))
     found = {"state": list(control.READING), "z_s": z_s.tolist(), "operating_point_residual": residual, "y_s": y_s.tolist(),
-             "apex_s": (step(p, stance, z_s, u_star, servo)[7:]).tolist(), "A": a.tolist(), "B": b.tolist(),
+             "apex_s": apex_s.tolist(), "A": a.tolist(), "B": b.tolist(),
              "C": c.tolist(), "D": d.tolist(), "E": e.tolist(), "open_loop_eigenvalues": control.eigenvalues(a),
              "z_steps": Z_FD.tolist(), "u_steps": control.U_FD.tolist(), "motor_scale": MOTOR_SCALE.tolist(),
              "integral_scale": INTEGRAL_SCALE}

@@ -15,6 +15,7 @@ leglab's map reads its own as late, :func:`leglab.stride.control.measure`) and t
 from __future__ import annotations
 
 import time
+from bisect import bisect_left
 from typing import Any
 
 import numpy as np
@@ -65,7 +66,7 @@ class Schedule:
         reading (control.READING, from the joints' q, qd: phi1, phi2, phi3), inputs and reference from step j."""
         phase, periods = control.wrap_phase(t_td - self.start_s - self.ref.period, self.ref.period)
         self.start_s += (1 + periods) * self.ref.period
-        x = np.array([phase, q[2] - q[0], qd[2] - qd[0], q[0], q[1], qd[0], qd[1]])
+        x = control.reading(phase, q, qd)
         self.xi = self.ctl.accumulate(self.xi, apex, self.us[-1])
         u = self.ctl(x, self.xi)
         self.xs.append(x)
@@ -161,8 +162,7 @@ def run(engine: str, p: Params, stance: Stance, ctl: control.Controller, case: D
             if t_td is not None:
                 # the stride that ended: its samples from its touch-down (the read delay's steps after it
                 # stay in it, as in stride_rows)
-                i0 = int(np.searchsorted(keep["t"], ev.tds[-2] - 1e-12))
-                i1 = int(np.searchsorted(keep["t"], t_td - 1e-12))
+                i0, i1 = bisect_left(keep["t"], ev.tds[-2] - 1e-12), bisect_left(keep["t"], t_td - 1e-12)
                 apex = flight_apex(np.asarray(keep["t"][i0:i1]), np.asarray(keep["toe"][i0:i1])[:, 1],
                                    np.asarray(keep["com"][i0:i1]), np.asarray(keep["kicks"][i0:i1]))
                 sched.touchdown(j + 1, t_td, np.asarray(s["q"], float), np.asarray(s["qd"], float), apex[:2])
