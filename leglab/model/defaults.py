@@ -92,6 +92,9 @@ DEFAULTS: dict[str, dict[str, tuple[Any, str]]] = {
         "contact_model": ("slides", "toe-floor model on frictional ground: 'slides' = one-sided limit on the toe's z slide and "
                                     "Coulomb friction mu Fn (Fn of the previous step) as the x slide's frictionloss; 'geom' = "
                                     "MuJoCo's toe-sphere/floor contact, whose convex cone lifts a sliding toe (validate.studies.contact)"),
+        "friction_bound": ("predicted", "the slides model's Coulomb bound mu Fn in a step: 'predicted' = Fn extrapolated from the "
+                                        "two steps before (2 Fn_i - Fn_i-1); 'solved' = b = mu Fn(b) solved within the step "
+                                        "(secant steps on mj_forward): Coulomb's law at every step (validate.studies.contact)"),
         "friction_update_steps": (1, "steps between updates of the slides model's Coulomb bound mu Fn (1: every step; "
                                      "k > 1: held k steps, predicted to their middle; validate.studies.contact)"),
         "contact_dampratio": (1.0, "damping ratio of the toe-floor normal constraint [-] (critical; validate.studies.contact)"),
@@ -173,6 +176,7 @@ SPRING_LAWS = ("torsional", "linear")
 GROUNDS = ("pinned", "contact")
 INTEGRATORS = ("Euler", "implicit", "implicitfast", "RK4")
 CONTACT_MODELS = ("slides", "geom")
+FRICTION_BOUNDS = ("predicted", "solved")
 CONES = ("elliptic", "pyramidal")
 TOE_GEOMS = ("sphere", "box")
 DRAKE_APPROXIMATIONS = ("tamsi", "lagged", "sap", "similar")
@@ -291,6 +295,7 @@ RULES: dict[str, dict[str, Rule]] = {
         "contact_solimp": number(1e-4, 0.9999, "MuJoCo's impedance range (0.9999 is its maximum)"),
         "toe_radius": number(1e-6, 0.05, "a toe sphere of 1 um to 5 cm"),
         "contact_model": choice(CONTACT_MODELS, "the toe-floor models validate implements"),
+        "friction_bound": choice(FRICTION_BOUNDS, "the slides model's two ways to set Coulomb's bound in a step"),
         "friction_update_steps": integer(1, 1000, "steps the slides model holds its Coulomb bound (1 = every step)"),
         "contact_dampratio": number(0.0, 100.0, "a damping ratio of the normal constraint: > 0, and beyond 100 the "
                                                 "contact is a dashpot", lo_open=True),

@@ -215,6 +215,9 @@ RELATIONS: list[tuple[str, Any, Any]] = [
     ("plan.n_samples", lambda r: r["plan"]["n_samples"] >= min_samples(r["plan"]),
      lambda r: f"n_samples >= {min_samples(r['plan'])} (Eq. 10's extremes over [0, te] sampled to 1e-3 of the fastest "
                f"motion, w = {_fastest_rate(r['plan']):.4g} rad/s)"),
+    ("sim.friction_update_steps", lambda r: r["sim"]["friction_bound"] == "predicted" or r["sim"]["friction_update_steps"] == 1,
+     lambda r: "1 with sim.friction_bound = 'solved' (a solved bound is Coulomb's at every step; holding it is "
+               "the predicted bound's option)"),
     ("sim.crank_length", lambda r: r["sim"]["crank_length"] < r["leg"]["l2"],
      lambda r: f"1 mm <= crank_length < l2 = {r['leg']['l2']} m (the crank is parallel to the shank)"),
     ("sim.timestep", lambda r: r["sim"]["timestep"] <= r["plan"]["te"] / MIN_STEPS_PER_STANCE,

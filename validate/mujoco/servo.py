@@ -21,7 +21,7 @@ a diverged state raised (autoreset is off in :func:`validate.mujoco.model.build_
 
 from __future__ import annotations
 
-from typing import Iterator
+from collections.abc import Iterator
 
 import mujoco
 import numpy as np
@@ -101,7 +101,8 @@ def steps(model: mujoco.MjModel, data: mujoco.MjData, ctrl: np.ndarray, t: np.nd
     Before the first step the soft constraints are preloaded (``preload``,
     :func:`validate.mujoco.preload.preload_constraints`) and the slides ground's first friction
     bound found (``slides``). Each step: ctrl, ``mj_forward`` (everything at t_i, whatever the
-    integrator), checks, yield, ``mj_step``, checks, the slides ground's next bound. After the
+    integrator), the solved bound (sim.friction_bound = "solved"), checks, yield, ``mj_step``, checks,
+    the slides ground's next bound (the prediction, or the solved bound's first guess). After the
     last step ``data`` holds the state at t_{N-1} + dt. Raises SimulationError
     (:func:`check_warnings`) where a step warns or diverges.
     """
@@ -113,6 +114,9 @@ def steps(model: mujoco.MjModel, data: mujoco.MjData, ctrl: np.ndarray, t: np.nd
         if i == 0 and slides is not None:  # the first bound from the starting state's Fn
             slides.start(model, data)
         mujoco.mj_forward(model, data)
+        if slides is not None and not slides.solve(model, data):
+            raise SimulationError(f"t = {t[i]:.6f} s: the slides ground's solved Coulomb bound did not converge in "
+                                  f"{slides_ground.SOLVE_ITERATIONS} secant steps", time_s=float(t[i]))
         check_warnings(model, data, t[i])
         yield i
         mujoco.mj_step(model, data)

@@ -11,6 +11,11 @@ toe's displacement from its stance point is exactly (toe_x, toe_z). The ground i
   Coulomb's bound mu Fn is written into ``dof_frictionloss`` before every step from the
   previous step's Fn (one step lagged, as Drake's "Lagged" contact approximation does), with
   mu = plan.mu_k while the toe slides (|toe_x'| > SLIDING_SPEED) and plan.mu_s while it sticks.
+  With sim.friction_bound = "solved" the prediction is only the first guess: within the step the
+  bound b is then solved for b = mu Fn(b) (:func:`solve_bounds`, secant steps on mj_forward), so
+  Coulomb's law holds at the step itself. The predicted bound can oscillate: where the toe starts
+  to slide late in a stance the extrapolation feeds a two-step mode of Fn and Ff that grows (measured
+  on the free-flying leg's lift-off, |Ff| / Fn reaching 10; the README's "MuJoCo's friction").
 
 Why not MuJoCo's geom contact: its friction cone is convex, so in sliding its solution keeps the
 residual in the dual cone, a_n - aref_n = mu |a_t - aref_t| ~ mu (1/dt) |v_t|: a sliding toe is
@@ -36,6 +41,8 @@ LIFT_RANGE = 1.0  # [m] the toe_z slide's upper limit: never reached by a stance
 SLIDING_SPEED = 1e-4  # [m/s] |toe_x'| above this: kinetic friction mu_k; below: static mu_s
 START_ITERATIONS = 8  # fixed-point iterations for the first step's bound (converges to ~1e-6 N)
 PREDICT = True  # predict Fn one step ahead (validate.studies.contact turns it off to measure the lag)
+SOLVE_ITERATIONS = 20  # secant steps of the solved bound before the step counts as diverged
+SOLVE_RTOL = 1e-9  # the solved bound b meets |mu Fn(b) - b| <= SOLVE_RTOL max(b, mu Fn(b))
 
 
 def mu_pair(p: Params) -> tuple[float, float]:
@@ -66,6 +73,11 @@ def apply(spec: mujoco.MjSpec, p: Params) -> None:
     jx.solimp_friction = solimp
 
 
+def friction_coefficient(vx, mu_s: float, mu_k: float):
+    """mu_k where the toe slides (|vx| > SLIDING_SPEED [m/s]), else mu_s."""
+    return mu_s if mu_s == mu_k else np.where(np.abs(vx) > SLIDING_SPEED, mu_k, mu_s)
+
+
 def next_bound(fn, fn_prev, vx, mu_s: float, mu_k: float, ahead: float = 1.0) -> np.ndarray:
     """Coulomb's bound [N] for the next step: mu times Fn extrapolated one step ahead.
 
@@ -75,9 +87,44 @@ def next_bound(fn, fn_prev, vx, mu_s: float, mu_k: float, ahead: float = 1.0) ->
     (vx: the toe's velocity after the step), else mu_s. ``ahead``: steps to predict over (the
     middle of the next held interval, (k + 1) / 2 for sim.friction_update_steps = k).
     """
-    mu = mu_s if mu_s == mu_k else np.where(np.abs(vx) > SLIDING_SPEED, mu_k, mu_s)
+    mu = friction_coefficient(vx, mu_s, mu_k)
     fn = np.asarray(fn, float)
     return mu * np.maximum(fn + ahead * (fn - np.asarray(fn_prev)) if PREDICT else fn, 0.0)
+
+
+def solve_bounds(evaluate, bound: np.ndarray, fn: np.ndarray, mu,
+                 points: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Coulomb's bound solved within a step: b = mu Fn(b) [N] for each point, by secant steps from ``bound``.
+
+    ``evaluate(b, active)`` writes the bounds b of the points ``active`` (bool mask) into the model, runs
+    the step's forward for those points and returns every point's Fn [N]; ``fn`` is Fn at ``bound``. Fn
+    depends on b only where the friction is at its bound (sliding), so a sticking point converges in one
+    step (b = mu Fn). ``points``: the points to solve (a mask; default all). Returns the bounds last
+    evaluated (the model holds them) and a mask of the points that did not converge in SOLVE_ITERATIONS
+    (none, normally).
+    """
+    fn = np.asarray(fn, float)
+    b0 = np.asarray(bound, float).copy()
+    r0 = mu * fn - b0
+    todo = np.abs(r0) > SOLVE_RTOL * np.maximum(b0, mu * fn)
+    if points is not None:
+        todo &= points
+    last = b0.copy()  # what the model holds
+    b1 = np.maximum(b0 + r0, 0.0)  # the first step: the fixed point's, b = mu Fn(b0)
+    for _ in range(SOLVE_ITERATIONS):
+        if not todo.any():
+            break
+        f1 = mu * evaluate(b1, todo)
+        last = np.where(todo, b1, last)
+        r1 = f1 - b1
+        ok = np.abs(r1) <= SOLVE_RTOL * np.maximum(b1, f1)
+        moved = b1 != b0
+        slope = np.where(moved, (r1 - r0) / np.where(moved, b1 - b0, 1.0), -1.0)
+        step = np.where(slope != 0.0, -r1 / np.where(slope != 0.0, slope, 1.0), r1)  # secant (flat: fixed point)
+        b0, r0 = np.where(todo, b1, b0), np.where(todo, r1, r0)
+        todo &= ~ok
+        b1 = np.where(todo, np.maximum(b1 + step, 0.0), b1)
+    return last, todo
 
 
 class LaggedFriction:
@@ -88,6 +135,7 @@ class LaggedFriction:
         self.dof_x = int(model.jnt_dofadr[model.joint("toe_x").id])
         self.mu_s, self.mu_k = mu_pair(p)
         self.every = int(p.sim.friction_update_steps)
+        self.solved = p.sim.friction_bound == "solved"
         self._prev: float | None = None
         self._steps = 0
 
@@ -110,6 +158,22 @@ class LaggedFriction:
             model.dof_frictionloss[self.dof_x] = float(next_bound(fn, fn, data.qvel[self.dof_x], self.mu_s, self.mu_k))
         mujoco.mj_forward(model, data)
         self._prev = self.normal_force(data)
+
+    def solve(self, model: mujoco.MjModel, data: mujoco.MjData) -> bool:
+        """With the solved bound, after this step's mj_forward: the bound b = mu Fn(b) written in and ``data``
+        computed with it (:func:`solve_bounds`); True when it converged (always, with the predicted bound)."""
+        if not self.solved:
+            return True
+        d = self.dof_x
+
+        def evaluate(b: np.ndarray, active: np.ndarray) -> np.ndarray:
+            model.dof_frictionloss[d] = float(b[0])
+            mujoco.mj_forward(model, data)
+            return np.array([self.normal_force(data)])
+
+        mu = np.array([friction_coefficient(data.qvel[d], self.mu_s, self.mu_k)], float)
+        bound = np.array([model.dof_frictionloss[d]])
+        return not solve_bounds(evaluate, bound, np.array([self.normal_force(data)]), mu)[1][0]
 
     def update(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
         """Write the bound for the next step into ``model.dof_frictionloss`` (after mj_forward or
@@ -188,6 +252,8 @@ def rollout_lagged(model: mujoco.MjModel, p: Params, state0: np.ndarray, ctrl: n
     ahead = 0.5 * (every + 1)
     for i in range(n):
         u[:] = ctrl[:, i]
+        if fric.solved:  # as servo.steps: the step's forward, then its bound solved (each point alone)
+            _solve_batch(b, fric, bound, fn, rows[:, qvel_x], alive, ids)
         _call(b.step, ids)
         state[:, i], sens[:, i] = rows[:, cols], sd
         if warn.sum() > total:  # rollout's rule: a point whose warnings rise stops, repeating its last row
@@ -201,6 +267,23 @@ def rollout_lagged(model: mujoco.MjModel, p: Params, state0: np.ndarray, ctrl: n
             bound[:] = next_bound(fn, prev, rows[:, qvel_x], fric.mu_s, fric.mu_k, ahead)
         prev[:] = fn
     return state, sens
+
+
+def _solve_batch(b: mj_batch.Batch, fric: LaggedFriction, bound: np.ndarray, fn: np.ndarray, vx: np.ndarray,
+                 alive: np.ndarray, ids) -> None:
+    """The solved bound of every live point of a batch step (:func:`solve_bounds`; a point that does not
+    converge raises SimulationError naming it, as :func:`validate.mujoco.servo.steps` does)."""
+    _call(b.forward, ids)
+
+    def evaluate(bnd: np.ndarray, active: np.ndarray) -> np.ndarray:
+        bound[active] = bnd[active]
+        _call(b.forward, np.flatnonzero(active))
+        return fn.copy()
+
+    _, todo = solve_bounds(evaluate, bound.copy(), fn.copy(), friction_coefficient(vx, fric.mu_s, fric.mu_k), alive)
+    if todo.any():
+        raise SimulationError(f"slides ground: the solved Coulomb bound did not converge in {SOLVE_ITERATIONS} secant "
+                              f"steps in point(s) {np.flatnonzero(todo).tolist()}")
 
 
 def _call(fn, ids=None) -> None:

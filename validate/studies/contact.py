@@ -58,6 +58,7 @@ SETTINGS: dict[str, list[str]] = {
     "slides, dt 5e-5, kp 2e5, kv 100": ["sim.timestep=5e-5", "sim.kp=2e5", "sim.kv=100"],
     "slides, Fn lagged (no prediction)": ["@no_prediction"],
     "slides, bound held 2 steps": ["sim.friction_update_steps=2"],
+    "slides, bound solved in the step": ["sim.friction_bound=solved"],
     "geom (stock contact)": GEOM,
     "geom, pyramidal": GEOM + ["sim.cone=pyramidal"],
     "geom, impratio 100": GEOM + ["sim.impratio=100"],
@@ -71,7 +72,8 @@ SETTINGS: dict[str, list[str]] = {
     "geom, solver 10 it, tol 1e-6": GEOM + ["sim.solver_iterations=10", "sim.solver_tolerance=1e-6"],
 }
 QUICK_PLANS = ("default", "sticks", "further", "long")
-QUICK_SETTINGS = ("slides (default)", "slides, dt 1e-4", "slides, Fn lagged (no prediction)", "geom (stock contact)",
+QUICK_SETTINGS = ("slides (default)", "slides, dt 1e-4", "slides, Fn lagged (no prediction)", "slides, bound solved in the step",
+                  "geom (stock contact)",
                   "geom, pyramidal", "geom, impratio 100", "geom, noslip 50", "geom, toe 2 mm")
 TRANSITION_WINDOW = 3e-3  # [s] the "max away from transitions" column leaves out +-3 ms around each
 METRICS = ("slip_onset_s", "slip_end_s", "slip_final_m", "liftoff_s", "Ff_rms_bw", "Ff_max_bw", "Fn_rms_bw",
@@ -287,7 +289,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m validate.studies.contact", description=plain(__doc__.split("\n")[0]))
     parser.add_argument("--out", metavar="DIR", help="output folder (default artifacts/contact_study-<UTC>)")
     parser.add_argument("--overwrite", action="store_true", help="replace the contents of a non-empty --out")
-    parser.add_argument("--quick", action="store_true", help="4 plans x 8 settings")
+    parser.add_argument("--quick", action="store_true", help="4 plans x 9 settings")
     return parser
 
 

@@ -105,6 +105,27 @@ def test_slides_batch_steps_the_states_forward_replay_steps() -> None:
             np.testing.assert_array_equal(a[0], out[name][2], err_msg=name)
 
 
+def test_solved_bound_batch_steps_the_states_forward_replay_steps() -> None:
+    """With sim.friction_bound = "solved" the batch solves each point's bound in its own forwards, as
+    forward_replay's loop does: the same states to 1e-12, the second point's (it slides 12 mm and lifts
+    off) as well, whatever the batch's composition."""
+    p = DEFAULT.replace(sim={"friction_bound": "solved"})
+    t = replay.sim_times(p)
+    pts = POINTS[:2]
+    stance = plan_batch(p, np.deg2rad([a for a, _ in pts]), np.array([b for _, b in pts]), t)
+    with batch_replay.BatchReplay(p, "contact", threads=2) as br:
+        out = br.run(stance)
+    for j, (phi10, dphi10) in enumerate(pts):
+        pj = p.replace(plan={"phi10_deg": phi10, "dphi10": dphi10})
+        ref = replay.forward_replay(pj, plan_stance(pj, t_eval=t), "contact", feedforward=False)
+        for name in ("phi1", "phi2", "phi3", "x", "z", "toe_dx", "toe_dz"):
+            np.testing.assert_allclose(out[name][j], ref[name], rtol=0, atol=1e-12, err_msg=name)
+    with batch_replay.BatchReplay(p, "contact", threads=0) as br:
+        alone = br.run(plan_batch(p, np.deg2rad([pts[1][0]]), np.array([pts[1][1]]), t))
+    for name in ("phi1", "phi2", "phi3", "toe_dx", "toe_dz"):
+        np.testing.assert_array_equal(alone[name][0], out[name][1], err_msg=name)
+
+
 def test_default_plan_slips_when_the_forward_replay_says_so() -> None:
     """The default plan (phi10 37 deg, dphi10 0) asks |Ff|/Fn > mu_s at touch-down, so on frictional
     ground its toe must slide. Independent route: the per-step forward replay's toe drift; the

@@ -141,3 +141,40 @@ def test_agrees_with_the_pd_servo_reference_within_every_target(default_run) -> 
 def test_bad_contact_settings_are_config_errors(key, value, match) -> None:
     with pytest.raises(ConfigError, match=match):
         load_params(sets=[f"{key}={value}"])
+
+
+def test_solved_bound_is_coulomb_at_every_step(default_run) -> None:
+    """sim.friction_bound = "solved": |Ff| <= mu Fn at every step, the first included, and |Ff| = mu Fn
+    while the toe slides, to the solve's 1e-9 (Coulomb's law, no allowance for a lag). The predicted bound,
+    the same run otherwise, exceeds mu Fn by more than 20 % in the first steps (the plan asks 0.743 at t = 0)."""
+    _, _, predicted = default_run
+    q, _, f = _run(("sim.friction_bound=solved",))
+    mu = q.plan.mu_s
+    assert np.all(f["Fn"] >= 0.0)
+    assert np.all(np.abs(f["Ff"]) <= mu * f["Fn"] * (1 + 1e-8) + 1e-12)
+    assert np.max(np.abs(predicted["Ff"]) - 1.2 * mu * predicted["Fn"]) > 0.0
+    v = np.gradient(f["toe_dx"], f["t"])
+    sliding = (np.abs(v) > 0.01) & (f["t"] < 0.035)
+    assert sliding.sum() > 100
+    np.testing.assert_allclose(np.abs(f["Ff"][sliding]), mu * f["Fn"][sliding], rtol=1e-8)
+    assert np.all(f["Ff"][sliding] * v[sliding] < 0)
+
+
+def test_solve_bounds_meets_the_fixed_point_of_a_linear_ground() -> None:
+    """Fn(b) = a - c b (a bound that holds the toe back unloads it): the secant steps reach the closed
+    form b = mu a / (1 + mu c); a point whose Fn does not depend on b (sticking) takes b = mu Fn; a ground
+    with no fixed point (mu Fn jumps over b) is reported as not converged; a point left out is not touched."""
+    a, c, mu = np.array([50.0, 30.0, 20.0, 40.0]), np.array([0.4, 0.0, 0.0, 0.0]), np.array([0.6, 0.6, 1.0, 0.6])
+    jump = np.array([False, False, True, False])
+    touched = np.zeros(4, bool)
+
+    def evaluate(b, active):
+        touched[active] = True
+        return np.where(jump & (b >= 10.0), 0.0, a - c * b)
+
+    bound = np.array([5.0, 3.0, 0.0, 1.0])
+    b, failed = slides_ground.solve_bounds(evaluate, bound, a - c * bound, mu, points=np.array([True, True, True, False]))
+    np.testing.assert_array_equal(failed, [False, False, True, False])
+    assert b[0] == pytest.approx(mu[0] * a[0] / (1 + mu[0] * c[0]), rel=1e-9)
+    assert b[1] == pytest.approx(mu[1] * a[1], rel=1e-12)
+    assert not touched[3] and b[3] == bound[3]
