@@ -94,7 +94,7 @@ DEFAULTS: dict[str, dict[str, tuple[Any, str]]] = {
                                     "MuJoCo's toe-sphere/floor contact, whose convex cone lifts a sliding toe (validate.studies.contact)"),
         "friction_bound": ("predicted", "the slides model's Coulomb bound mu Fn in a step: 'predicted' = Fn extrapolated from the "
                                         "two steps before (2 Fn_i - Fn_i-1); 'solved' = b = mu Fn(b) solved within the step "
-                                        "(secant steps on mj_forward): Coulomb's law at every step (validate.studies.contact)"),
+                                        "(bracketed secant steps on mj_forward): Coulomb's law at every step (validate.studies.contact)"),
         "friction_update_steps": (1, "steps between updates of the slides model's Coulomb bound mu Fn (1: every step; "
                                      "k > 1: held k steps, predicted to their middle; validate.studies.contact)"),
         "contact_dampratio": (1.0, "damping ratio of the toe-floor normal constraint [-] (critical; validate.studies.contact)"),

@@ -116,7 +116,7 @@ def steps(model: mujoco.MjModel, data: mujoco.MjData, ctrl: np.ndarray, t: np.nd
         mujoco.mj_forward(model, data)
         if slides is not None and not slides.solve(model, data):
             raise SimulationError(f"t = {t[i]:.6f} s: the slides ground's solved Coulomb bound did not converge in "
-                                  f"{slides_ground.SOLVE_ITERATIONS} secant steps", time_s=float(t[i]))
+                                  f"{slides_ground.SOLVE_ITERATIONS} steps", time_s=float(t[i]))
         check_warnings(model, data, t[i])
         yield i
         mujoco.mj_step(model, data)

@@ -12,7 +12,7 @@ toe's displacement from its stance point is exactly (toe_x, toe_z). The ground i
   previous step's Fn (one step lagged, as Drake's "Lagged" contact approximation does), with
   mu = plan.mu_k while the toe slides (|toe_x'| > SLIDING_SPEED) and plan.mu_s while it sticks.
   With sim.friction_bound = "solved" the prediction is only the first guess: within the step the
-  bound b is then solved for b = mu Fn(b) (:func:`solve_bounds`, secant steps on mj_forward), so
+  bound b is then solved for b = mu Fn(b) (:func:`solve_bounds`, bracketed steps on mj_forward), so
   Coulomb's law holds at the step itself. The predicted bound can oscillate: where the toe starts
   to slide late in a stance the extrapolation feeds a two-step mode of Fn and Ff that grows (measured
   on the free-flying leg's lift-off, |Ff| / Fn reaching 10; the README's "MuJoCo's friction").
@@ -41,8 +41,8 @@ LIFT_RANGE = 1.0  # [m] the toe_z slide's upper limit: never reached by a stance
 SLIDING_SPEED = 1e-4  # [m/s] |toe_x'| above this: kinetic friction mu_k; below: static mu_s
 START_ITERATIONS = 8  # fixed-point iterations for the first step's bound (converges to ~1e-6 N)
 PREDICT = True  # predict Fn one step ahead (validate.studies.contact turns it off to measure the lag)
-SOLVE_ITERATIONS = 20  # secant steps of the solved bound before the step counts as diverged
-SOLVE_RTOL = 1e-9  # the solved bound b meets |mu Fn(b) - b| <= SOLVE_RTOL max(b, mu Fn(b))
+SOLVE_ITERATIONS = 60  # steps of the solved bound before the step counts as diverged (a bisection from 1e3 N reaches 1e-9 of it in 40)
+SOLVE_RTOL = 1e-9  # the solved bound b meets |mu Fn(b) - b| <= SOLVE_RTOL max(b, mu Fn(b)) (or its bracket, SOLVE_RTOL b)
 
 
 def mu_pair(p: Params) -> tuple[float, float]:
@@ -94,37 +94,45 @@ def next_bound(fn, fn_prev, vx, mu_s: float, mu_k: float, ahead: float = 1.0) ->
 
 def solve_bounds(evaluate, bound: np.ndarray, fn: np.ndarray, mu,
                  points: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """Coulomb's bound solved within a step: b = mu Fn(b) [N] for each point, by secant steps from ``bound``.
+    """Coulomb's bound solved within a step: the root of r(b) = mu Fn(b) - b [N] for each point, from ``bound``.
 
     ``evaluate(b, active)`` writes the bounds b of the points ``active`` (bool mask) into the model, runs
-    the step's forward for those points and returns every point's Fn [N]; ``fn`` is Fn at ``bound``. Fn
-    depends on b only where the friction is at its bound (sliding), so a sticking point converges in one
-    step (b = mu Fn). ``points``: the points to solve (a mask; default all). Returns the bounds last
-    evaluated (the model holds them) and a mask of the points that did not converge in SOLVE_ITERATIONS
-    (none, normally).
+    the step's forward for those points and returns every point's Fn [N]; ``fn`` is Fn at ``bound``. A
+    root is bracketed: r(0) >= 0 (Fn >= 0), and r < 0 once b exceeds what sticking needs (Fn then no
+    longer depends on b), so a sticking point converges in one step (b = mu Fn). Where friction loads the
+    toe (at a landing Fn can grow faster than b / mu) the fixed point's step b <- mu Fn(b) climbs to that
+    regime; once the sign changed, secant steps inside the bracket, the fixed point's or bisection where
+    they leave it. Converged: |r| <= SOLVE_RTOL max(b, mu Fn), or a bracket narrower than SOLVE_RTOL b
+    (Fn jumps there: b is then the bracket's lower end, inside the cone). ``points``: the points to
+    solve (a mask; default all). Returns the bounds last evaluated (the model holds them) and a mask
+    of the points that did not converge in SOLVE_ITERATIONS (none, normally).
     """
-    fn = np.asarray(fn, float)
-    b0 = np.asarray(bound, float).copy()
-    r0 = mu * fn - b0
-    todo = np.abs(r0) > SOLVE_RTOL * np.maximum(b0, mu * fn)
-    if points is not None:
-        todo &= points
-    last = b0.copy()  # what the model holds
-    b1 = np.maximum(b0 + r0, 0.0)  # the first step: the fixed point's, b = mu Fn(b0)
+    b = np.asarray(bound, float).copy()
+    f = mu * np.asarray(fn, float)
+    lo, hi = np.zeros_like(b), np.full_like(b, np.inf)  # r(lo) >= 0 > r(hi)
+    prev_b, prev_r = np.full_like(b, np.nan), np.full_like(b, np.nan)
+    todo = np.ones(b.shape, bool) if points is None else np.asarray(points, bool).copy()
     for _ in range(SOLVE_ITERATIONS):
+        r = f - b
+        lo, hi = np.where(todo & (r >= 0), b, lo), np.where(todo & (r < 0), b, hi)
+        done = np.abs(r) <= SOLVE_RTOL * np.maximum(b, f)
+        jump = ~done & np.isfinite(hi) & (hi - lo <= SOLVE_RTOL * hi)
+        if (todo & jump & (b != lo)).any():  # the bracket's lower end, computed
+            lower = todo & jump & (b != lo)
+            b = np.where(lower, lo, b)
+            f = np.where(lower, mu * evaluate(b, lower), f)
+        todo &= ~(done | jump)
         if not todo.any():
             break
-        f1 = mu * evaluate(b1, todo)
-        last = np.where(todo, b1, last)
-        r1 = f1 - b1
-        ok = np.abs(r1) <= SOLVE_RTOL * np.maximum(b1, f1)
-        moved = b1 != b0
-        slope = np.where(moved, (r1 - r0) / np.where(moved, b1 - b0, 1.0), -1.0)
-        step = np.where(slope != 0.0, -r1 / np.where(slope != 0.0, slope, 1.0), r1)  # secant (flat: fixed point)
-        b0, r0 = np.where(todo, b1, b0), np.where(todo, r1, r0)
-        todo &= ~ok
-        b1 = np.where(todo, np.maximum(b1 + step, 0.0), b1)
-    return last, todo
+        with np.errstate(divide="ignore", invalid="ignore"):
+            secant = b - r * (b - prev_b) / (r - prev_r)
+        inside = (lo < secant) & (secant < hi)
+        fixed = np.maximum(f, 0.0)  # b + r
+        step = np.where(inside, secant, np.where((lo <= fixed) & (fixed < hi), fixed, 0.5 * (lo + hi)))
+        prev_b, prev_r = np.where(todo, b, prev_b), np.where(todo, r, prev_r)
+        b = np.where(todo, step, b)
+        f = np.where(todo, mu * evaluate(b, todo), f)
+    return b, todo
 
 
 class LaggedFriction:
@@ -282,7 +290,7 @@ def _solve_batch(b: mj_batch.Batch, fric: LaggedFriction, bound: np.ndarray, fn:
 
     _, todo = solve_bounds(evaluate, bound.copy(), fn.copy(), friction_coefficient(vx, fric.mu_s, fric.mu_k), alive)
     if todo.any():
-        raise SimulationError(f"slides ground: the solved Coulomb bound did not converge in {SOLVE_ITERATIONS} secant "
+        raise SimulationError(f"slides ground: the solved Coulomb bound did not converge in {SOLVE_ITERATIONS} "
                               f"steps in point(s) {np.flatnonzero(todo).tolist()}")
 
 

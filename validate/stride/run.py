@@ -84,6 +84,7 @@ def run(p: Params, n: int, out: Path, swing: float | None = None, overwrite: boo
                             for eng in ("mujoco", "drake")} | {"drake_vs_mujoco": parts_at(routes["mujoco"], routes["drake"])},
         "notes": {"analytic": note, "analytic_servo": servo_note, **{k: v["note"] for k, v in engines.items()}},
         "engine_settings": {"mujoco": {"timestep_s": min(pd.sim.timestep, MUJOCO_STRIDE_TIMESTEP), "ground": pd.sim.contact_model,
+                                       "friction_bound": pd.sim.friction_bound,
                                        "kp": pd.sim.kp, "kv": pd.sim.kv},
                             "drake": {"time_step_s": pd.drake.time_step, "approximation": pd.drake.approximation,
                                       "kp": pd.sim.kp, "kv": pd.sim.kv}},

@@ -160,21 +160,30 @@ def test_solved_bound_is_coulomb_at_every_step(default_run) -> None:
     assert np.all(f["Ff"][sliding] * v[sliding] < 0)
 
 
-def test_solve_bounds_meets_the_fixed_point_of_a_linear_ground() -> None:
-    """Fn(b) = a - c b (a bound that holds the toe back unloads it): the secant steps reach the closed
-    form b = mu a / (1 + mu c); a point whose Fn does not depend on b (sticking) takes b = mu Fn; a ground
-    with no fixed point (mu Fn jumps over b) is reported as not converged; a point left out is not touched."""
-    a, c, mu = np.array([50.0, 30.0, 20.0, 40.0]), np.array([0.4, 0.0, 0.0, 0.0]), np.array([0.6, 0.6, 1.0, 0.6])
-    jump = np.array([False, False, True, False])
-    touched = np.zeros(4, bool)
+def test_solve_bounds_meets_coulombs_fixed_point_on_model_grounds() -> None:
+    """Model grounds Fn(b) with closed-form answers: Fn = a - c b (a bound that holds the toe back unloads
+    it): b = mu a / (1 + mu c); Fn not depending on b (sticking): b = mu a; Fn = min(a + 2 b, S) (friction
+    loading the toe, as at a landing, until it sticks): b = mu S; mu Fn jumping over b at 10 N (no root):
+    the bracket's lower end, inside the cone; Fn = a + 2 b with mu = 1 (no sticking regime): not converged;
+    a point left out: untouched."""
+    a = np.array([50.0, 30.0, 100.0, 20.0, 10.0, 40.0])
+    mu = np.array([0.6, 0.6, 0.6, 1.0, 1.0, 0.6])
+    touched = np.zeros(a.size, bool)
+
+    def fn_of(b):
+        return np.array([a[0] - 0.4 * b[0], a[1], min(a[2] + 2 * b[2], 300.0), a[3] if b[3] < 10.0 else 0.0,
+                         a[4] + 2 * b[4], a[5]])
 
     def evaluate(b, active):
         touched[active] = True
-        return np.where(jump & (b >= 10.0), 0.0, a - c * b)
+        return fn_of(b)
 
-    bound = np.array([5.0, 3.0, 0.0, 1.0])
-    b, failed = slides_ground.solve_bounds(evaluate, bound, a - c * bound, mu, points=np.array([True, True, True, False]))
-    np.testing.assert_array_equal(failed, [False, False, True, False])
-    assert b[0] == pytest.approx(mu[0] * a[0] / (1 + mu[0] * c[0]), rel=1e-9)
+    bound = np.array([5.0, 3.0, 0.0, 0.0, 0.0, 1.0])
+    points = np.array([True] * 5 + [False])
+    b, failed = slides_ground.solve_bounds(evaluate, bound, fn_of(bound), mu, points=points)
+    np.testing.assert_array_equal(failed, [False, False, False, False, True, False])
+    assert b[0] == pytest.approx(mu[0] * a[0] / (1 + mu[0] * 0.4), rel=1e-9)
     assert b[1] == pytest.approx(mu[1] * a[1], rel=1e-12)
-    assert not touched[3] and b[3] == bound[3]
+    assert b[2] == pytest.approx(mu[2] * 300.0, rel=1e-9)
+    assert 10.0 * (1 - 1e-8) < b[3] < 10.0 and mu[3] * fn_of(b)[3] >= b[3]
+    assert not touched[5] and b[5] == bound[5]
