@@ -41,7 +41,8 @@ LIFT_RANGE = 1.0  # [m] the toe_z slide's upper limit: never reached by a stance
 SLIDING_SPEED = 1e-4  # [m/s] |toe_x'| above this: kinetic friction mu_k; below: static mu_s
 START_ITERATIONS = 8  # fixed-point iterations for the first step's bound (converges to ~1e-6 N)
 PREDICT = True  # predict Fn one step ahead (validate.studies.contact turns it off to measure the lag)
-SOLVE_ITERATIONS = 60  # steps of the solved bound before the step counts as diverged (a bisection from 1e3 N reaches 1e-9 of it in 40)
+SOLVE_ITERATIONS = 100  # steps of the solved bound before the step counts as diverged (doubling from 1e-3 N passes 1e6 N
+# in 30; a bisection then reaches 1e-9 of its bracket in 30 more)
 SOLVE_RTOL = 1e-9  # the solved bound b meets |mu Fn(b) - b| <= SOLVE_RTOL max(b, mu Fn(b)) (or its bracket, SOLVE_RTOL b)
 
 
@@ -100,9 +101,9 @@ def solve_bounds(evaluate, bound: np.ndarray, fn: np.ndarray, mu,
     the step's forward for those points and returns every point's Fn [N]; ``fn`` is Fn at ``bound``. A
     root is bracketed: r(0) >= 0 (Fn >= 0), and r < 0 once b exceeds what sticking needs (Fn then no
     longer depends on b), so a sticking point converges in one step (b = mu Fn). Where friction loads the
-    toe (at a landing Fn can grow faster than b / mu) the fixed point's step b <- mu Fn(b) climbs to that
-    regime; once the sign changed, secant steps inside the bracket, the fixed point's or bisection where
-    they leave it. Converged: |r| <= SOLVE_RTOL max(b, mu Fn), or a bracket narrower than SOLVE_RTOL b
+    toe (at a landing Fn can grow faster than b / mu) b climbs to that regime (the fixed point's step
+    b <- mu Fn(b), at least doubling b); once the sign changed, secant steps inside the bracket, the fixed
+    point's or bisection where they leave it. Converged: |r| <= SOLVE_RTOL max(b, mu Fn), or a bracket narrower than SOLVE_RTOL b
     (Fn jumps there: b is then the bracket's lower end, inside the cone). ``points``: the points to
     solve (a mask; default all). Returns the bounds last evaluated (the model holds them) and a mask
     of the points that did not converge in SOLVE_ITERATIONS (none, normally).
@@ -128,7 +129,10 @@ def solve_bounds(evaluate, bound: np.ndarray, fn: np.ndarray, mu,
             secant = b - r * (b - prev_b) / (r - prev_r)
         inside = (lo < secant) & (secant < hi)
         fixed = np.maximum(f, 0.0)  # b + r
-        step = np.where(inside, secant, np.where((lo <= fixed) & (fixed < hi), fixed, 0.5 * (lo + hi)))
+        # no sign change yet (friction loads the toe): at least double b, to reach sticking's regime in few steps
+        climb = np.maximum(fixed, 2.0 * b)
+        inner = np.where((lo <= fixed) & (fixed < hi), fixed, 0.5 * (lo + hi))
+        step = np.where(inside, secant, np.where(np.isinf(hi), climb, inner))
         prev_b, prev_r = np.where(todo, b, prev_b), np.where(todo, r, prev_r)
         b = np.where(todo, step, b)
         f = np.where(todo, mu * evaluate(b, todo), f)
