@@ -103,8 +103,10 @@ def solve_bounds(evaluate, bound: np.ndarray, fn: np.ndarray, mu,
     longer depends on b), so a sticking point converges in one step (b = mu Fn). Where friction loads the
     toe (at a landing Fn can grow faster than b / mu) b climbs to that regime (the fixed point's step
     b <- mu Fn(b), at least doubling b); once the sign changed, secant steps inside the bracket, the fixed
-    point's or bisection where they leave it. Converged: |r| <= SOLVE_RTOL max(b, mu Fn), or a bracket narrower than SOLVE_RTOL b
-    (Fn jumps there: b is then the bracket's lower end, inside the cone). ``points``: the points to
+    point's where they leave it, and bisection whenever the last step did not halve the bracket (where
+    mu Fn(b) rises about as fast as b, the fixed point's steps crawl). Converged: |r| <= SOLVE_RTOL
+    max(b, mu Fn), or a bracket narrower than SOLVE_RTOL b (Fn jumps there: b is then the bracket's
+    lower end, inside the cone). ``points``: the points to
     solve (a mask; default all). Returns the bounds last evaluated (the model holds them) and a mask
     of the points that did not converge in SOLVE_ITERATIONS (none, normally).
     """
@@ -112,10 +114,13 @@ def solve_bounds(evaluate, bound: np.ndarray, fn: np.ndarray, mu,
     f = mu * np.asarray(fn, float)
     lo, hi = np.zeros_like(b), np.full_like(b, np.inf)  # r(lo) >= 0 > r(hi)
     prev_b, prev_r = np.full_like(b, np.nan), np.full_like(b, np.nan)
+    width = np.full_like(b, np.inf)  # the bracket's width before the last step
     todo = np.ones(b.shape, bool) if points is None else np.asarray(points, bool).copy()
     for _ in range(SOLVE_ITERATIONS):
         r = f - b
         lo, hi = np.where(todo & (r >= 0), b, lo), np.where(todo & (r < 0), b, hi)
+        slow = np.isfinite(hi) & (hi - lo > 0.5 * width)
+        width = np.where(todo, hi - lo, width)
         done = np.abs(r) <= SOLVE_RTOL * np.maximum(b, f)
         jump = ~done & np.isfinite(hi) & (hi - lo <= SOLVE_RTOL * hi)
         if (todo & jump & (b != lo)).any():  # the bracket's lower end, computed
@@ -131,8 +136,8 @@ def solve_bounds(evaluate, bound: np.ndarray, fn: np.ndarray, mu,
         fixed = np.maximum(f, 0.0)  # b + r
         # no sign change yet (friction loads the toe): at least double b, to reach sticking's regime in few steps
         climb = np.maximum(fixed, 2.0 * b)
-        inner = np.where((lo <= fixed) & (fixed < hi), fixed, 0.5 * (lo + hi))
-        step = np.where(inside, secant, np.where(np.isinf(hi), climb, inner))
+        inner = np.where(inside, secant, np.where((lo <= fixed) & (fixed < hi), fixed, 0.5 * (lo + hi)))
+        step = np.where(np.isinf(hi), np.where(inside, secant, climb), np.where(slow, 0.5 * (lo + hi), inner))
         prev_b, prev_r = np.where(todo, b, prev_b), np.where(todo, r, prev_r)
         b = np.where(todo, step, b)
         f = np.where(todo, mu * evaluate(b, todo), f)
