@@ -7,7 +7,8 @@ hops and mid-swing strikes are counted in ``flights``). From that flight: ``lift
 it) and ``apex_dx_mps`` (the COM's mean forward speed over it; ballistic, so constant). Over the
 period: ``max_Fn_N`` leaving out :data:`IMPACT_S` after each landing (leglab's impact is an
 impulse, an engine's a force spike of a few steps; neither is a stance force) and ``slip_m``, the
-toe's signed displacement while on the ground; ``landing_impulse_Ns`` (Ff, Fn) integrated over
+toe's signed displacement while on the ground; ``max_friction_ratio``, the largest |Ff| / Fn where the
+ground pushes (the same samples; Coulomb allows mu); ``landing_impulse_Ns`` (Ff, Fn) integrated over
 :data:`LANDING_WINDOW_S` after the flight's landing plus leglab's impulse there (NaN when the series
 stops before that window ends). A period without a flight has NaN flight values.
 
@@ -32,7 +33,7 @@ from validate.judge.tolerances import CONTACT_REFERENCE_SETTLE
 
 LANDING_WINDOW_S = 1e-3  # [s] after a landing: the ground's momentum counted as the landing's (an engine's spike lasts a few steps)
 IMPACT_S = CONTACT_REFERENCE_SETTLE  # [s] after a landing: the impact transient, left out of max_Fn_N
-KEYS = ("apex_z_m", "apex_dx_mps", "liftoff_s", "touchdown_s", "max_Fn_N", "slip_m")
+KEYS = ("apex_z_m", "apex_dx_mps", "liftoff_s", "touchdown_s", "max_Fn_N", "slip_m", "max_friction_ratio")
 
 
 class LandingWatch:
@@ -115,6 +116,9 @@ def per_period(series: dict[str, Any], period: float, n: int, impulses=(), p: Pa
         sel = (t >= lo) & (t < hi)
         loaded = sel & ~impact
         row["max_Fn_N"] = float(fn[loaded].max()) if loaded.any() else float("nan")
+        pressed = loaded & (fn > 0.0)  # Coulomb: |Ff| / Fn <= mu wherever the ground pushes
+        ff = np.asarray(series["Ff"], float)
+        row["max_friction_ratio"] = float(np.max(np.abs(ff[pressed]) / fn[pressed])) if pressed.any() else float("nan")
         ground = spells(sel & ~air)
         row["slip_m"] = float(sum(toe[b - 1, 0] - toe[a, 0] for a, b in ground if b - a > 1))
         if p is not None and ref is not None and "tau" in series:

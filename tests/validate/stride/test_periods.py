@@ -53,6 +53,16 @@ def test_a_run_goes_on_until_the_last_flight_has_landed():
     assert np.all(np.isfinite(row["landing_impulse_Ns"]))
 
 
+def test_the_friction_ratio_is_the_largest_where_the_ground_pushes():
+    """Ff = 0.3 Fn on the ground, one sample at 0.5 Fn, and 7 N of friction in the air (a toe in flight has
+    Fn = 0: a ratio there would be infinite, and it is not the ground's): the ratio is 0.5."""
+    hop = _hop(1.0)
+    ff = 0.3 * hop["Fn"] + np.where(hop["Fn"] == 0.0, 7.0, 0.0)
+    ff[1000] = 0.5 * hop["Fn"][1000]
+    row = per_period({**hop, "Ff": ff}, PERIOD, 1)[0]
+    assert row["max_friction_ratio"] == 0.5
+
+
 def test_a_landing_window_the_series_does_not_cover_is_nan_not_a_partial_integral():
     full = _hop(1.0)
     short = {k: v[full["t"] <= LAND + 0.3 * LANDING_WINDOW_S] for k, v in full.items()}
