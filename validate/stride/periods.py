@@ -22,6 +22,7 @@ Series: t [s] (N,), Fn, Ff [N] (N,), toe (N, 2) and com (N, 2) [m] (x, z) in the
 
 from __future__ import annotations
 
+from itertools import pairwise
 from typing import Any
 
 import numpy as np
@@ -138,7 +139,7 @@ def concat(parts: list[dict[str, Any]]) -> dict[str, np.ndarray]:
     if not parts:
         return {"t": np.zeros(0), "Ff": np.zeros(0), "Fn": np.zeros(0), "toe": np.zeros((0, 2)), "com": np.zeros((0, 2))}
     keep = [np.ones(len(parts[0]["t"]), bool)]
-    for prev, cur in zip(parts[:-1], parts[1:]):  # a stride starts where the previous one landed: one sample
+    for prev, cur in pairwise(parts):  # a stride starts where the previous one landed: one sample
         keep.append(np.asarray(cur["t"]) > prev["t"][-1])
     keys = ("t", "Ff", "Fn", "toe", "com") + (("tau", "speed") if all("tau" in s for s in parts) else ())
     return {k: np.concatenate([np.asarray(s[k])[m] for s, m in zip(parts, keep)]) for k in keys}
