@@ -23,7 +23,8 @@ per step in Python, as :func:`validate.mujoco.replay.inverse_replay`); its cost 
 differ are measured by ``python -m validate.bench`` (README "Speed").
 
 A diverged rollout raises :class:`~leglab.errors.SimulationError` naming the point, the time
-and the quantity: a non-finite or huge state, or a MuJoCo warning (rollout stops a rollout
+and the quantity: a non-finite or huge state, a solved friction bound that did not converge (the
+slides ground stops that point), or a MuJoCo warning (rollout stops a rollout
 whose warning counters rise and repeats its last state, so time stops increasing; the warning
 is then named from the thread MjData's ``warning`` after re-running that point alone;
 autoreset is disabled in build_spec). The exception carries the diverged points and the other
@@ -194,16 +195,17 @@ class BatchReplay:
         # One extra step (control held) gives the hip position at t_N for the last velocity sample.
         ctrl = np.concatenate([ctrl, ctrl[:, -1:]], axis=1)
         if self.slides:
-            state, sens = slides_ground.rollout_lagged(m, self.p, state0, ctrl, self._adr["toe_fn"].start, STATE_SPEC,
-                                                    self.threads)
+            state, sens, stopped = slides_ground.rollout_lagged(m, self.p, state0, ctrl, self._adr["toe_fn"].start,
+                                                                STATE_SPEC, self.threads)
         else:
             state, sens = self._pool.rollout(m, self.datas, state0, ctrl, control_spec=mujoco.mjtState.mjSTATE_CTRL)
+            stopped = {}
         self.timing["initial_states_s"] += t1 - t0
         self.timing["rollout_s"] += time.perf_counter() - t1
         self.timing["steps"] += g * (n + 1)
         with np.errstate(all="ignore"):  # a diverged point's outputs may overflow; _check reports it
             outputs = self._outputs(t, state, sens, state0)
-        self._check(state, state0, ctrl, outputs)
+        self._check(state, state0, ctrl, outputs, stopped)
         return outputs
 
     def _outputs(self, t, state, sens, state0) -> dict[str, np.ndarray]:
@@ -237,8 +239,10 @@ class BatchReplay:
             "contact": contact,
         }
 
-    def _check(self, state: np.ndarray, state0: np.ndarray, ctrl: np.ndarray, outputs: dict | None = None) -> None:
-        """Raise SimulationError on a diverged or warned rollout, naming point, time and quantity.
+    def _check(self, state: np.ndarray, state0: np.ndarray, ctrl: np.ndarray, outputs: dict | None = None,
+               stopped: dict[int, str] | None = None) -> None:
+        """Raise SimulationError on a diverged, warned or stopped rollout, naming point, time and quantity
+        (``stopped``: the points the slides ground stopped, with why: their time stalls as a warned one's).
 
         The exception carries ``diverged`` (indices of the points that diverged), ``messages``
         (one per such point) and ``partial`` (the outputs of the whole batch, valid for the
@@ -275,6 +279,10 @@ class BatchReplay:
                     fields.update(quantity=f"{label}[{jname}]", value=val,
                                   unit=None if n is None else servo.joint_unit(m, n, label == "qvel"))
                     break
+            if not what and stopped and int(gi) in stopped:
+                messages.append(stopped[int(gi)])
+                first = first or fields
+                continue
             if not what:
                 what = self._warning_of(state0[gi], ctrl[gi])
             messages.append(f"t = {when:.6f} s: {what}")

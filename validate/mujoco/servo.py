@@ -104,7 +104,7 @@ def steps(model: mujoco.MjModel, data: mujoco.MjData, ctrl: np.ndarray, t: np.nd
     integrator), the solved bound (sim.friction_bound = "solved"), checks, yield, ``mj_step``, checks,
     the slides ground's next bound (the prediction, or the solved bound's first guess). After the
     last step ``data`` holds the state at t_{N-1} + dt. Raises SimulationError
-    (:func:`check_warnings`) where a step warns or diverges.
+    (:func:`check_warnings`) where a step warns or diverges, or where its solved bound does not converge.
     """
     dt = model.opt.timestep
     for i in range(len(ctrl)):

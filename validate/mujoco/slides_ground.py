@@ -25,7 +25,7 @@ The limit and the frictionloss are separate constraints, so the normal sees no t
 velocity. The model stays fixed within a step; only the one number ``dof_frictionloss[toe_x]``
 changes between steps. Many points at once (:func:`rollout_lagged`): a ``mujoco.batch.Batch``
 with that number expanded per point, one vectorized write of the bounds and one batch step per
-time step; each point is stepped alone, so its states are forward_replay's to the last bit.
+time step (the solved bound's forwards before it); each point is stepped alone, so its states are forward_replay's to the last bit.
 """
 
 from __future__ import annotations
@@ -42,8 +42,8 @@ SLIDING_SPEED = 1e-4  # [m/s] |toe_x'| above this: kinetic friction mu_k; below:
 START_ITERATIONS = 8  # fixed-point iterations for the first step's bound (converges to ~1e-6 N)
 PREDICT = True  # predict Fn one step ahead (validate.studies.contact turns it off to measure the lag)
 SOLVE_ITERATIONS = 100  # steps of the solved bound before the step counts as diverged (doubling from 1e-3 N passes 1e6 N
-# in 30; a bisection then reaches 1e-9 of its bracket in 30 more)
-SOLVE_RTOL = 1e-9  # the solved bound b meets |mu Fn(b) - b| <= SOLVE_RTOL max(b, mu Fn(b)) (or its bracket, SOLVE_RTOL b)
+# in 30; secant and bisection steps alternating then reach 1e-9 of the bracket in about 60 more)
+SOLVE_RTOL = 1e-9  # the solved bound b meets |mu Fn(b) - b| <= SOLVE_RTOL max(b, mu Fn(b)) (or its bracket's width, of its upper end)
 
 
 def mu_pair(p: Params) -> tuple[float, float]:
@@ -101,12 +101,13 @@ def solve_bounds(evaluate, bound: np.ndarray, fn: np.ndarray, mu,
     the step's forward for those points and returns every point's Fn [N]; ``fn`` is Fn at ``bound``. A
     root is bracketed: r(0) >= 0 (Fn >= 0), and r < 0 once b exceeds what sticking needs (Fn then no
     longer depends on b), so a sticking point converges in one step (b = mu Fn). Where friction loads the
-    toe (at a landing Fn can grow faster than b / mu) b climbs to that regime (the fixed point's step
-    b <- mu Fn(b), at least doubling b); once the sign changed, secant steps inside the bracket, the fixed
+    toe (at a landing Fn can grow faster than b / mu) b climbs to that regime (a secant step through the
+    last two where it points up, else the fixed point's step b <- mu Fn(b), at least doubling b); once
+    the sign changed, secant steps inside the bracket, the fixed
     point's where they leave it, and bisection whenever the last step did not halve the bracket (where
     mu Fn(b) rises about as fast as b, the fixed point's steps crawl). Converged: |r| <= SOLVE_RTOL
-    max(b, mu Fn), or a bracket narrower than SOLVE_RTOL b (Fn jumps there: b is then the bracket's
-    lower end, inside the cone). ``points``: the points to
+    max(b, mu Fn), or a bracket narrower than SOLVE_RTOL times its upper end (Fn jumps there: b is then
+    the bracket's lower end, inside the cone). ``points``: the points to
     solve (a mask; default all). Returns the bounds last evaluated (the model holds them) and a mask
     of the points that did not converge in SOLVE_ITERATIONS (none, normally).
     """
@@ -220,20 +221,23 @@ def state_columns(model: mujoco.MjModel, spec: int) -> np.ndarray:
 
 
 def rollout_lagged(model: mujoco.MjModel, p: Params, state0: np.ndarray, ctrl: np.ndarray, fn_adr: int, spec: int,
-                   nthread: int = 1) -> tuple[np.ndarray, np.ndarray]:
+                   nthread: int = 1) -> tuple[np.ndarray, np.ndarray, dict[int, str]]:
     """The slides ground stepped as ``mujoco.rollout`` would, with Coulomb's bound rewritten every step.
 
     One ``mujoco.batch.Batch`` holds every point's integration state (qacc_warmstart included) and
     its own ``dof_frictionloss`` (an expanded model field): a step is one vectorized write of the
     bounds (:func:`next_bound` from the step before, as forward_replay), one batch step of all
-    points in MuJoCo's C loop, and one read of the states and sensors. The points do not interact
+    points in MuJoCo's C loop, and one read of the states and sensors; with sim.friction_bound =
+    "solved" the step's forwards of :func:`solve_bounds` come first. The points do not interact
     (each is stepped alone on an MjData, MuJoCo documents the results bit-identical at any thread
     count), so the numbers do not depend on the batch's composition.
 
     ``state0`` (G, nstate) in ``spec``; ``ctrl`` (G, N, nu); ``fn_adr``: sensordata address of the
     toe_z limit force. Returns (state (G, N, nstate), sensordata (G, N, nsensordata)) as one
-    rollout's: row i is the state after step i and the sensors of step i's mj_forward. A point
-    whose MuJoCo warning counters rise stops there and repeats its last state, as in rollout.
+    rollout's: row i is the state after step i and the sensors of step i's mj_forward, and the points
+    that stopped for another reason than a warning, with why ({point: message}). A point whose MuJoCo
+    warning counters rise stops there and repeats its last state, as in rollout; so does one whose
+    solved bound does not converge (it is not stepped again).
     """
     g, n = ctrl.shape[0], ctrl.shape[1]
     fric = LaggedFriction(model, p)
@@ -267,10 +271,20 @@ def rollout_lagged(model: mujoco.MjModel, p: Params, state0: np.ndarray, ctrl: n
     warned = warn.sum(axis=1)  # each point's warning count before the steps
     total = int(warned.sum())
     ahead = 0.5 * (every + 1)
+    stopped: dict[int, str] = {}
     for i in range(n):
         u[:] = ctrl[:, i]
         if fric.solved:  # as servo.steps: the step's forward, then its bound solved (each point alone)
-            _solve_batch(b, fric, bound, fn, rows[:, qvel_x], alive, ids)
+            failed = _solve_batch(b, fric, bound, fn, rows[:, qvel_x], alive, ids)
+            if failed.any():  # those points stop before this step, repeating the state they reached
+                last = rows[:, cols] if i == 0 else state[:, i - 1]
+                state[failed, i:], sens[failed, i:] = last[failed][:, None], sd[failed][:, None]
+                stopped.update({int(j): f"t = {rows[j, 0]:.6f} s: the slides ground's solved Coulomb bound did not "
+                                        f"converge in {SOLVE_ITERATIONS} steps" for j in np.flatnonzero(failed)})
+                alive &= ~failed
+                ids = np.flatnonzero(alive)
+                if not alive.any():
+                    break
         _call(b.step, ids)
         state[:, i], sens[:, i] = rows[:, cols], sd
         if warn.sum() > total:  # rollout's rule: a point whose warnings rise stops, repeating its last row
@@ -283,13 +297,13 @@ def rollout_lagged(model: mujoco.MjModel, p: Params, state0: np.ndarray, ctrl: n
         if (i + 1) % every == 0:  # held for sim.friction_update_steps steps
             bound[:] = next_bound(fn, prev, rows[:, qvel_x], fric.mu_s, fric.mu_k, ahead)
         prev[:] = fn
-    return state, sens
+    return state, sens, stopped
 
 
 def _solve_batch(b: mj_batch.Batch, fric: LaggedFriction, bound: np.ndarray, fn: np.ndarray, vx: np.ndarray,
-                 alive: np.ndarray, ids) -> None:
-    """The solved bound of every live point of a batch step (:func:`solve_bounds`; a point that does not
-    converge raises SimulationError naming it, as :func:`validate.mujoco.servo.steps` does)."""
+                 alive: np.ndarray, ids) -> np.ndarray:
+    """The solved bound of every live point of a batch step (:func:`solve_bounds`); returns the mask of the
+    points whose bound did not converge."""
     _call(b.forward, ids)
 
     def evaluate(bnd: np.ndarray, active: np.ndarray) -> np.ndarray:
@@ -297,10 +311,7 @@ def _solve_batch(b: mj_batch.Batch, fric: LaggedFriction, bound: np.ndarray, fn:
         _call(b.forward, np.flatnonzero(active))
         return fn.copy()
 
-    _, todo = solve_bounds(evaluate, bound.copy(), fn.copy(), friction_coefficient(vx, fric.mu_s, fric.mu_k), alive)
-    if todo.any():
-        raise SimulationError(f"slides ground: the solved Coulomb bound did not converge in {SOLVE_ITERATIONS} "
-                              f"steps in point(s) {np.flatnonzero(todo).tolist()}")
+    return solve_bounds(evaluate, bound.copy(), fn.copy(), friction_coefficient(vx, fric.mu_s, fric.mu_k), alive)[1]
 
 
 def _call(fn, ids=None) -> None:

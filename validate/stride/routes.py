@@ -3,7 +3,7 @@ the routes are compared (per-stride differences, the first stride where two rout
 sensitivity to its own start).
 
 A route is a list of per-period stride dicts (:func:`validate.stride.periods.per_period`: apex_z_m,
-apex_dx_mps, liftoff_s, touchdown_s, max_Fn_N, slip_m) over n periods of the reference.
+apex_dx_mps, liftoff_s, touchdown_s, max_Fn_N, slip_m, max_friction_ratio) over n periods of the reference.
 """
 
 from __future__ import annotations

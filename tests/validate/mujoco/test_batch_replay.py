@@ -20,7 +20,7 @@ from leglab.model.params import default_params
 from leglab.stance.grid import plan_batch
 from leglab.stance.planner import plan_stance
 from validate.judge.tolerances import TOE_SLIP_LIMIT
-from validate.mujoco import batch_replay, replay
+from validate.mujoco import batch_replay, replay, slides_ground
 
 DEFAULT = default_params()
 
@@ -124,6 +124,31 @@ def test_solved_bound_batch_steps_the_states_forward_replay_steps() -> None:
         alone = br.run(plan_batch(p, np.deg2rad([pts[1][0]]), np.array([pts[1][1]]), t))
     for name in ("phi1", "phi2", "phi3", "toe_dx", "toe_dz"):
         np.testing.assert_array_equal(alone[name][0], out[name][1], err_msg=name)
+
+
+def test_a_point_whose_solved_bound_fails_stops_alone(monkeypatch) -> None:
+    """The solve reports point 1 of two as not converged at its 200th step (a stand-in for a ground with no
+    Coulomb root): the batch raises naming only point 1 and the non-convergence, and point 0's states are
+    the per-step loop's (to 1e-12, as the test above)."""
+    p = DEFAULT.replace(sim={"friction_bound": "solved"})
+    t = replay.sim_times(p)
+    real, calls = slides_ground.solve_bounds, {"n": 0}
+
+    def failing(evaluate, bound, fn, mu, points=None):
+        b, todo = real(evaluate, bound, fn, mu, points)
+        calls["n"] += 1
+        return b, todo | ((calls["n"] >= 200) & (np.arange(todo.size) == 1) & (points if points is not None else True))
+
+    monkeypatch.setattr(slides_ground, "solve_bounds", failing)
+    stance = plan_batch(p, np.deg2rad([37.0, 42.0]), np.array([0.0, -0.4]), t)
+    with pytest.raises(SimulationError) as info:
+        batch_replay.replay_batch(p, stance, "contact")
+    err = info.value
+    assert list(err.diverged) == [1] and "did not converge" in err.messages[0], err.messages
+    monkeypatch.setattr(slides_ground, "solve_bounds", real)
+    ref = replay.forward_replay(p, plan_stance(p, t_eval=t), "contact", feedforward=False)
+    for name in ("phi1", "phi2", "phi3", "toe_dx", "toe_dz"):
+        np.testing.assert_allclose(err.partial[name][0], ref[name], rtol=0, atol=1e-12, err_msg=name)
 
 
 def test_default_plan_slips_when_the_forward_replay_says_so() -> None:

@@ -163,27 +163,36 @@ def test_solved_bound_is_coulomb_at_every_step(default_run) -> None:
 def test_solve_bounds_meets_coulombs_fixed_point_on_model_grounds() -> None:
     """Model grounds Fn(b) with closed-form answers: Fn = a - c b (a bound that holds the toe back unloads
     it): b = mu a / (1 + mu c); Fn not depending on b (sticking): b = mu a; Fn = min(a + 2 b, S) (friction
-    loading the toe, as at a landing, until it sticks): b = mu S; mu Fn jumping over b at 10 N (no root):
+    loading the toe, as at a landing, until it sticks): b = mu S, also where mu Fn(b) grows only 5 % faster
+    than b (S = 1e6 N, which plain fixed-point steps reach only in ~190 steps); mu Fn jumping over b at 10 N (no root):
     the bracket's lower end, inside the cone; Fn = a + 2 b with mu = 1 (no sticking regime): not converged;
     a point left out: untouched."""
-    a = np.array([50.0, 30.0, 100.0, 20.0, 10.0, 40.0])
-    mu = np.array([0.6, 0.6, 0.6, 1.0, 1.0, 0.6])
+    a = np.array([50.0, 30.0, 100.0, 20.0, 10.0, 40.0, 100.0])
+    mu = np.array([0.6, 0.6, 0.6, 1.0, 1.0, 0.6, 0.6])
     touched = np.zeros(a.size, bool)
 
     def fn_of(b):
         return np.array([a[0] - 0.4 * b[0], a[1], min(a[2] + 2 * b[2], 300.0), a[3] if b[3] < 10.0 else 0.0,
-                         a[4] + 2 * b[4], a[5]])
+                         a[4] + 2 * b[4], a[5], min(a[6] + 1.75 * b[6], 1e6)])
+
+    held = np.full(a.size, np.nan)  # what the model holds: each point's last evaluated bound
 
     def evaluate(b, active):
         touched[active] = True
+        held[active] = b[active]
         return fn_of(b)
 
-    bound = np.array([5.0, 3.0, 0.0, 0.0, 0.0, 1.0])
-    points = np.array([True] * 5 + [False])
-    b, failed = slides_ground.solve_bounds(evaluate, bound, fn_of(bound), mu, points=points)
-    np.testing.assert_array_equal(failed, [False, False, False, False, True, False])
-    assert b[0] == pytest.approx(mu[0] * a[0] / (1 + mu[0] * 0.4), rel=1e-9)
-    assert b[1] == pytest.approx(mu[1] * a[1], rel=1e-12)
-    assert b[2] == pytest.approx(mu[2] * 300.0, rel=1e-9)
-    assert 10.0 * (1 - 1e-8) < b[3] < 10.0 and mu[3] * fn_of(b)[3] >= b[3]
-    assert not touched[5] and b[5] == bound[5]
+    for start in (0.0, 15.0):  # the jump's point from below its root and from above (r < 0 there)
+        touched[:], held[:] = False, np.nan
+        bound = np.array([5.0, 3.0, 0.0, start, 0.0, 1.0, 0.0])
+        points = np.array([True] * 5 + [False, True])
+        b, failed = slides_ground.solve_bounds(evaluate, bound, fn_of(bound), mu, points=points)
+        np.testing.assert_array_equal(failed, [False, False, False, False, True, False, False])
+        assert b[0] == pytest.approx(mu[0] * a[0] / (1 + mu[0] * 0.4), rel=1e-9)
+        assert b[1] == pytest.approx(mu[1] * a[1], rel=1e-12)
+        assert b[2] == pytest.approx(mu[2] * 300.0, rel=1e-9)
+        assert 10.0 * (1 - 1e-8) < b[3] < 10.0 and mu[3] * fn_of(b)[3] >= b[3]
+        np.testing.assert_array_equal(b[:4], held[:4])  # the model holds the bounds returned
+        assert not touched[5] and b[5] == bound[5]
+        assert b[6] == pytest.approx(mu[6] * 1e6, rel=1e-9)  # mu Fn(b) / b = 1.05 + 60 / b: plain fixed-point
+        # steps would need ~190 steps to climb to sticking's regime
