@@ -199,10 +199,11 @@ def _series_line(rec, rr, entity: str, t, values, name: str, colour, width: floa
 
 def stride_table(routes: Mapping[str, Sequence[Mapping[str, Any]]]) -> str:
     """The per-stride numbers of every route as markdown (SI; the touch-down state: time, slip, impulse)."""
-    head = "| stride | route | apex z [m] | speed [m/s] | lift-off [s] | touch-down [s] | slip [mm] | landing impulse Fn [N s] |"
+    head = ("| stride | route | apex z [m] | speed [m/s] | lift-off [s] | touch-down [s] | slip [mm] | max abs(Ff) / Fn | "
+            "landing impulse Fn [N s] |")
     lines = ["# Per stride", "", "apex = the whole leg's COM in the stride's flight; slip = the toe on the ground; "
-             "landing impulse = Fn over the first 1 ms after the touch-down (leglab's impact included).", "", head,
-             "|" + "---|" * 8]
+             "max abs(Ff) / Fn = where the ground pushes (Coulomb allows mu); landing impulse = Fn over the first 1 ms "
+             "after the touch-down (leglab's impact included).", "", head, "|" + "---|" * 9]
     fmt = lambda v, k=1.0, d=4: "-" if v is None or not np.isfinite(v) else f"{k * v:.{d}g}"  # noqa: E731
     n = max((len(r) for r in routes.values()), default=0)
     for k in range(n):
@@ -213,7 +214,7 @@ def stride_table(routes: Mapping[str, Sequence[Mapping[str, Any]]]) -> str:
             imp = r.get("landing_impulse_Ns") or [None, None]
             lines.append(f"| {k + 1} | {stride_route_label(name)} | {fmt(r.get('apex_z_m'))} | {fmt(r.get('apex_dx_mps'))} | "
                          f"{fmt(r.get('liftoff_s'))} | {fmt(r.get('touchdown_s'))} | {fmt(r.get('slip_m'), 1e3, 3)} | "
-                         f"{fmt(imp[1], 1.0, 3)} |")
+                         f"{fmt(r.get('max_friction_ratio'), 1.0, 3)} | {fmt(imp[1], 1.0, 3)} |")
     return "\n".join(lines)
 
 
