@@ -114,10 +114,13 @@ def steps(model: mujoco.MjModel, data: mujoco.MjData, ctrl: np.ndarray, t: np.nd
         if i == 0 and slides is not None:  # the first bound from the starting state's Fn
             slides.start(model, data)
         mujoco.mj_forward(model, data)
-        if slides is not None and not slides.solve(model, data):
-            raise SimulationError(f"t = {t[i]:.6f} s: the slides ground's solved Coulomb bound did not converge in "
-                                  f"{slides_ground.SOLVE_ITERATIONS} steps", time_s=float(t[i]))
         check_warnings(model, data, t[i])
+        if slides is not None and slides.solved:  # its forwards' warnings are named before its convergence
+            converged = slides.solve(model, data)
+            check_warnings(model, data, t[i])
+            if not converged:
+                raise SimulationError(f"t = {t[i]:.6f} s: the slides ground's solved Coulomb bound did not converge in "
+                                      f"{slides_ground.SOLVE_ITERATIONS} steps", time_s=float(t[i]))
         yield i
         mujoco.mj_step(model, data)
         check_warnings(model, data, t[i] + dt)
