@@ -77,3 +77,16 @@ def test_the_default_stance_starts_from_rest_as_eq9_does():
     assert st.t[0] == 0.0
     assert st.phi[0] == pytest.approx(0.0, abs=1e-15)
     assert st.qd[2, 0] - st.qd[0, 0] == pytest.approx(0.0, abs=1e-12)  # phi' = phi3' - phi1'
+
+
+def test_the_controllers_input_ranges_are_the_assumptions_they_state():
+    """Each stride input's range is the assumption its description writes out (an assumption has no other holder):
+    k(t) scaled at most 20 % down and up, the swing within +- 30 ms, the retraction within +- 5 deg."""
+    import re
+
+    control = DEFAULTS["control"]
+    pct = {k: float(re.search(r"at most (\d+) %", control[k][1]).group(1)) for k in ("k_scale_min", "k_scale_max")}
+    assert control["k_scale_min"][0] == pytest.approx(1 - pct["k_scale_min"] / 100, rel=1e-12)
+    assert control["k_scale_max"][0] == pytest.approx(1 + pct["k_scale_max"] / 100, rel=1e-12)
+    assert control["swing_range_s"][0] == pytest.approx(1e-3 * float(re.search(r"\+- (\d+) ms", control["swing_range_s"][1]).group(1)))
+    assert control["retract_range_deg"][0] == float(re.search(r"\+- (\d+) deg", control["retract_range_deg"][1]).group(1))

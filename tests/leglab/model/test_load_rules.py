@@ -39,6 +39,18 @@ def test_more_than_200000_steps_per_stance_is_refused(key):
         load_params(sets=[f"{key}=1e-6", "plan.te=0.3"])
 
 
+def test_a_solved_friction_bound_is_solved_every_step():
+    """The solved bound is Coulomb's at every step (models/README.md), so holding it over steps is refused with it
+    and allowed with the predicted bound; every step (the default 1) is allowed with either."""
+    assert load_params(sets=["sim.friction_bound=solved"]).sim.friction_update_steps == 1
+    assert load_params(sets=["sim.friction_bound=predicted", "sim.friction_update_steps=2"]) is not None
+    with pytest.raises(ConfigError, match=r"^sim.friction_update_steps = 2: out of range; allowed: 1 with "
+                                          r"sim.friction_bound = 'solved'"):
+        load_params(sets=["sim.friction_bound=solved", "sim.friction_update_steps=2"])
+    with pytest.raises(ConfigError, match=r"^sim.friction_bound = 'exact': unknown option; allowed: predicted, solved$"):
+        load_params(sets=["sim.friction_bound=exact"])
+
+
 def test_a_derived_value_asked_for_again_is_derived():
     """None for J1 (defaults.py: None marks a derived value) after an explicit J1: the slender rod m1 l1^2 / 12 again."""
     p = load_params(sets=["leg.J1=0.002"])

@@ -130,6 +130,8 @@ def test_linearized_row3_holds_along_the_plan(stances, case):
     f0 = np.deg2rad(plan.phi_m_deg) * (kv - mv * w**2)
     assert st.meta["Mv"] == pytest.approx(mv, rel=1e-12)
     assert st.meta["Kv"] == pytest.approx(kv, rel=1e-12)
+    assert st.meta["F0"] == pytest.approx(f0, rel=1e-12)
+    assert np.ndim(st.meta["Kv"]) == np.ndim(st.meta["F0"]) == 0  # one stance: numbers (plan.json's), not arrays
 
     cv, (q0, qd0, qdd0) = _row3_at_zero_deflection(p, st, st.k)
     np.testing.assert_allclose(cv, -f0 * np.sin(w * st.t), rtol=0, atol=1e-9 * abs(f0))
