@@ -103,13 +103,13 @@ def solve_bounds(evaluate, bound: np.ndarray, fn: np.ndarray, mu,
     longer depends on b), so a sticking point converges in one step (b = mu Fn). Where friction loads the
     toe (at a landing Fn can grow faster than b / mu) b climbs to that regime (a secant step through the
     last two where it points up, else the fixed point's step b <- mu Fn(b), at least doubling b); once
-    the sign changed, secant steps inside the bracket, the fixed
-    point's where they leave it, and bisection whenever the last step did not halve the bracket (where
-    mu Fn(b) rises about as fast as b, the fixed point's steps crawl). Converged: |r| <= SOLVE_RTOL
-    max(b, mu Fn), or a bracket narrower than SOLVE_RTOL times its upper end (Fn jumps there: b is then
-    the bracket's lower end, inside the cone). ``points``: the points to
-    solve (a mask; default all). Returns the bounds last evaluated (the model holds them) and a mask
-    of the points that did not converge in SOLVE_ITERATIONS (none, normally).
+    the sign changed, secant steps inside the bracket, the fixed point's where they leave it, and
+    bisection whenever the last step did not halve the bracket (where mu Fn(b) rises about as fast as
+    b, the fixed point's steps crawl). Converged: |r| <= SOLVE_RTOL max(b, mu Fn), or a bracket
+    narrower than SOLVE_RTOL times its upper end (Fn jumps there: b is then the bracket's lower end,
+    inside the cone). ``points``: the points to solve (a mask; default all). Returns the bounds last
+    evaluated (the model holds them) and a mask of the points that did not converge in
+    SOLVE_ITERATIONS steps (none, normally).
     """
     b = np.asarray(bound, float).copy()
     f = mu * np.asarray(fn, float)
@@ -142,6 +142,8 @@ def solve_bounds(evaluate, bound: np.ndarray, fn: np.ndarray, mu,
         prev_b, prev_r = np.where(todo, b, prev_b), np.where(todo, r, prev_r)
         b = np.where(todo, step, b)
         f = np.where(todo, mu * evaluate(b, todo), f)
+    else:  # the last step's evaluation, judged
+        todo &= ~(np.abs(f - b) <= SOLVE_RTOL * np.maximum(b, f))
     return b, todo
 
 
