@@ -25,7 +25,8 @@ The limit and the frictionloss are separate constraints, so the normal sees no t
 velocity. The model stays fixed within a step; only the one number ``dof_frictionloss[toe_x]``
 changes between steps. Many points at once (:func:`rollout_lagged`): a ``mujoco.batch.Batch``
 with that number expanded per point, one vectorized write of the bounds and one batch step per
-time step (the solved bound's forwards before it); each point is stepped alone, so its states are forward_replay's to the last bit.
+time step (the solved bound's forwards before it); each point is stepped alone, so its states are
+forward_replay's to the last bit.
 """
 
 from __future__ import annotations
@@ -124,8 +125,8 @@ def solve_bounds(evaluate, bound: np.ndarray, fn: np.ndarray, mu,
         width = np.where(todo, hi - lo, width)
         done = np.abs(r) <= SOLVE_RTOL * np.maximum(b, f)
         jump = ~done & np.isfinite(hi) & (hi - lo <= SOLVE_RTOL * hi)
-        if (todo & jump & (b != lo)).any():  # the bracket's lower end, computed
-            lower = todo & jump & (b != lo)
+        lower = todo & jump & (b != lo)
+        if lower.any():  # the bracket's lower end, computed
             b = np.where(lower, lo, b)
             f = np.where(lower, mu * evaluate(b, lower), f)
         todo &= ~(done | jump)

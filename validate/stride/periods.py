@@ -99,7 +99,7 @@ def per_period(series: dict[str, Any], period: float, n: int, impulses=(), p: Pa
     t = np.asarray(series["t"], float)
     if t.size < 2:
         return []
-    fn = np.asarray(series["Fn"], float)
+    fn, ff = np.asarray(series["Fn"], float), np.asarray(series["Ff"], float)
     toe, com = np.asarray(series["toe"], float), np.asarray(series["com"], float)
     air = toe[:, 1] > MIN_CLEARANCE
     flights = spells(air)
@@ -118,7 +118,6 @@ def per_period(series: dict[str, Any], period: float, n: int, impulses=(), p: Pa
         loaded = sel & ~impact
         row["max_Fn_N"] = float(fn[loaded].max()) if loaded.any() else float("nan")
         pressed = loaded & (fn > 0.0)  # Coulomb: |Ff| / Fn <= mu wherever the ground pushes
-        ff = np.asarray(series["Ff"], float)
         row["max_friction_ratio"] = float(np.max(np.abs(ff[pressed]) / fn[pressed])) if pressed.any() else float("nan")
         ground = spells(sel & ~air)
         row["slip_m"] = float(sum(toe[b - 1, 0] - toe[a, 0] for a, b in ground if b - a > 1))

@@ -73,8 +73,7 @@ SETTINGS: dict[str, list[str]] = {
 }
 QUICK_PLANS = ("default", "sticks", "further", "long")
 QUICK_SETTINGS = ("slides (default)", "slides, dt 1e-4", "slides, Fn lagged (no prediction)", "slides, bound solved in the step",
-                  "geom (stock contact)",
-                  "geom, pyramidal", "geom, impratio 100", "geom, noslip 50", "geom, toe 2 mm")
+                  "geom (stock contact)", "geom, pyramidal", "geom, impratio 100", "geom, noslip 50", "geom, toe 2 mm")
 TRANSITION_WINDOW = 3e-3  # [s] the "max away from transitions" column leaves out +-3 ms around each
 METRICS = ("slip_onset_s", "slip_end_s", "slip_final_m", "liftoff_s", "Ff_rms_bw", "Ff_max_bw", "Fn_rms_bw",
            "Fn_max_bw", "steps_off_floor")
