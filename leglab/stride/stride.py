@@ -137,7 +137,7 @@ class StrideRecord:
     max_friction_ratio: float  # max |Ff|/Fn in stance (<= mu_s: the toe slides rather than exceed it)
     # the closing touch-down: mode, ground impulse P_Ns (x, z) [N s], toe_velocity_before_mps, the motors'
     # impulses motor_impulse_Nms [N m s], the angles q_td_rad and Q' = (toe x', z', phi1', phi2', phi3')
-    # before and after it (qdot_before, qdot_after) [m/s, rad/s]
+    # before and after it (qdot_before, qdot_after) [m/s, rad/s], and Q'' before it (qddot_before) [m/s^2, rad/s^2]
     impact: dict[str, Any] = field(default_factory=dict)
     phi_td: float = 0.0  # ankle deflection at the closing touch-down [rad]
     dphi_td: float = 0.0  # and its rate after the impact [rad/s]
@@ -250,6 +250,7 @@ def stride(p: Params, ref: Reference, t0: float, phi: float, dphi: float, toe_x:
     q1, qd1 = (y_td[2], y_td[7]) if servo is not None else (ref(t_td)[0][0], ref(t_td)[1][0])
     v_after = np.concatenate([y_td[5:7], y_td[7:10] if servo is not None else [*ref(t_td)[1], y_td[9]]])
     v_before = np.concatenate([fl["toe"][2:, -1], fl["qd"][:, -1]])
+    a_before = hy.evaluate(float(t_td), run.segments[-1][3](t_td), hybrid.FLIGHT)[0]
     impulse, td_mode = run.touchdown
     modes = [m for _, _, m, _ in run.segments[:first_flight]]
     traj = {"t_stance": ts, "phi3_stance": st["q"][2], "Ff": st["Ff"], "Fn": st["Fn"], "toe_x_stance": st["toe"][0],
@@ -261,7 +262,8 @@ def stride(p: Params, ref: Reference, t0: float, phi: float, dphi: float, toe_x:
         impact={"mode": hybrid.MODES[td_mode], "P_Ns": np.asarray(impulse).tolist(),
                 "toe_velocity_before_mps": fl["toe"][2:, -1].tolist(),
                 "motor_impulse_Nms": motor_impulse(p, fl["q"][:, -1], v_before, v_after).tolist(),
-                "q_td_rad": fl["q"][:, -1].tolist(), "qdot_before": v_before.tolist(), "qdot_after": v_after.tolist()},
+                "q_td_rad": fl["q"][:, -1].tolist(), "qdot_before": v_before.tolist(), "qdot_after": v_after.tolist(),
+                "qddot_before": np.asarray(a_before, float).tolist()},
         phi_td=float(y_td[4] - q1), dphi_td=float(y_td[9] - qd1), toe_x_td=float(y_td[0]), toe_dx_td=float(y_td[5]),
         motors_td=(float(y_td[2]), float(y_td[3]), float(y_td[7]), float(y_td[8])),
         modes=sorted({hybrid.MODES[m] for m in modes}), transitions=run.transitions, kicked=kicked, traj=traj)

@@ -19,6 +19,7 @@ import numpy as np
 
 from leglab.model.params import Params
 from validate.mujoco import model as mm
+from validate.mujoco.preload import preload_constraints
 from validate.mujoco import replay as mj_replay
 from validate.mujoco import servo as mj_servo
 from validate.mujoco import slides_ground
@@ -40,19 +41,31 @@ class MujocoLeg:
         self.toe_geom = self.model.geom("toe").id
         self.slides = slides_ground.LaggedFriction(self.model, p) if slides_ground.uses_slides(p, "contact") else None
         self.rack = self.model.body("rack").id
+        self.landing = False  # started at a landing's first touch (start's toe_v), not at rest
 
     def inverse(self, stance_samples) -> dict[str, np.ndarray]:
         """MuJoCo's inverse dynamics of the planned stance (the feed-forward's source)."""
         return mj_replay.inverse_replay(self.p, stance_samples)
 
-    def start(self, q0: np.ndarray, qd0: np.ndarray, qdd0: np.ndarray, fn0: float) -> None:
+    def start(self, q0: np.ndarray, qd0: np.ndarray, qdd0: np.ndarray, fn0: float, toe_v=(0.0, 0.0),
+              toe_a=(0.0, 0.0)) -> None:
+        """The state at t_0 with the toe on the ground point: q, q', q'' [rad, rad/s, rad/s^2] and the toe's
+        velocity toe_v and acceleration toe_a (x, z) [m/s, m/s^2]. At rest (a stride's start) the toe's load is
+        preloaded; moving (a landing's first touch) it is not pressed in. ``fn0``: the contact's (Drake's)."""
         mm.set_state(self.model, self.data, q0, mj_servo.start_velocity(self.p, qd0, qdd0))
+        self.landing = bool(np.any(toe_v))
+        if self.landing:
+            toe = [self.idx.dof["toe_x"], self.idx.dof["toe_z"]]
+            self.data.qvel[toe] = mj_servo.start_velocity(self.p, np.asarray(toe_v, float), np.asarray(toe_a, float))
 
     def steps(self, ref, ff: np.ndarray, t: np.ndarray) -> Iterator[int]:
         """The servo loop on the reference's rows (read at each step; ``ref`` has q, qd, qdd, k)."""
         model, idx = self.model, self.idx
         ctrl = _LazyControls(self.p, idx, model.nu, ref, ff)
-        yield from mj_servo.steps(model, self.data, ctrl, t, preload=True, slides=self.slides)
+        if self.landing:  # the loop and the level preloaded, the toe not pressed into the ground
+            self.data.ctrl[:] = ctrl[0]
+            preload_constraints(model, self.data, ground=False)
+        yield from mj_servo.steps(model, self.data, ctrl, t, preload=not self.landing, slides=self.slides)
 
     def read(self) -> dict[str, Any]:
         m, d, idx = self.model, self.data, self.idx
@@ -127,12 +140,15 @@ class DrakeLeg:
 
         return drake_replay.inverse_replay(self.p, stance_samples)
 
-    def start(self, q0: np.ndarray, qd0: np.ndarray, qdd0: np.ndarray, fn0: float) -> None:
-        """The touch-down state at the quasi-static penetration of Drake's own Fn(0) (as the strides)."""
+    def start(self, q0: np.ndarray, qd0: np.ndarray, qdd0: np.ndarray, fn0: float, toe_v=(0.0, 0.0),
+              toe_a=(0.0, 0.0)) -> None:
+        """The touch-down state at the quasi-static penetration of Drake's own Fn(0) [N] (as the strides), the
+        toe moving at toe_v with acceleration toe_a (x, z) [m/s, m/s^2] (0 at a stride's start; a landing's)."""
         from validate.drake import servo as drake_servo
 
         penetration = -max(fn0, 0.0) / self.p.drake.stiffness
-        self.leg.set_state(self.pc, q0, drake_servo.start_velocity(self.p, qd0, qdd0), (0.0, penetration))
+        toe = drake_servo.start_velocity(self.p, np.asarray(toe_v, float), np.asarray(toe_a, float))
+        self.leg.set_state(self.pc, q0, drake_servo.start_velocity(self.p, qd0, qdd0), (0.0, penetration), toe)
 
     def steps(self, ref, ff: np.ndarray, t: np.ndarray) -> Iterator[int]:
         from validate.drake import servo as drake_servo

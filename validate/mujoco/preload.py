@@ -37,15 +37,17 @@ def _jacobian_rows(model: mujoco.MjModel, idx: mm.Index, name: str) -> np.ndarra
     return jr
 
 
-def preload(model: mujoco.MjModel, b: mj_batch.Batch, n_iter: int = 6) -> np.ndarray:
+def preload(model: mujoco.MjModel, b: mj_batch.Batch, n_iter: int = 6, ground: bool = True) -> np.ndarray:
     """Preload every simulation of ``b`` (its qpos moved, then mj_forward); returns the residuals
     (nsim, nres) of the last iteration: pin x, z [m]; level [rad]; loop x, z [m]; contact: the
-    toe's height [m]. ``b`` holds the states with ctrl set."""
+    toe's height [m]. ``b`` holds the states with ctrl set. ``ground`` False: the toe is not on the
+    ground (a start in flight or at a landing's first touch), so it is not pressed in; the loop and
+    the level are preloaded as ever."""
     idx = mm.Index.of(model)
     eq = idx.equality
     toe_geom, toe_z = model.geom("toe").id, model.joint("toe_z").id
     slides = "pin_x" not in eq and bool(model.jnt_limited[toe_z])  # the toe_z limit is the floor
-    contact = slides or ("pin_x" not in eq and model.geom_contype[toe_geom] != 0)
+    contact = ground and (slides or ("pin_x" not in eq and model.geom_contype[toe_geom] != 0))
     if slides and (int(model.jnt_limited.sum()) != 1 or model.ntendon and model.tendon_limited.any()):
         # the batch reports the count of limit rows (nl), not which joint they belong to
         raise SimulationError("preload: the slides ground's toe_z limit must be the model's only joint or tendon limit")
@@ -109,18 +111,18 @@ def preload(model: mujoco.MjModel, b: mj_batch.Batch, n_iter: int = 6) -> np.nda
     return np.concatenate(residual, axis=1) if residual else np.zeros((n, 0))
 
 
-def preload_constraints(model: mujoco.MjModel, data: mujoco.MjData, n_iter: int = 6) -> np.ndarray:
+def preload_constraints(model: mujoco.MjModel, data: mujoco.MjData, n_iter: int = 6, ground: bool = True) -> np.ndarray:
     """Start the soft constraints of one MjData at their quasi-static deflection; returns the residuals.
 
     :func:`preload` on this one state, through a batch of one so that it is the very computation
     the batch replay runs per point. Moves the toe slides, the knee and coupler and the toe hinge
     by micrometres and microradians (ctrl must be set), velocities kept; leaves ``data``
     forwarded. Residuals: pin x, z [m]; level [rad]; loop x, z [m]; contact: the toe's height
-    change [m].
+    change [m]. ``ground``: as :func:`preload`'s.
     """
     b = mj_batch.Batch(model, 1, nthread=1)
     mujoco.mj_getState(model, data, b.state[0], mujoco.mjtState.mjSTATE_INTEGRATION)
-    residual = preload(model, b, n_iter)[0]
+    residual = preload(model, b, n_iter, ground)[0]
     mujoco.mj_setState(model, data, b.state[0], mujoco.mjtState.mjSTATE_INTEGRATION)
     mujoco.mj_forward(model, data)
     return residual
