@@ -19,10 +19,10 @@ import numpy as np
 
 from leglab.model.params import Params
 from validate.mujoco import model as mm
-from validate.mujoco.preload import preload_constraints
 from validate.mujoco import replay as mj_replay
 from validate.mujoco import servo as mj_servo
 from validate.mujoco import slides_ground
+from validate.mujoco.preload import preload_constraints
 from validate.stride.engines import LEG_POINTS, MUJOCO_STRIDE_TIMESTEP
 
 

@@ -43,8 +43,8 @@ from leglab.stride import gait
 from leglab.stride.control import MIN_STRIDE_FRACTION
 from leglab.stride.stride import Reference, ground_series, stride
 from validate.control.legs import LEGS
-from validate.output.figure_style import new_figure, save
 from validate.out_dirs import default_out
+from validate.output.figure_style import new_figure, save
 from validate.stride.engines import feedforward, stance_on
 from validate.stride.periods import LANDING_WINDOW_S, LandingWatch, concat, landing_impulse, per_period
 
@@ -217,8 +217,8 @@ def table(rows: dict[str, dict[str, Any]]) -> list[str]:
                    f"{a1['dphi_radps']:.3f} / {a5['dphi_radps']:.3f} | {a1['dphi2_radps']:.3f} / {a5['dphi2_radps']:.3f} "
                    f"| {r['note']} |")
     out += ["", "## The stride after it", "",
-            "| row | lift-off [s] | touch-down [s] | apex [m] | speed [m/s] | vs servo law: apex, speed [%]; lift-off, "
-            "touch-down [ms] | vs ideal servos: the same |", "|---|---|---|---|---|---|---|"]
+            ("| row | lift-off [s] | touch-down [s] | apex [m] | speed [m/s] | vs servo law: apex, speed [%]; lift-off, "
+            "touch-down [ms] | vs ideal servos: the same |"), "|---|---|---|---|---|---|---|"]
     for name, r in rows.items():
         s = r.get("stride")
         if s is None:
@@ -277,11 +277,11 @@ def _run(args: argparse.Namespace) -> int:
     differences(rows)
     cmd = "python -m validate.studies.landing" + "".join(f" --set {x}" for x in args.sets) + (" --quick" if args.quick else "")
     md = ["# The landing: MuJoCo and Drake against leglab's rigid plastic impact", "",
-          f"Command: `{cmd}` ({time.perf_counter() - t0:.0f} s). Every row starts from the {args.gait} gait's touch-down "
+          (f"Command: `{cmd}` ({time.perf_counter() - t0:.0f} s). Every row starts from the {args.gait} gait's touch-down "
           f"before its impact (leglab, ideal servos; t = {pre.t0:.3g} s of the reference; the toe at "
           f"({pre.v[0]:.4f}, {pre.v[1]:.4f}) m/s) and runs the stride after it. Momentum: (Ff, Fn) over the first "
           f"{1e3 * LANDING_WINDOW_S:g} ms plus leglab's impulse. Rebound: the toe's highest point in the first "
-          f"{1e3 * REBOUND_WINDOW_S:g} ms. 'vs servo law': against leglab's servo-law row with the same servos.", ""]
+          f"{1e3 * REBOUND_WINDOW_S:g} ms. 'vs servo law': against leglab's servo-law row with the same servos."), ""]
     md += table(rows)
     keep = {n: {k: v for k, v in r.items() if not k.startswith("_")} for n, r in rows.items()}
     with staged_output(out, COMMAND, args.overwrite) as stage:
