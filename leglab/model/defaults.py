@@ -171,6 +171,18 @@ GAITS: dict[str, tuple[dict[str, dict[str, Any]], float, str]] = {
         "kN/m, is below Sec. 4.3's spring.k_min (the search refuses it unless k_min is lowered)"),
 }
 
+# The named gaits' orbits on the stride map with the engines' servo law (leglab.stride.servo_gait): the touch-down
+# state after the impact z = (phase [s], phi [rad], phi' [rad/s], phi1, phi2 [rad], phi1', phi2' [rad/s]), the
+# swing time [s], and the source.
+SERVO_GAITS: dict[str, tuple[list[float], float, str]] = {
+    "periodic": (
+        [0.0, -0.0004436969602035581, 1.1726718525832271, 0.2909119241793859, 0.469319059644762, 2.064120340142096,
+         6.9291243263182976],
+        0.22880069399420894,
+        "`python -m validate.studies.servo_gait` (servo_gait.json z, swing_s; deterministic, no seed: least_squares "
+        "from the state one landing from the gait gives): residual 1.8e-3, largest |eigenvalue| 3.32, unstable"),
+}
+
 FORMULATIONS = ("consistent", "printed")
 SPRING_LAWS = ("torsional", "linear")
 GROUNDS = ("pinned", "contact")

@@ -118,17 +118,17 @@ def leglab_row(p: Params, ref: Reference, pre: PreImpact, servo: tuple[float, fl
     return {"series": series, "impacts": [(pre.t0, impulse), (rec.touchdown_s, rec.impact["P_Ns"])], "note": ""}
 
 
-def engine_row(engine: str, p: Params, ref: Reference, pre: PreImpact) -> dict[str, Any]:
-    """One engine from the pre-impact state (its servo loop and its own contact) until the stride's flight has
-    landed, capped at two periods: the series and a note when it stopped early."""
+def engine_row(engine: str, p: Params, ref: Reference, pre: PreImpact, n: int = 1) -> dict[str, Any]:
+    """One engine from the pre-impact state (its servo loop and its own contact) until the n-th stride's flight
+    has landed, capped at a period more: the series and a note when it stopped early."""
     leg = LEGS[engine](p)
-    t = pre.t0 + np.arange(int(np.ceil(2 * ref.period / leg.dt)) + 1) * leg.dt
+    t = pre.t0 + np.arange(int(np.ceil((n + 1) * ref.period / leg.dt)) + 1) * leg.dt
     r = ref.arrays(t)
     motors = SimpleNamespace(q=r["q12"], qd=r["qd12"], qdd=r["qdd12"], k=r["k"])
     ff = feedforward(ref, leg.inverse(stance_on(ref, t)), t)
     leg.start(pre.q, pre.v[2:], pre.a[2:], 0.0, pre.v[:2], pre.a[:2])
     keep: dict[str, list] = {k: [] for k in ("t", "Ff", "Fn", "toe", "com", "tau", "speed", "q", "qd")}
-    watch, note = LandingWatch(ref.period), ""
+    watch, note = LandingWatch(n * ref.period), ""
     try:
         for i in leg.steps(motors, ff, t):
             s = leg.read()
@@ -138,7 +138,7 @@ def engine_row(engine: str, p: Params, ref: Reference, pre: PreImpact) -> dict[s
             if watch.done(float(t[i]), float(s["toe"][1])):
                 break
         else:
-            note = f"the stride's flight had not landed by the cap t = {t[-1]:.4g} s"
+            note = f"the last stride's flight had not landed by the cap t = {t[-1]:.4g} s"
     except (SimulationError, RuntimeError) as exc:  # RuntimeError: Drake's discrete solver failed
         note = f"{engine} stopped: {str(exc).splitlines()[0]}"
     series = {k: np.asarray(v, float) for k, v in keep.items()}

@@ -1,0 +1,102 @@
+"""The gait of the engines' physics: a periodic orbit of leglab's stride map with the engines' servo law.
+
+MuJoCo and Drake land as leglab's rigid plastic impact does with their servo law (the motors get no impulse;
+validate.studies.landing), so the map a gait of theirs must be a fixed point of is
+:func:`leglab.stride.servo_plant.step`'s: the touch-down state after the impact z = (phase [s], phi [rad],
+phi' [rad/s], phi1, phi2 [rad], phi1', phi2' [rad/s]) to the next one, under a named gait's reference. Its
+periodic orbit near the gait is looked for with the reference's swing time freed and the phase held at 0 (the
+landing at the period's end, as the gait's): seven equations F(z) = z in seven unknowns (z without its phase,
+and the swing), scaled by servo_plant.STATE_SCALE, by scipy.optimize.least_squares from the state one landing
+from the gait gives (:func:`leglab.stride.servo_plant.operating_point`). The map is only piecewise smooth (the
+toe's stick-slip switches, the motors' torque bound), so the solve ends at a small residual, not at rounding.
+Stability: the eigenvalues of dF/dz there (central differences, servo_plant.Z_FD), and the deviation from it
+when the map is iterated stride by stride (:func:`iterate`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from leglab.errors import ConfigError, LeglabError
+from leglab.model.params import Params
+from leglab.stance.planner import Stance
+from leglab.stride import servo_plant
+
+DEFAULT_BUDGET = 80  # least_squares' function evaluations (a stride each, ~1.5 s; the Jacobians' come on top)
+SWING_SCALE = 0.01  # [s] the swing time's scale in the solve (as the phase's)
+DIFF_STEP = 1e-6  # least_squares' relative finite-difference step
+FAILED = 1e3  # the scaled residual of a stride that fails (no flight, no consistent contact)
+
+
+@dataclass
+class ServoGait:
+    """The solve's outcome (SI): the touch-down state z (7,), the swing time, max |F(z) - z| / STATE_SCALE,
+    the stride's apex (height [m], speed [m/s]), the eigenvalues of dF/dz, the solve's evaluations and message."""
+
+    z: np.ndarray
+    swing_s: float
+    residual: float
+    apex: np.ndarray
+    eigenvalues: list[complex]
+    nfev: int
+    message: str
+
+    @property
+    def stable(self) -> bool:
+        return bool(max(abs(e) for e in self.eigenvalues) < 1.0)
+
+
+def inputs(u_star: np.ndarray, swing_s: float) -> np.ndarray:
+    """The gait's inputs (k_scale, swing_s, retract_deg) with the swing time swing_s [s]."""
+    u = np.array(u_star, float)
+    u[1] = swing_s
+    return u
+
+
+def _residual(p: Params, stance: Stance, w: np.ndarray, u_star: np.ndarray, servo: tuple[float, float]) -> np.ndarray:
+    """(F(z) - z) / STATE_SCALE at z = (0, w[:6]) under the swing w[6] [s]."""
+    z = np.concatenate([[0.0], w[:6]])
+    try:
+        out = servo_plant.step(p, stance, z, inputs(u_star, float(w[6])), servo)
+    except LeglabError:  # a design the stride cannot run: far from any orbit
+        return np.full(7, FAILED)
+    return (out[:7] - z) / servo_plant.STATE_SCALE
+
+
+def solve(p: Params, stance: Stance, x_star: np.ndarray, u_star: np.ndarray, servo: tuple[float, float],
+          budget: int = DEFAULT_BUDGET) -> ServoGait:
+    """The servo law's periodic orbit near the gait (x_star: its touch-down (phase, phi, phi'), u_star: its
+    inputs), from the operating point, within ``budget`` evaluations (the module docstring)."""
+    if budget < 1:
+        raise ConfigError(f"budget = {budget}: out of range; allowed: an integer >= 1 (least_squares' evaluations)")
+    z_s, _, _ = servo_plant.operating_point(p, stance, x_star, u_star, servo)
+    w0 = np.concatenate([z_s[1:], [u_star[1]]])
+    scale = np.concatenate([servo_plant.STATE_SCALE[1:], [SWING_SCALE]])
+    sol = least_squares(lambda w: _residual(p, stance, w, u_star, servo), w0, x_scale=scale, diff_step=DIFF_STEP,
+                        max_nfev=budget)
+    z, swing = np.concatenate([[0.0], sol.x[:6]]), float(sol.x[6])
+    u = inputs(u_star, swing)
+    out = servo_plant.step(p, stance, z, u, servo)
+    jac = servo_plant.jacobian_z(p, stance, z, u, servo)[:7]
+    return ServoGait(z, swing, float(np.max(np.abs((out[:7] - z) / servo_plant.STATE_SCALE))), out[7:],
+                     [complex(e) for e in np.linalg.eigvals(jac)], int(sol.nfev), str(sol.message))
+
+
+def iterate(p: Params, stance: Stance, g: ServoGait, u_star: np.ndarray, servo: tuple[float, float],
+            n: int) -> tuple[list[dict[str, float]], str]:
+    """The map iterated n strides from the orbit's z: per stride the deviation from it, max |z_k - z| /
+    STATE_SCALE, and the apex (height [m], speed [m/s]); the note says why it stopped early."""
+    u = inputs(u_star, g.swing_s)
+    z, rows = g.z.copy(), []
+    for k in range(n):
+        try:
+            out = servo_plant.step(p, stance, z, u, servo)
+        except LeglabError as exc:
+            return rows, f"stopped at stride {k + 1}: {exc}"
+        z = out[:7]
+        rows.append({"stride": k + 1, "deviation": float(np.max(np.abs((z - g.z) / servo_plant.STATE_SCALE))),
+                     "apex_z_m": float(out[7]), "apex_dx_mps": float(out[8])})
+    return rows, ""
