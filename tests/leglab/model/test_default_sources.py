@@ -6,17 +6,21 @@ contact approximation and time step with one toe material and varies the stiffne
 around it: that centre is its choice, and its --quick run (README: "Drake (no four-bar, dt 1e-4 s)") the chosen step.
 The Drake toe's radius: models/leg.xml's toe sphere, read by MuJoCo. The "MuJoCo default" solver settings:
 MuJoCo's own defaults. The named stance `feasible`: the margin the design search recorded for it (README). The
-touch-down deflection and rate: Eq. 9 as printed (from rest).
+touch-down deflection and rate: Eq. 9 as printed (from rest). The named servo gait: an orbit of the map its
+command solved (one stride of it returns to it).
 """
 
 from __future__ import annotations
 
 import mujoco
+import numpy as np
 import pytest
 
-from leglab.model.defaults import DEFAULTS, STANCES
-from leglab.model.params import default_params
+from leglab.model.defaults import DEFAULTS, GAITS, SERVO_GAITS, STANCES
+from leglab.model.params import default_params, load_params
 from leglab.stance import margins, planner
+from leglab.stride import gait, servo_gait, servo_plant
+from leglab.stride.stride import REFERENCE_SAMPLES
 from tests import REPO
 from validate.studies import drake
 
@@ -90,3 +94,18 @@ def test_the_controllers_input_ranges_are_the_assumptions_they_state():
     assert control["k_scale_max"][0] == pytest.approx(1 + pct["k_scale_max"] / 100, rel=1e-12)
     assert control["swing_range_s"][0] == pytest.approx(1e-3 * float(re.search(r"\+- (\d+) ms", control["swing_range_s"][1]).group(1)))
     assert control["retract_range_deg"][0] == float(re.search(r"\+- (\d+) deg", control["retract_range_deg"][1]).group(1))
+
+
+def test_the_named_servo_gait_is_an_orbit_of_the_servo_laws_map():
+    """SERVO_GAITS["periodic"] (its source: `python -m validate.studies.servo_gait`, residual 1.8e-3): one stride of
+    leglab's servo-law map from its touch-down state under its swing comes back to it, within the solve's residual
+    (2.5x: the map is piecewise smooth), the landing at the period's end."""
+    overrides, swing, _ = GAITS["periodic"]
+    base = load_params(base=overrides)
+    p, sw = gait.design_params(base, [base.plan.phi0_deg, base.plan.dphi0, swing])
+    stance = planner.plan_stance(p, t_eval=np.linspace(0.0, p.plan.te, REFERENCE_SAMPLES))
+    z, swing_s, _ = SERVO_GAITS["periodic"]
+    u = servo_gait.inputs(np.array([1.0, sw, p.stride.retract_deg]), swing_s)
+    out = servo_plant.step(p, stance, np.array(z), u, (p.sim.kp, p.sim.kv))
+    assert z[0] == 0.0
+    assert np.max(np.abs((out[:7] - np.array(z)) / servo_plant.STATE_SCALE)) < 5e-3

@@ -43,8 +43,7 @@ def test_the_servo_laws_orbit_near_the_gait_is_unstable():
     p, stance, u_star, z, swing_s = _setup()
     servo = (p.sim.kp, p.sim.kv)
     u = servo_gait.inputs(u_star, swing_s)
-    out = servo_plant.step(p, stance, z, u, servo)
-    assert np.max(np.abs((out[:7] - z) / servo_plant.STATE_SCALE)) < 5e-3  # the stored orbit closes (solve: 1.8e-3)
+    out = servo_plant.step(p, stance, z, u, servo)  # that it closes: tests/leglab/model/test_default_sources.py
     g = servo_gait.ServoGait(z, swing_s, 0.0, out[7:], [], 0, "")
     rows, note = servo_gait.iterate(p, stance, g, u_star, servo, 6)
     assert not note and len(rows) == 6
