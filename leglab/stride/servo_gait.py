@@ -23,18 +23,19 @@ from scipy.optimize import least_squares
 from leglab.errors import ConfigError, LeglabError
 from leglab.model.params import Params
 from leglab.stance.planner import Stance
-from leglab.stride import servo_plant
+from leglab.stride import gait, servo_plant
 
 DEFAULT_BUDGET = 80  # least_squares' function evaluations (a stride each, ~1.5 s; the Jacobians' come on top)
 SWING_SCALE = 0.01  # [s] the swing time's scale in the solve (as the phase's)
-DIFF_STEP = 1e-6  # least_squares' relative finite-difference step
+SWING_FD = 1e-5  # [s] the swing time's central-difference step (as Z_FD's phase step, a tenth of it)
 FAILED = 1e3  # the scaled residual of a stride that fails (no flight, no consistent contact)
 
 
 @dataclass
 class ServoGait:
     """The solve's outcome (SI): the touch-down state z (7,), the swing time, max |F(z) - z| / STATE_SCALE,
-    the stride's apex (height [m], speed [m/s]), the eigenvalues of dF/dz, the solve's evaluations and message."""
+    the stride's apex (height [m], speed [m/s]), the eigenvalues of dF/dz (largest |.| first), the solve's
+    evaluations and message."""
 
     z: np.ndarray
     swing_s: float
@@ -75,14 +76,18 @@ def solve(p: Params, stance: Stance, x_star: np.ndarray, u_star: np.ndarray, ser
     z_s, _, _ = servo_plant.operating_point(p, stance, x_star, u_star, servo)
     w0 = np.concatenate([z_s[1:], [u_star[1]]])
     scale = np.concatenate([servo_plant.STATE_SCALE[1:], [SWING_SCALE]])
-    sol = least_squares(lambda w: _residual(p, stance, w, u_star, servo), w0, x_scale=scale, diff_step=DIFF_STEP,
-                        max_nfev=budget)
+    def fun(w):
+        return _residual(p, stance, w, u_star, servo)
+
+    steps = np.concatenate([servo_plant.Z_FD[1:], [SWING_FD]])
+    sol = least_squares(fun, w0, jac=lambda w: gait.central_differences(fun, w, steps), x_scale=scale, max_nfev=budget)
     z, swing = np.concatenate([[0.0], sol.x[:6]]), float(sol.x[6])
     u = inputs(u_star, swing)
     out = servo_plant.step(p, stance, z, u, servo)
     jac = servo_plant.jacobian_z(p, stance, z, u, servo)[:7]
-    return ServoGait(z, swing, float(np.max(np.abs((out[:7] - z) / servo_plant.STATE_SCALE))), out[7:],
-                     [complex(e) for e in np.linalg.eigvals(jac)], int(sol.nfev), str(sol.message))
+    eig = sorted((complex(e) for e in np.linalg.eigvals(jac)), key=abs, reverse=True)
+    return ServoGait(z, swing, float(np.max(np.abs((out[:7] - z) / servo_plant.STATE_SCALE))), out[7:], eig,
+                     int(sol.nfev), str(sol.message))
 
 
 def iterate(p: Params, stance: Stance, g: ServoGait, u_star: np.ndarray, servo: tuple[float, float],

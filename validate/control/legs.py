@@ -47,13 +47,13 @@ class MujocoLeg:
         """MuJoCo's inverse dynamics of the planned stance (the feed-forward's source)."""
         return mj_replay.inverse_replay(self.p, stance_samples)
 
-    def start(self, q0: np.ndarray, qd0: np.ndarray, qdd0: np.ndarray, fn0: float, toe_v=(0.0, 0.0),
+    def start(self, q0: np.ndarray, qd0: np.ndarray, qdd0: np.ndarray, fn0: float, toe_v=None,
               toe_a=(0.0, 0.0)) -> None:
-        """The state at t_0 with the toe on the ground point: q, q', q'' [rad, rad/s, rad/s^2] and the toe's
-        velocity toe_v and acceleration toe_a (x, z) [m/s, m/s^2]. At rest (a stride's start) the toe's load is
-        preloaded; moving (a landing's first touch) it is not pressed in. ``fn0``: the contact's (Drake's)."""
+        """The state at t_0 with the toe on the ground point: q, q', q'' [rad, rad/s, rad/s^2]. toe_v None: at
+        rest (a stride's start), the toe's load preloaded; else a landing's first touch, the toe moving at toe_v
+        with acceleration toe_a (x, z) [m/s, m/s^2], not pressed in. ``fn0``: the contact's (Drake's)."""
         mm.set_state(self.model, self.data, q0, mj_servo.start_velocity(self.p, qd0, qdd0))
-        self.landing = bool(np.any(toe_v))
+        self.landing = toe_v is not None
         if self.landing:
             toe = [self.idx.dof["toe_x"], self.idx.dof["toe_z"]]
             self.data.qvel[toe] = mj_servo.start_velocity(self.p, np.asarray(toe_v, float), np.asarray(toe_a, float))
@@ -140,14 +140,16 @@ class DrakeLeg:
 
         return drake_replay.inverse_replay(self.p, stance_samples)
 
-    def start(self, q0: np.ndarray, qd0: np.ndarray, qdd0: np.ndarray, fn0: float, toe_v=(0.0, 0.0),
+    def start(self, q0: np.ndarray, qd0: np.ndarray, qdd0: np.ndarray, fn0: float, toe_v=None,
               toe_a=(0.0, 0.0)) -> None:
         """The touch-down state at the quasi-static penetration of Drake's own Fn(0) [N] (as the strides), the
-        toe moving at toe_v with acceleration toe_a (x, z) [m/s, m/s^2] (0 at a stride's start; a landing's)."""
+        toe at rest (toe_v None: a stride's start) or moving at toe_v with acceleration toe_a (x, z) [m/s, m/s^2]
+        (a landing's first touch)."""
         from validate.drake import servo as drake_servo
 
         penetration = -max(fn0, 0.0) / self.p.drake.stiffness
-        toe = drake_servo.start_velocity(self.p, np.asarray(toe_v, float), np.asarray(toe_a, float))
+        toe = np.zeros(2) if toe_v is None else \
+            drake_servo.start_velocity(self.p, np.asarray(toe_v, float), np.asarray(toe_a, float))
         self.leg.set_state(self.pc, q0, drake_servo.start_velocity(self.p, qd0, qdd0), (0.0, penetration), toe)
 
     def steps(self, ref, ff: np.ndarray, t: np.ndarray) -> Iterator[int]:

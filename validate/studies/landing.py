@@ -35,7 +35,7 @@ import numpy as np
 
 from leglab.cli import add_config_args, guarded, plain, run_process
 from leglab.contact import modes as hybrid
-from leglab.errors import NoFlightError, PlanError, SimulationError
+from leglab.errors import ConfigError, NoFlightError, PlanError, SimulationError
 from leglab.model.defaults import GAITS
 from leglab.model.params import Params, load_params, to_toml
 from leglab.outputs import check_out_dir, staged_output, write_json
@@ -51,6 +51,7 @@ from validate.stride.periods import LANDING_WINDOW_S, LandingWatch, concat, land
 COMMAND = "validate.studies.landing"
 REBOUND_WINDOW_S = 0.02  # [s] after the touch-down: the toe's rebound is looked for here (the stance lasts 0.23 s)
 READ_AFTER_S = (1e-3, 5e-3)  # [s] after the touch-down: the ankle and the motors read here
+TOUCHDOWN_OFF_S = 1e-4  # [s] the most the gait's touch-down may miss its period's end (its fixed point: 6e-9 s)
 STIFF_SERVOS = ["sim.kp=1e6", "sim.kv=100", "sim.timestep=1e-5", "drake.time_step=1e-5"]
 
 
@@ -96,6 +97,11 @@ def pre_impact(p: Params, ref: Reference, phi: float, dphi: float) -> PreImpact:
     point (phi [rad], phi' [rad/s] after the impact at t = 0), at the reference's time of that touch-down."""
     rec = stride(p, ref, 0.0, phi, dphi)
     imp = rec.impact
+    late = rec.touchdown_s - ref.period
+    if abs(late) > TOUCHDOWN_OFF_S:  # the rows' strides are windows of the reference's periods
+        raise ConfigError(f"the gait's touch-down comes {1e3 * late:.3g} ms from its period's end: the parameters "
+                          "moved it off its fixed point; allowed: settings that keep it there (the engines' and the "
+                          f"servos', within {1e3 * TOUCHDOWN_OFF_S:g} ms)")
     return PreImpact(rec.touchdown_s - ref.period, np.array(imp["q_td_rad"]), np.array(imp["qdot_before"]),
                      np.array(imp["qddot_before"]))
 
@@ -155,7 +161,7 @@ def figures(series: dict[str, Any], impacts, pre: PreImpact, period: float) -> d
     reads = {}
     for d in READ_AFTER_S:
         at = pre.t0 + d
-        row = [float(np.interp(at, tq, x)) for x in (q[:, 2] - q[:, 0], qd[:, 2] - qd[:, 0], qd[:, 1])]
+        row = [float(np.interp(at, tq, x, right=np.nan)) for x in (q[:, 2] - q[:, 0], qd[:, 2] - qd[:, 0], qd[:, 1])]
         reads[f"{1e3 * d:g}ms"] = dict(zip(("phi_rad", "dphi_radps", "dphi2_radps"), row))
     strides = per_period(series, period, 1, impacts)
     out = {"landing_impulse_Ns": first, "rebound_m": float(toe[early, 1].max()) if early.any() else float("nan"),
@@ -175,6 +181,8 @@ def run_row(label: str, p: Params, ref: Reference, pre: PreImpact) -> dict[str, 
             res = engine_row(row.route, p, ref, pre)
     except (NoFlightError, PlanError) as exc:  # a recorded result, not the end of the other rows
         return {"route": row.route, "sets": list(row.sets), "servos": row.servos, "note": str(exc), "stride": None}
+    if len(res["series"]["t"]) < 2:  # an engine that stopped at its first step
+        return {"route": row.route, "sets": list(row.sets), "servos": row.servos, "note": res["note"], "stride": None}
     return {"route": row.route, "sets": list(row.sets), "servos": row.servos, "note": res["note"],
             "run_s": time.perf_counter() - start, **figures(res["series"], res["impacts"], pre, ref.period),
             "_series": res["series"]}
@@ -204,15 +212,17 @@ def _f(v: Any, fmt: str) -> str:
 
 def table(rows: dict[str, dict[str, Any]]) -> list[str]:
     """landing.md's two tables: the landing, and the stride after it against leglab's servo law and ideal servos."""
+    win, (r1, r5) = f"{1e3 * LANDING_WINDOW_S:g} ms", (f"{1e3 * d:g}ms" for d in READ_AFTER_S)
+    at = f"{r1[:-2]} / {r5[:-2]} ms"
     out = ["## The landing", "",
-           "| row | momentum Px, Pz over 1 ms [N s] | rebound [um] | phi' at 1 / 5 ms [rad/s] | phi2' at 1 / 5 ms [rad/s] | note |",
+           f"| row | momentum Px, Pz over {win} [N s] | rebound [um] | phi' at {at} [rad/s] | phi2' at {at} [rad/s] | note |",
            "|---|---|---|---|---|---|"]
     for name, r in rows.items():
         if r.get("stride") is None and "after" not in r:
             out.append(f"| {name} | - | - | - | - | {r['note']} |")
             continue
         px, pz = r["landing_impulse_Ns"]
-        a1, a5 = r["after"]["1ms"], r["after"]["5ms"]
+        a1, a5 = r["after"][r1], r["after"][r5]
         out.append(f"| {name} | {_f(px, '.4f')}, {_f(pz, '.4f')} | {_f(1e6 * r['rebound_m'], '.1f')} | "
                    f"{a1['dphi_radps']:.3f} / {a5['dphi_radps']:.3f} | {a1['dphi2_radps']:.3f} / {a5['dphi2_radps']:.3f} "
                    f"| {r['note']} |")

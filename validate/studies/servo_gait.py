@@ -114,6 +114,8 @@ def _run(args: argparse.Namespace) -> int:
         return f"{vs[e][i - 1]['apex_z_m']:+.3f}, {vs[e][i - 1]['apex_dx_mps']:+.2f}" if 0 < i <= len(vs.get(e, [])) else "-"
     md += [f"| {r['stride']} | {r['deviation']:.3g} | {r['apex_z_m']:.5f} | {r['apex_dx_mps']:.5f} | {cell('mujoco', i)} "
            f"| {cell('drake', i)} |" for i, r in enumerate(rows)]
+    md += ["", "Once the map's deviation is of order 1 the routes' strides are no longer the same strides (a late landing "
+           "moves a flight into the next period's window), so the later rows compare different motions."]
     md += [f"{e}: {v['note']}" for e, v in engines.items() if v["note"]]
     if note:
         md += ["", note]

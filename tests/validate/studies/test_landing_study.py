@@ -63,6 +63,19 @@ def test_an_engine_starts_with_the_legs_momentum_before_the_impact(label):
     expected = v_com + h * (np.array([s["Ff"][0], s["Fn"][0]]) * p.leg.g / p.body_weight - [0.0, p.leg.g])
     # 0.5 %: the toe's velocity left out would be 33 % off (measured 0.06 % / 0.05 %: the half step's shift)
     assert np.linalg.norm(v_engine - expected) < 5e-3 * np.linalg.norm(v_com), (v_engine, expected)
+    # at its first touch, not pressed in (a stride's start at rest preloads the toe into the ground)
+    assert abs(s["toe"][0, 1]) < 1e-9, s["toe"][0]
+
+
+def test_the_pre_impact_accelerations_are_a_ballistic_flights():
+    """StrideRecord.impact's Q'' before the touch-down: the whole leg's COM, free in flight, accelerates at -g
+    (the rig holds the rack level; no other external force), d/dt of leglab's COM velocity along (Q', Q'')."""
+    p, _, pre = _setup()
+    h = 1e-6
+    vel = [flight.com_state(p, (0.0, 0.0), pre.v[:2] + s * h * pre.a[:2], pre.q + s * h * pre.v[2:],
+                            pre.v[2:] + s * h * pre.a[2:])[1] for s in (-1.0, 1.0)]
+    a_com = (vel[1] - vel[0]) / (2 * h)
+    assert np.allclose(a_com, [0.0, -p.leg.g], rtol=0, atol=1e-4 * p.leg.g), a_com
 
 
 @pytest.mark.slow
