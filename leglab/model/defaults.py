@@ -176,11 +176,11 @@ GAITS: dict[str, tuple[dict[str, dict[str, Any]], float, str]] = {
 # swing time [s], and the source.
 SERVO_GAITS: dict[str, tuple[list[float], float, str]] = {
     "periodic": (
-        [0.0, -0.0004436969602035581, 1.1726718525832271, 0.2909119241793859, 0.469319059644762, 2.064120340142096,
-         6.9291243263182976],
-        0.22880069399420894,
+        [0.0, -0.0004120768489832876, 1.2181297721967623, 0.2909121793099063, 0.4693022812799981, 2.0148957277787187,
+         6.934677227066488],
+        0.22886903017760116,
         "`python -m validate.studies.servo_gait` (servo_gait.json z, swing_s; deterministic, no seed: least_squares "
-        "from the state one landing from the gait gives): residual 1.8e-3, largest |eigenvalue| 3.32, unstable"),
+        "from the state one landing from the gait gives): residual 7.2e-7, largest |eigenvalue| 3.30"),
 }
 
 FORMULATIONS = ("consistent", "printed")

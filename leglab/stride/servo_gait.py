@@ -29,6 +29,9 @@ DEFAULT_BUDGET = 80  # least_squares' function evaluations (a stride each, ~1.5 
 SWING_SCALE = 0.01  # [s] the swing time's scale in the solve (as the phase's)
 SWING_FD = 1e-5  # [s] the swing time's central-difference step (as Z_FD's phase step, a tenth of it)
 FAILED = 1e3  # the scaled residual of a stride that fails (no flight, no consistent contact)
+# a start this far from the orbit along dF/dz's leading eigenvector (max |dz| / STATE_SCALE): a difference the size of
+# the engines' from leglab's map in one stride (0.5-0.9 % of the speed; validate.studies.landing)
+PERTURBATION = 1e-3
 
 
 @dataclass
@@ -44,6 +47,7 @@ class ServoGait:
     eigenvalues: list[complex]
     nfev: int
     message: str
+    jacobian: np.ndarray | None = None  # dF/dz (7, 7) at z
 
     @property
     def stable(self) -> bool:
@@ -87,15 +91,24 @@ def solve(p: Params, stance: Stance, x_star: np.ndarray, u_star: np.ndarray, ser
     jac = servo_plant.jacobian_z(p, stance, z, u, servo)[:7]
     eig = sorted((complex(e) for e in np.linalg.eigvals(jac)), key=abs, reverse=True)
     return ServoGait(z, swing, float(np.max(np.abs((out[:7] - z) / servo_plant.STATE_SCALE))), out[7:], eig,
-                     int(sol.nfev), str(sol.message))
+                     int(sol.nfev), str(sol.message), jac)
+
+
+def perturbed(g: ServoGait, size: float = PERTURBATION) -> np.ndarray:
+    """The orbit's z moved along dF/dz's leading eigenvector (its real part) by ``size`` in STATE_SCALE's units
+    (the largest component's)."""
+    scale = servo_plant.STATE_SCALE
+    values, vectors = np.linalg.eig(g.jacobian / scale[:, None] * scale[None, :])  # in scaled coordinates
+    v = np.real(vectors[:, int(np.argmax(np.abs(values)))])
+    return g.z + size * scale * v / np.max(np.abs(v))
 
 
 def iterate(p: Params, stance: Stance, g: ServoGait, u_star: np.ndarray, servo: tuple[float, float],
-            n: int) -> tuple[list[dict[str, float]], str]:
-    """The map iterated n strides from the orbit's z: per stride the deviation from it, max |z_k - z| /
-    STATE_SCALE, and the apex (height [m], speed [m/s]); the note says why it stopped early."""
+            n: int, start: np.ndarray | None = None) -> tuple[list[dict[str, float]], str]:
+    """The map iterated n strides from ``start`` (None: the orbit's z): per stride the deviation from the orbit,
+    max |z_k - z| / STATE_SCALE, and the apex (height [m], speed [m/s]); the note says why it stopped early."""
     u = inputs(u_star, g.swing_s)
-    z, rows = g.z.copy(), []
+    z, rows = (g.z if start is None else np.asarray(start, float)).copy(), []
     for k in range(n):
         try:
             out = servo_plant.step(p, stance, z, u, servo)

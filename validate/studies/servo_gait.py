@@ -1,9 +1,11 @@
 """The named gait's orbit in the engines' physics: leglab's stride map with their servo law, its fixed point and stability.
 
 :func:`leglab.stride.servo_gait.solve` on the named gait (the swing time freed, the landing held at the period's
-end), then the map iterated from that orbit (:func:`leglab.stride.servo_gait.iterate`): how fast a state on it
+end), then the map iterated from that orbit and from it moved along dF/dz's leading eigenvector
+(:func:`leglab.stride.servo_gait.iterate`, :func:`leglab.stride.servo_gait.perturbed`): how fast a state near it
 leaves it; then MuJoCo and Drake, open loop, from the touch-down before the orbit's impact (the landing study's
-start, :func:`validate.studies.landing.engine_row`; that study is what ties this map to their landings). The numbers in the README come from
+start, :func:`validate.studies.landing.engine_row`; that study is what ties this map to their landings). The
+numbers in the README come from
 
     python -m validate.studies.servo_gait
 """
@@ -55,11 +57,13 @@ def engines_from_orbit(p: Params, stance: Stance, g: servo_gait.ServoGait, u_sta
     return out
 
 
-def figure(path: Path, rows: list[dict[str, float]]) -> None:
-    """servo_gait.png: the deviation from the orbit over the strides iterated (log scale)."""
+def figure(path: Path, rows: list[dict[str, float]], moved: list[dict[str, float]]) -> None:
+    """servo_gait.png: the deviation from the orbit over the strides iterated from it and from the moved start (log)."""
     fig = new_figure(5.5, 3.4)
     ax = fig.subplots()
-    ax.semilogy([r["stride"] for r in rows], [max(r["deviation"], 1e-12) for r in rows], "o-")
+    for label, rr in (("from the orbit", rows), (f"moved by {servo_gait.PERTURBATION:g}", moved)):
+        ax.semilogy([r["stride"] for r in rr], [max(r["deviation"], 1e-12) for r in rr], "o-", label=label)
+    ax.legend()
     ax.set(xlabel="stride", ylabel="max |z_k - z*| / scale", title="the servo law's map iterated from its orbit")
     save(fig, path)
 
@@ -83,9 +87,11 @@ def _run(args: argparse.Namespace) -> int:
     print(f"solving the servo law's orbit (budget {args.budget} strides, ~1.5 s each, and the Jacobians')", file=sys.stderr)
     g = servo_gait.solve(p, stance, x_star, u_star, servo, args.budget)
     rows, note = servo_gait.iterate(p, stance, g, u_star, servo, args.strides)
+    start = servo_gait.perturbed(g)
+    moved, moved_note = servo_gait.iterate(p, stance, g, u_star, servo, args.strides, start)
     print(f"MuJoCo and Drake from the orbit's landing, {args.strides} strides", file=sys.stderr)
     engines = engines_from_orbit(p, stance, g, u_star, args.strides - 1) if args.strides > 1 else {}
-    growth = [b["deviation"] / a["deviation"] for a, b in itertools.pairwise(rows) if a["deviation"] > 0]
+    growth = [b["deviation"] / a["deviation"] for a, b in itertools.pairwise(moved) if a["deviation"] > 0]
     res: dict[str, Any] = {
         "command": "python -m validate.studies.servo_gait" + "".join(f" --set {s}" for s in args.sets)
                    + (f" --budget {args.budget}" if args.budget != servo_gait.DEFAULT_BUDGET else ""),
@@ -95,35 +101,41 @@ def _run(args: argparse.Namespace) -> int:
         "eigenvalues": [[e.real, e.imag] for e in g.eigenvalues], "stable": g.stable,
         "largest_eigenvalue_abs": max(abs(e) for e in g.eigenvalues), "nfev": g.nfev, "message": g.message,
         "iterated": rows, "iterated_note": note,
+        "perturbation": servo_gait.PERTURBATION, "perturbed_start": start.tolist(), "perturbed": moved,
+        "perturbed_note": moved_note,
         "engines": engines, "engines_start": "the touch-down that ends the map's first stride: an engine's stride k is "
                                              "the map's stride k + 1 (engines_vs_map_pct compares them)",
         "engines_vs_map_pct": {e: [{k: 100 * (r[k] - m[k]) / abs(m[k]) for k in ("apex_z_m", "apex_dx_mps")}
                                    for r, m in zip(v["strides"], rows[1:])] for e, v in engines.items()},
-        "growth_per_stride_median": float(np.median(growth)) if growth else None,
+        "growth_per_stride_median": float(np.median(growth)) if growth else None,  # of the perturbed start's deviation
         "units": "SI: s, rad, rad/s, m, m/s; deviation and residual: max over z of |difference| / STATE_SCALE "
                  f"({', '.join(f'{s:g}' for s in servo_plant.STATE_SCALE)})"}
     md = ["# The named gait's orbit with the engines' servo law", "",
           (f"Command: `{res['command']}` ({time.perf_counter() - t0:.0f} s). Swing {g.swing_s:.5f} s (the gait's "
           f"{sw:.5f} s), residual {g.residual:.3g}, apex {g.apex[0]:.5f} m, speed {g.apex[1]:.5f} m/s; largest "
           f"|eigenvalue| {res['largest_eigenvalue_abs']:.3g} ({'stable' if g.stable else 'unstable'})."), "",
-          "| stride | leglab: deviation | apex [m] | speed [m/s] | MuJoCo: apex, speed vs leglab [%] | Drake: the same |",
-          "|---|---|---|---|---|---|"]
+          ("| stride | leglab: deviation | apex [m] | speed [m/s] | from the orbit moved by "
+          f"{servo_gait.PERTURBATION:g}: deviation | speed [m/s] | MuJoCo: apex, speed vs leglab [%] | Drake: the same |"),
+          "|---|---|---|---|---|---|---|---|"]
     vs = res["engines_vs_map_pct"]
 
     def cell(e: str, i: int) -> str:  # the engines start at the landing that ends the map's first stride
         return f"{vs[e][i - 1]['apex_z_m']:+.3f}, {vs[e][i - 1]['apex_dx_mps']:+.2f}" if 0 < i <= len(vs.get(e, [])) else "-"
-    md += [f"| {r['stride']} | {r['deviation']:.3g} | {r['apex_z_m']:.5f} | {r['apex_dx_mps']:.5f} | {cell('mujoco', i)} "
-           f"| {cell('drake', i)} |" for i, r in enumerate(rows)]
-    md += ["", "Once the map's deviation is of order 1 the routes' strides are no longer the same strides (a late landing "
-           "moves a flight into the next period's window), so the later rows compare different motions."]
+    def moved_cell(i: int) -> str:
+        return f"{moved[i]['deviation']:.3g} | {moved[i]['apex_dx_mps']:.5f}" if i < len(moved) else "- | -"
+    md += [f"| {r['stride']} | {r['deviation']:.3g} | {r['apex_z_m']:.5f} | {r['apex_dx_mps']:.5f} | {moved_cell(i)} "
+           f"| {cell('mujoco', i)} | {cell('drake', i)} |" for i, r in enumerate(rows)]
+    md += ["", ("Once the map's deviation is of order 1 the routes' strides are no longer the same strides (a late landing "
+           "moves a flight into the next period's window), so the later rows compare different motions.")]
     md += [f"{e}: {v['note']}" for e, v in engines.items() if v["note"]]
+    md += [f"from the moved start: {moved_note}"] if moved_note else []
     if note:
         md += ["", note]
     with staged_output(out, COMMAND, args.overwrite) as stage:
         write_json(stage / "servo_gait.json", res)
         (stage / "servo_gait.md").write_text("\n".join(md) + "\n")
         (stage / "config.toml").write_text(to_toml(p))
-        figure(stage / "servo_gait.png", rows)
+        figure(stage / "servo_gait.png", rows, moved)
     print("\n".join(md))
     print(f"wrote {out}/servo_gait.json, servo_gait.md, servo_gait.png, config.toml", file=sys.stderr)
     return 0

@@ -97,9 +97,9 @@ def test_the_controllers_input_ranges_are_the_assumptions_they_state():
 
 
 def test_the_named_servo_gait_is_an_orbit_of_the_servo_laws_map():
-    """SERVO_GAITS["periodic"] (its source: `python -m validate.studies.servo_gait`, residual 1.8e-3): one stride of
-    leglab's servo-law map from its touch-down state under its swing comes back to it, within the solve's residual
-    (2.5x: the map is piecewise smooth), the landing at the period's end."""
+    """SERVO_GAITS["periodic"] (its source: `python -m validate.studies.servo_gait`, residual 7.2e-7): one stride of
+    leglab's servo-law map from its touch-down state under its swing comes back to it, within 1e-5 of each
+    component's scale (a motor rate to 1 mrad/s), the landing at the period's end."""
     overrides, swing, _ = GAITS["periodic"]
     base = load_params(base=overrides)
     p, sw = gait.design_params(base, [base.plan.phi0_deg, base.plan.dphi0, swing])
@@ -108,4 +108,4 @@ def test_the_named_servo_gait_is_an_orbit_of_the_servo_laws_map():
     u = servo_gait.inputs(np.array([1.0, sw, p.stride.retract_deg]), swing_s)
     out = servo_plant.step(p, stance, np.array(z), u, (p.sim.kp, p.sim.kv))
     assert z[0] == 0.0
-    assert np.max(np.abs((out[:7] - np.array(z)) / servo_plant.STATE_SCALE)) < 5e-3
+    assert np.max(np.abs((out[:7] - np.array(z)) / servo_plant.STATE_SCALE)) < 1e-5

@@ -2,10 +2,10 @@
 
 Expected values: the orbit stored in the defaults (SERVO_GAITS, found by `python -m validate.studies.servo_gait`;
 that it closes on its map is tests/leglab/model/test_default_sources.py's), and its instability by two measures
-of the same map (both run servo_plant.step): the central-difference Jacobian's largest |eigenvalue| must be
-outside the unit circle, and the deviation of the map iterated from the orbit must grow at every stride. They
-need not agree in size: the map is piecewise smooth, and its growth per stride (1.5-2.3x) is below the
-linearisation's largest |eigenvalue|.
+of the same map (both run servo_plant.step): the central-difference Jacobian's largest |eigenvalue| (at Z_FD's
+steps) must be outside the unit circle, and the map iterated from the orbit moved by servo_gait.PERTURBATION along
+that eigenvector must leave it by more than ten times that, while from the orbit itself it stays (the map is
+piecewise smooth: its noise-level neighbourhood is not where the engines are).
 """
 
 from __future__ import annotations
@@ -43,19 +43,20 @@ def test_a_budget_below_one_is_refused():
 
 
 @pytest.mark.slow
-def test_the_servo_laws_orbit_near_the_gait_is_unstable():
+def test_the_servo_laws_orbit_near_the_gait_holds_only_from_itself():
     p, stance, u_star, z, swing_s = _setup()
     servo = (p.sim.kp, p.sim.kv)
     u = servo_gait.inputs(u_star, swing_s)
     out = servo_plant.step(p, stance, z, u, servo)
-    g = servo_gait.ServoGait(z, swing_s, 0.0, out[7:], [], 0, "")
-    rows, note = servo_gait.iterate(p, stance, g, u_star, servo, 6)
-    assert not note and len(rows) == 6
-    dev = [r["deviation"] for r in rows]
-    assert all(b > a for a, b in itertools.pairwise(dev)), dev  # it only grows
-    assert dev[-1] > 8 * dev[1], dev  # 8x over strides 2-6 (measured 11.8x)
-    eig = np.linalg.eigvals(servo_plant.jacobian_z(p, stance, z, u, servo)[:7])
-    assert np.max(np.abs(eig)) > 1.5, eig  # the Jacobian says the same: an eigenvalue well outside the unit circle
+    jac = servo_plant.jacobian_z(p, stance, z, u, servo)[:7]
+    eig = np.linalg.eigvals(jac)
+    assert np.max(np.abs(eig)) > 1.5, eig  # the linearisation: an eigenvalue well outside the unit circle
+    g = servo_gait.ServoGait(z, swing_s, 0.0, out[7:], list(eig), 0, "", jac)
+    on, note = servo_gait.iterate(p, stance, g, u_star, servo, 6)
+    assert not note and max(r["deviation"] for r in on) < 1e-4  # on the orbit it stays (measured 1.6e-6 at most)
+    moved, note = servo_gait.iterate(p, stance, g, u_star, servo, 6, servo_gait.perturbed(g))
+    dev = [r["deviation"] for r in moved]
+    assert not note and dev[-1] > 10 * servo_gait.PERTURBATION, dev  # 1e-3 away it leaves
 
 
 @pytest.mark.parametrize(("argv", "field"), [(["--strides", "0"], "--strides"), (["--budget", "0"], "--budget"),
