@@ -7,10 +7,12 @@ phi' [rad/s], phi1, phi2 [rad], phi1', phi2' [rad/s]) to the next one, under a n
 periodic orbit near the gait is looked for with the reference's swing time freed and the phase held at 0 (the
 landing at the period's end, as the gait's): seven equations F(z) = z in seven unknowns (z without its phase,
 and the swing), scaled by servo_plant.STATE_SCALE, by scipy.optimize.least_squares from the state one landing
-from the gait gives (:func:`leglab.stride.servo_plant.operating_point`). The map is only piecewise smooth (the
-toe's stick-slip switches, the motors' torque bound), so the solve ends at a small residual, not at rounding.
-Stability: the eigenvalues of dF/dz there (central differences, servo_plant.Z_FD), and the deviation from it
-when the map is iterated stride by stride (:func:`iterate`).
+from the gait gives (:func:`leglab.stride.servo_plant.operating_point`), its Jacobian by central differences at
+servo_plant.Z_FD's absolute steps (and SWING_FD): the map is only piecewise smooth (the toe's stick-slip
+switches, the motors' torque bound, ~1e-4 of a rate apart), and smaller steps measure those switches, not its
+slope. Stability, two measures of the same map: the eigenvalues of dF/dz at the fixed point (the same steps),
+and the deviation when the map is iterated stride by stride (:func:`iterate`) from the fixed point and from it
+moved PERTURBATION along the leading eigenvector (:func:`perturbed`).
 """
 
 from __future__ import annotations
@@ -80,6 +82,7 @@ def solve(p: Params, stance: Stance, x_star: np.ndarray, u_star: np.ndarray, ser
     z_s, _, _ = servo_plant.operating_point(p, stance, x_star, u_star, servo)
     w0 = np.concatenate([z_s[1:], [u_star[1]]])
     scale = np.concatenate([servo_plant.STATE_SCALE[1:], [SWING_SCALE]])
+
     def fun(w):
         return _residual(p, stance, w, u_star, servo)
 
