@@ -31,8 +31,9 @@ DEFAULT_BUDGET = 80  # least_squares' function evaluations (a stride each, ~1.5 
 SWING_SCALE = 0.01  # [s] the swing time's scale in the solve (as the phase's)
 SWING_FD = 1e-5  # [s] the swing time's central-difference step (as Z_FD's phase step, a tenth of it)
 FAILED = 1e3  # the scaled residual of a stride that fails (no flight, no consistent contact)
-# a start this far from the orbit along dF/dz's leading eigenvector (max |dz| / STATE_SCALE): a difference the size of
-# the engines' from leglab's map in one stride (0.5-0.9 % of the speed; validate.studies.landing)
+# a start this far from the orbit along dF/dz's leading eigenvector (max |dz| / STATE_SCALE): less than the engines'
+# difference from leglab's map in one stride (their landing 1.4-2.4 ms off its, 0.14-0.24 of the phase's scale;
+# validate.studies.landing)
 PERTURBATION = 1e-3
 
 
