@@ -272,8 +272,9 @@ def _run(args: argparse.Namespace) -> int:
     overrides, swing, _ = GAITS[args.gait]
     base = load_params(args.config, args.sets, base=overrides)
     params = {n: load_params(args.config, [*args.sets, *ROWS[n].sets], base=overrides) for n in labels}
-    out = Path(args.out) if args.out is not None else default_out("landing_study")
-    check_out_dir(out, COMMAND, args.overwrite)  # before the runs, not after
+    out = args.out if args.out is not None else default_out("landing_study")
+    check_out_dir(out, COMMAND, args.overwrite)  # before the runs; the folder as given (an empty name is refused as itself)
+    out = Path(out)
     t0 = time.perf_counter()
     theta = np.array([base.plan.phi0_deg, base.plan.dphi0, swing])
     pd, sw = gait.design_params(base, theta)

@@ -37,6 +37,7 @@ from validate.studies import landing
 COMMAND = "validate.studies.servo_gait"
 DEFAULT_STRIDES = 10
 MAX_STRIDES = 100
+MAX_BUDGET = 2000  # least_squares' evaluations: about an hour here
 
 
 def engines_from_orbit(p: Params, stance: Stance, g: servo_gait.ServoGait, u_star: np.ndarray,
@@ -71,12 +72,14 @@ def figure(path: Path, rows: list[dict[str, float]], moved: list[dict[str, float
 def _run(args: argparse.Namespace) -> int:
     if not 1 <= args.strides <= MAX_STRIDES:
         raise ConfigError(f"--strides = {args.strides}: out of range; allowed: an integer 1 .. {MAX_STRIDES}")
-    if args.budget < 1:
-        raise ConfigError(f"--budget = {args.budget}: out of range; allowed: an integer >= 1 (least_squares' evaluations)")
+    if not 1 <= args.budget <= MAX_BUDGET:
+        raise ConfigError(f"--budget = {args.budget}: out of range; allowed: an integer 1 .. {MAX_BUDGET} (least_squares' "
+                          "evaluations, a stride of ~1.5 s each)")
     overrides, swing, _ = GAITS[args.gait]
     base = load_params(args.config, args.sets, base=overrides)
-    out = Path(args.out) if args.out is not None else default_out("servo_gait")
-    check_out_dir(out, COMMAND, args.overwrite)
+    out = args.out if args.out is not None else default_out("servo_gait")
+    check_out_dir(out, COMMAND, args.overwrite)  # the folder as given (an empty name is refused as itself)
+    out = Path(out)
     t0 = time.perf_counter()
     theta = np.array([base.plan.phi0_deg, base.plan.dphi0, swing])
     p, sw = gait.design_params(base, theta)
