@@ -41,7 +41,7 @@ from leglab.model.params import Params, load_params, to_toml
 from leglab.outputs import check_out_dir, staged_output, write_json
 from leglab.stride import gait
 from leglab.stride.control import MIN_STRIDE_FRACTION
-from leglab.stride.stride import Reference, ground_series, stride
+from leglab.stride.stride import Reference, StrideRecord, ground_series, stride
 from validate.control.legs import LEGS
 from validate.out_dirs import default_out
 from validate.output.figure_style import new_figure, save
@@ -91,19 +91,24 @@ class PreImpact:
     v: np.ndarray
     a: np.ndarray
 
+    @classmethod
+    def closing(cls, rec: StrideRecord, ref: Reference) -> PreImpact:
+        """The state before the impact that closes leglab's stride ``rec`` (its record's ``impact``)."""
+        imp = rec.impact
+        return cls(rec.touchdown_s - ref.period, np.array(imp["q_td_rad"]), np.array(imp["qdot_before"]),
+                   np.array(imp["qddot_before"]))
+
 
 def pre_impact(p: Params, ref: Reference, phi: float, dphi: float) -> PreImpact:
     """The gait's closing touch-down before its impact, from leglab's stride (ideal servos) from its fixed
     point (phi [rad], phi' [rad/s] after the impact at t = 0), at the reference's time of that touch-down."""
-    rec = stride(p, ref, 0.0, phi, dphi)
-    imp = rec.impact
-    late = rec.touchdown_s - ref.period
+    pre = PreImpact.closing(stride(p, ref, 0.0, phi, dphi), ref)
+    late = pre.t0
     if abs(late) > TOUCHDOWN_OFF_S:  # the rows' strides are windows of the reference's periods
         raise ConfigError(f"the gait's touch-down comes {1e3 * late:.3g} ms from its period's end: the parameters "
                           "moved it off its fixed point; allowed: settings that keep it there (the engines' and the "
                           f"servos', within {1e3 * TOUCHDOWN_OFF_S:g} ms)")
-    return PreImpact(rec.touchdown_s - ref.period, np.array(imp["q_td_rad"]), np.array(imp["qdot_before"]),
-                     np.array(imp["qddot_before"]))
+    return pre
 
 
 def leglab_row(p: Params, ref: Reference, pre: PreImpact, servo: tuple[float, float] | None) -> dict[str, Any]:

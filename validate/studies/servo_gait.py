@@ -48,9 +48,7 @@ def engines_from_orbit(p: Params, stance: Stance, g: servo_gait.ServoGait, u_sta
     servo = (p.sim.kp, p.sim.kv)
     u = servo_gait.inputs(u_star, g.swing_s)
     rec, ref = control.controlled_stride(p, stance, np.append(g.z[:3], 0.0), u, servo=servo, motors=g.z[3:])
-    imp = rec.impact
-    pre = landing.PreImpact(rec.touchdown_s - ref.period, np.array(imp["q_td_rad"]), np.array(imp["qdot_before"]),
-                            np.array(imp["qddot_before"]))
+    pre = landing.PreImpact.closing(rec, ref)
     out = {}
     for engine in ("mujoco", "drake"):
         r = landing.engine_row(engine, control.input_params(p, u), ref, pre, n)
