@@ -131,6 +131,12 @@ DEFAULTS: dict[str, dict[str, tuple[Any, str]]] = {
         "plant": ("ideal", "the map a route with finite servos (leglab_servo, the engines) has its controller designed on: "
                            "'ideal', leglab's map with ideal servos (the leglab route's, always), or 'servo', the servo "
                            "law's own map with the motors' states and the apex's integral (leglab.stride.servo_plant)"),
+        "operating_point": ("orbit", "where plant = 'servo' linearises the servo law's map: 'orbit', the named gait's "
+                                     "periodic orbit on that map (SERVO_GAITS; the finite-servo routes start at its "
+                                     "landing and regulate its apex), or 'one_landing', the state one landing from "
+                                     "the gait gives (not a fixed point; the integral takes out the offset). Chosen "
+                                     "by measurement: `python -m validate control --disturbance engine_servos "
+                                     "--routes mujoco,drake --set control.plant=servo` (README, the control bullet)"),
     },
     # The second engine (validate/drake/model.py); chosen by measurement: `python -m validate.studies.drake`.
     "drake": {
@@ -337,6 +343,7 @@ RULES: dict[str, dict[str, Rule]] = {
                                           "stance has moved on)"),
         "reference_reading": choice(("servo", "ideal"), "the servo models leglab's map has"),
         "plant": choice(("servo", "ideal"), "the controller designs leglab.stride has"),
+        "operating_point": choice(("orbit", "one_landing"), "the operating points leglab.stride.servo_plant has"),
     },
     "drake": {
         "time_step": number(1e-6, 1e-2, "Drake's discrete step, 1 us to 10 ms; te / 20 bounds it too"),

@@ -159,7 +159,7 @@ class Controller:
     """u = clip(u* - K (y - y*) - Ki xi, lo, hi) on the inputs it uses (the others held at u*): y the touch-down
     state as read (:func:`measure`; the first d = K's columns of it), y* the one regulated, xi the integral of the
     apex's relative errors (:meth:`accumulate`; only with an integral gain Ki), x* the gait's post-impact state
-    (where a run starts)."""
+    (where a run starts; with ``start``, a post-impact state z of the servo law's, the motors too)."""
 
     mode: str
     x_star: np.ndarray  # (3,)
@@ -174,6 +174,7 @@ class Controller:
     y_star: np.ndarray | None = None  # the reading regulated (READING; its first d parts are used; None given: x*)
     integral_gain: np.ndarray | None = None  # (len(used), 2) on xi, the summed relative apex errors (None: none)
     apex_star: np.ndarray | None = None  # (2,) the apex height [m] and speed [m/s] xi sums the errors from
+    start: np.ndarray | None = None  # (7,) the finite servos' post-impact state z a run starts at (None: x* on the reference)
 
     def __post_init__(self) -> None:
         if self.y_star is None:
@@ -203,6 +204,8 @@ class Controller:
     def to_dict(self) -> dict[str, Any]:
         integral = {} if self.integral_gain is None else {"integral_gain": self.integral_gain.tolist(),
                                                             "apex_star": self.apex_star.tolist()}
+        if self.start is not None:
+            integral["start"] = self.start.tolist()
         return {"mode": self.mode, "inputs": list(self.used), "x_star": self.x_star.tolist(), "u_star": self.u_star.tolist(),
                 "y_star": self.y_star.tolist(), "gain": self.gain.tolist(), **integral,
                 "bounds": [self.lo.tolist(), self.hi.tolist()], **self.info}
@@ -253,10 +256,11 @@ def run_map(p: Params, stance: Stance, ctl: Controller, case: Disturbance, n: in
     """n controlled strides of leglab's map under ``case``: per-stride rows (the touch-down state as read,
     :func:`measure`, control.read_delay_s after it) and the fall (None: none). Stride i runs
     case.params_at(p, i); its flight gets the kick at t_kick [s] of its clock when case.kicks(i). ``servo``:
-    None for ideal servos, (kp, kv) for the engines' servo law (the motors start on the reference and carry
-    their state from stride to stride)."""
+    None for ideal servos, (kp, kv) for the engines' servo law (the motors start at ctl.start's, or on the
+    reference, and carry their state from stride to stride)."""
     rows: list[dict[str, Any]] = []
-    fall, motors = None, None
+    fall = None
+    motors = ctl.start[3:] if servo is not None and ctl.start is not None else None
     x = np.append(ctl.x_star, 0.0)
     y, xi = ctl.y_star, np.zeros(2)
     for i in range(1, n + 1):

@@ -7,7 +7,7 @@ phi' [rad/s], phi1, phi2 [rad], phi1', phi2' [rad/s]) to the next one, under a n
 periodic orbit near the gait is looked for with the reference's swing time freed and the phase held at 0 (the
 landing at the period's end, as the gait's): seven equations F(z) = z in seven unknowns (z without its phase,
 and the swing), scaled by servo_plant.STATE_SCALE, by scipy.optimize.least_squares from the state one landing
-from the gait gives (:func:`leglab.stride.servo_plant.operating_point`), its Jacobian by central differences at
+from the gait gives (:func:`leglab.stride.servo_plant.one_landing`), its Jacobian by central differences at
 servo_plant.Z_FD's absolute steps (and SWING_FD): the map is only piecewise smooth (the toe's stick-slip
 switches, the motors' torque bound, ~1e-4 of a rate apart), and smaller steps measure those switches, not its
 slope. Stability, two measures of the same map: the eigenvalues of dF/dz at the fixed point (the same steps),
@@ -30,6 +30,7 @@ from leglab.stride import gait, servo_plant
 DEFAULT_BUDGET = 80  # least_squares' function evaluations (a stride each, ~1.5 s; the Jacobians' come on top)
 SWING_SCALE = 0.01  # [s] the swing time's scale in the solve (as the phase's)
 SWING_FD = 1e-5  # [s] the swing time's central-difference step (as Z_FD's phase step, a tenth of it)
+ORBIT_TOL = 1e-5  # max |F(z) - z| / STATE_SCALE of a stored orbit that counts as closing (it was solved to 7.2e-7)
 FAILED = 1e3  # the scaled residual of a stride that fails (no flight, no consistent contact)
 # a start this far from the orbit along dF/dz's leading eigenvector (max |dz| / STATE_SCALE): less than the engines'
 # difference from leglab's map in one stride (their landing 1.4-2.4 ms off its, 0.14-0.24 of the phase's scale;
@@ -80,7 +81,7 @@ def solve(p: Params, stance: Stance, x_star: np.ndarray, u_star: np.ndarray, ser
     inputs), from the operating point, within ``budget`` evaluations (the module docstring)."""
     if budget < 1:
         raise ConfigError(f"budget = {budget}: out of range; allowed: an integer >= 1 (least_squares' evaluations)")
-    z_s, _, _ = servo_plant.operating_point(p, stance, x_star, u_star, servo)
+    z_s = servo_plant.one_landing(p, stance, x_star, u_star, servo).z
     w0 = np.concatenate([z_s[1:], [u_star[1]]])
     scale = np.concatenate([servo_plant.STATE_SCALE[1:], [SWING_SCALE]])
 
@@ -96,6 +97,20 @@ def solve(p: Params, stance: Stance, x_star: np.ndarray, u_star: np.ndarray, ser
     eig = sorted((complex(e) for e in np.linalg.eigvals(jac)), key=abs, reverse=True)
     return ServoGait(z, swing, float(np.max(np.abs((out[:7] - z) / servo_plant.STATE_SCALE))), out[7:], eig,
                      int(sol.nfev), str(sol.message), jac)
+
+
+def orbit(p: Params, stance: Stance, u_star: np.ndarray, z: np.ndarray, swing_s: float,
+          servo: tuple[float, float]) -> servo_plant.OperatingPoint:
+    """A stored orbit (a named gait's SERVO_GAITS entry: its post-impact state z (7,), swing time [s]) as the servo
+    design's operating point, checked to close on this map within ORBIT_TOL; ConfigError naming
+    control.operating_point when it does not (other parameters move the orbit)."""
+    op = servo_plant.point(p, stance, "orbit", np.asarray(z, float), inputs(u_star, swing_s), servo)
+    if op.residual > ORBIT_TOL:
+        raise ConfigError(f"control.operating_point = 'orbit': the named gait's stored orbit (SERVO_GAITS) does not close "
+                          f"on this map (max |F(z) - z| / scale = {op.residual:.3g} > {ORBIT_TOL:g}: the parameters moved "
+                          "it); allowed: parameters under which it closes, or control.operating_point = 'one_landing' "
+                          "(re-find the orbit with `python -m validate.studies.servo_gait`)")
+    return op
 
 
 def perturbed(g: ServoGait, size: float = PERTURBATION) -> np.ndarray:

@@ -155,6 +155,24 @@ class StrideRecord:
                 "touchdown_s": self.touchdown_s, "max_Fn_N": self.max_Fn_N, "slip_m": self.slip_m}
 
 
+@dataclass(frozen=True)
+class PreImpact:
+    """The state at a touch-down before its impact, at reference time t0 [s]: q (phi1, phi2, phi3) [rad] and
+    Q' = (toe x', z', phi1', phi2', phi3') [m/s, rad/s], Q'' [m/s^2, rad/s^2] (5,)."""
+
+    t0: float
+    q: np.ndarray
+    v: np.ndarray
+    a: np.ndarray
+
+    @classmethod
+    def closing(cls, rec: StrideRecord, ref: Reference) -> PreImpact:
+        """The state before the impact that closes leglab's stride ``rec`` (its record's ``impact``)."""
+        imp = rec.impact
+        return cls(rec.touchdown_s - ref.period, np.array(imp["q_td_rad"]), np.array(imp["qdot_before"]),
+                   np.array(imp["qddot_before"]))
+
+
 class _ReferenceDrive:
     """The reference as :mod:`leglab.contact.reference`'s drive; no ankle torque but the spring's and damper's.
 

@@ -14,7 +14,7 @@ from collections.abc import Callable
 
 from leglab.cli import plain
 from leglab.errors import ConfigError
-from leglab.model.defaults import GAITS
+from leglab.model.defaults import GAITS, SERVO_GAITS
 from leglab.model.params import load_params
 from leglab.outputs import check_out_dir
 from leglab.stride import gait
@@ -82,14 +82,22 @@ def main(args: argparse.Namespace) -> int:
         [f"--config {args.config}"] * bool(args.config) + [f"--gait {args.gait}"] + [f"--set {s}" for s in args.sets]
         + [f"--disturbance {c.name}" for c in cases] * bool(args.disturbance) + [f"--strides {args.strides}"]
         + [f"--routes {','.join(args.routes)}"] * (list(args.routes) != list(ROUTES))))
+    orbit = SERVO_GAITS[args.gait][:2] if args.gait in SERVO_GAITS else None
     res = run(params, swing, cases, args.strides, tuple(args.routes), out, args.workers, args.overwrite, command,
-              progress=not args.quiet)
+              progress=not args.quiet, orbit=orbit)
     if res["gait"]["residual"] > gait.RESIDUAL_TOL:
         print(f"note: the gait's residual is {res['gait']['residual']:.3g} (> {gait.RESIDUAL_TOL:g}): not a fixed point")
     print(f"gait {args.gait}: apex {res['gait']['apex_z_m']:.4f} m, {res['gait']['apex_dx_mps']:.4f} m/s; open loop "
           f"|eigenvalue| max {abs(complex(*res['linearisation']['open_loop_eigenvalues'][0])):.3g}, closed loop "
           + ", ".join(f"{m} {abs(complex(*c['closed_loop_eigenvalues'][0])):.3g}" for m, c in res["controllers"].items()
                       if m != "open"))
+    design = res["servo_design"]
+    if design is not None:
+        print(f"finite-servo routes: designed on the servo law's map at {design['operating_point']} (residual "
+              f"{design['operating_point_residual']:.2g}), open loop |eigenvalue| max "
+              f"{abs(complex(*design['open_loop_eigenvalues'][0])):.3g}, closed loop "
+              + ", ".join(f"{m} {abs(complex(*c['closed_loop_eigenvalues'][0])):.3g}"
+                          for m, c in res["finite_servo_controllers"].items() if m != "open"))
     for name, entry in res["cases"].items():
         for m, per_route in entry["runs"].items():
             cells = []

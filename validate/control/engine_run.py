@@ -21,12 +21,12 @@ from typing import Any
 import numpy as np
 
 from leglab.contact import limits
-from leglab.errors import LeglabError, SimulationError
+from leglab.errors import ConfigError, LeglabError, SimulationError
 from leglab.model.params import Params
 from leglab.stance.planner import Stance
 from leglab.stride import control
 from leglab.stride.disturbances import Disturbance
-from leglab.stride.stride import MIN_CLEARANCE
+from leglab.stride.stride import MIN_CLEARANCE, PreImpact
 from validate.control.legs import LEGS
 from validate.mujoco import replay as mj_replay
 from validate.stride.engines import feedforward, initial_state
@@ -34,6 +34,7 @@ from validate.stride.periods import spells
 
 NO_TOUCHDOWN_PERIODS = 2.0  # no touch-down this long (x the period) after the last: a fall
 COLLAPSE_FRACTION = 0.5  # the COM below this fraction of the gait's apex height: a fall
+LANDING_OFF_S = 1e-6  # [s] a landing start's touch-down this close to t = 0 counts as the run's start (under a step)
 RECORD_EVERY = 20  # the leg's points are kept every 20th step (2 ms at 1e-4 s), for the recording
 
 
@@ -127,10 +128,11 @@ class Events:
 
 
 def run(engine: str, p: Params, stance: Stance, ctl: control.Controller, case: Disturbance, n: int, t_kick: float,
-        apex_z: float) -> dict[str, Any]:
-    """n controlled strides of ``engine`` (mujoco, drake) under ``case``; per-stride rows, the fall (or
-    None), the series (t, toe, com, Fn, Ff, tau, speed, k, ground_z: the ground's height the leg has met
-    [m]), the leg's points every RECORD_EVERY steps (``legs``: t, leg (N, P, 2), ground_z) and the wall time."""
+        apex_z: float, pre: PreImpact | None = None) -> dict[str, Any]:
+    """n controlled strides of ``engine`` (mujoco, drake) under ``case``, from the gait's touch-down at rest or
+    (``pre``) from a landing's state before its impact at t = 0; per-stride rows, the fall (or None), the series
+    (t, toe, com, Fn, Ff, tau, speed, k, ground_z: the ground's height the leg has met [m]), the leg's points every
+    RECORD_EVERY steps (``legs``: t, leg (N, P, 2), ground_z) and the wall time."""
     start = time.perf_counter()
     leg = LEGS[engine](p)
     dt = leg.dt
@@ -140,8 +142,14 @@ def run(engine: str, p: Params, stance: Stance, ctl: control.Controller, case: D
     t = np.arange(int(np.ceil((n + 1) * longest / dt)) + 1) * dt
     inverse = leg.inverse(mj_replay.resample(stance, t[t <= ref0.te + 1e-12]))
     sched = Schedule(p, stance, ctl, t, inverse)
-    q0, qd0, qdd0 = initial_state(ref0, float(ctl.x_star[1]), float(ctl.x_star[2]))
-    leg.start(q0, qd0, qdd0, float(inverse["Fn"][0]))
+    if pre is None:
+        q0, qd0, qdd0 = initial_state(ref0, float(ctl.x_star[1]), float(ctl.x_star[2]))
+        leg.start(q0, qd0, qdd0, float(inverse["Fn"][0]))
+    elif abs(pre.t0) > LANDING_OFF_S:
+        raise ConfigError(f"the landing's touch-down is {pre.t0:.3g} s from the run's start; allowed: within "
+                          f"{LANDING_OFF_S:g} s (an orbit's landing, at its period's end)")
+    else:  # an orbit's landing: the toe's first touch, moving (its pre.t0 is within LANDING_OFF_S of 0)
+        leg.start(pre.q, pre.v[2:], pre.a[2:], 0.0, pre.v[:2], pre.a[:2])
     keep = {"t": [], "toe": [], "com": [], "Fn": [], "Ff": [], "tau": [], "speed": [], "k": [], "ground_z": [], "kicks": []}
     legs: dict[str, list] = {"t": [], "leg": [], "ground_z": []}
     ev, fall = Events(case, t_kick, apex_z, p.control.read_delay_s), None

@@ -15,12 +15,13 @@ from typing import Any
 import numpy as np
 from tqdm import tqdm
 
+from leglab.errors import ConfigError
 from leglab.model.params import Params, load_params, to_toml
 from leglab.outputs import staged_output, write_json
 from leglab.stance.planner import Stance
-from leglab.stride import control, gait, servo_plant
+from leglab.stride import control, gait, servo_gait, servo_plant
 from leglab.stride.disturbances import Disturbance
-from leglab.stride.stride import Reference
+from leglab.stride.stride import PreImpact, Reference
 from validate.control import engine_run, recovery
 from validate.control.figures import write_figures
 from validate.control.recording import write_recording
@@ -48,42 +49,75 @@ def nominal(p: Params, swing: float) -> dict[str, Any]:
 
 
 def _finite_servo_controllers(p: Params, stance: Stance, nom: dict[str, Any], ctls: dict[str, control.Controller], bounds,
-                              routes: tuple[str, ...]) -> tuple[dict[str, control.Controller], dict[str, Any] | None]:
+                              routes: tuple[str, ...], orbit: tuple[list[float], float] | None
+                              ) -> tuple[dict[str, control.Controller], dict[str, Any] | None]:
     """The controllers of the routes with finite servos and the servo law's design (None: not made). With
     control.plant = 'ideal' they are leglab's with the gait's reading as control.reference_reading says (the same
-    gain); with 'servo', :func:`leglab.stride.servo_plant.design`'s."""
+    gain); with 'servo', :func:`leglab.stride.servo_plant.design`'s at control.operating_point: the named gait's
+    stored ``orbit`` (z, swing time [s]), regulating its apex, or one landing from the gait, regulating the gait's."""
     if p.control.plant == "servo" and any(r not in IDEAL_SERVO_ROUTES for r in routes):
-        apex = np.array([nom["gait"]["apex_z_m"], nom["gait"]["apex_dx_mps"]])
-        return servo_plant.design(p, stance, nom["x_star"], nom["u_star"], bounds, apex)
+        servo = (p.sim.kp, p.sim.kv)
+        if p.control.operating_point == "orbit":
+            if orbit is None:
+                raise ConfigError("control.operating_point = 'orbit': the gait has no stored orbit on the servo law's map "
+                                  "(SERVO_GAITS); allowed: a gait with one, or control.operating_point = 'one_landing'")
+            op = servo_gait.orbit(p, stance, nom["u_star"], *orbit, servo)
+            apex = op.apex
+        else:
+            op = servo_plant.one_landing(p, stance, nom["x_star"], nom["u_star"], servo)
+            apex = np.array([nom["gait"]["apex_z_m"], nom["gait"]["apex_dx_mps"]])
+        return servo_plant.design(p, stance, op, nom["x_star"], control.input_bounds(p, op.u), apex)
     y_finite = nom["y_star_servo"] if p.control.reference_reading == "servo" else nom["y_star"]
     return {m: dataclasses.replace(c, y_star=y_finite) for m, c in ctls.items()}, None
 
 
+def landing(p: Params, stance: Stance, ctl: control.Controller) -> PreImpact | None:
+    """The state before the impact that lands a run on ctl.start (an orbit's post-impact state), where the engines
+    start: the closing touch-down of the servo law's stride from it (an orbit: that stride lands on it again);
+    None without a start (the engines then start at the gait's touch-down, at rest)."""
+    if ctl.start is None:
+        return None
+    rec, ref = control.controlled_stride(p, stance, np.append(ctl.start[:3], 0.0), ctl.u_star, servo=(p.sim.kp, p.sim.kv),
+                                         motors=ctl.start[3:])
+    return PreImpact.closing(rec, ref)
+
+
+def target(ctl: control.Controller, gait_apex: dict[str, float]) -> dict[str, float]:
+    """The apex (height [m], speed [m/s]) a run's recovery is measured against: the one its controller regulates
+    (the servo design's), else the gait's."""
+    if ctl.apex_star is None:
+        return dict(gait_apex)
+    return {"apex_z_m": float(ctl.apex_star[0]), "apex_dx_mps": float(ctl.apex_star[1])}
+
+
 def _job(job: tuple) -> dict[str, Any]:
     """One (disturbance, controller, route) run."""
-    p_dict, stance, ctl, case, route, n, t_kick, apex_z = job
+    p_dict, stance, ctl, case, route, n, t_kick, apex_z, pre = job
     p = load_params(None, [], base=p_dict)  # Params travels as its dict (a Section does not pickle)
     if route in ANALYTIC_ROUTES:
         start = time.perf_counter()
         servo = (p.sim.kp, p.sim.kv) if route == "leglab_servo" else None
         return {**control.run_map(p, stance, ctl, case, n, t_kick, servo), "elapsed_s": time.perf_counter() - start}
-    out = engine_run.run(route, p, stance, ctl, case, n, t_kick, apex_z)
+    out = engine_run.run(route, p, stance, ctl, case, n, t_kick, apex_z, pre)
     del out["series"]  # the per-stride rows are made from it; the recording takes the thinned legs
     return out
 
 
 def run(p: Params, swing: float, cases: list[Disturbance], n: int, routes: tuple[str, ...], out: Path, workers: int,
-        overwrite: bool, command: str, progress: bool = True) -> dict[str, Any]:
-    """Everything ``python -m validate control`` computes, written to ``out`` when complete."""
+        overwrite: bool, command: str, progress: bool = True,
+        orbit: tuple[list[float], float] | None = None) -> dict[str, Any]:
+    """Everything ``python -m validate control`` computes, written to ``out`` when complete; ``orbit``: the gait's
+    stored orbit on the servo law's map (SERVO_GAITS' z and swing time [s]; None: none)."""
     start = time.perf_counter()
     nom = nominal(p, swing)
     pd, stance = nom["p"], nom["ref"].stance
     a, b = control.linearise(pd, stance, nom["x_star"], nom["u_star"])
     bounds = control.input_bounds(pd, nom["u_star"])
     ctls = {m: control.design(m, nom["x_star"], nom["u_star"], a, b, bounds, nom["y_star"]) for m in control.MODES}
-    finite, servo_design = _finite_servo_controllers(pd, stance, nom, ctls, bounds, routes)
+    finite, servo_design = _finite_servo_controllers(pd, stance, nom, ctls, bounds, routes, orbit)
+    pre = landing(pd, stance, finite["open"])  # every mode's start is the design's
     jobs = [(pd.to_dict(), stance, (ctls if r in IDEAL_SERVO_ROUTES else finite)[m], c, r, n, nom["t_kick_s"],
-             nom["gait"]["apex_z_m"]) for c in cases for m in control.MODES for r in routes]
+             nom["gait"]["apex_z_m"], pre) for c in cases for m in control.MODES for r in routes]
     results: dict[tuple[str, str, str], dict[str, Any]] = {}
     bar = tqdm(total=len(jobs), desc="validate control", unit="run", disable=not progress)
 
@@ -100,9 +134,10 @@ def run(p: Params, swing: float, cases: list[Disturbance], n: int, routes: tuple
         for m in control.MODES:
             entry["runs"][m] = {}
             for r in routes:
-                res = results[(c.name, m, r)]
-                entry["runs"][m][r] = {"summary": recovery.summary(res["strides"], res["fall"], nom["gait"], from_stride, n),
-                                       "strides": res["strides"], "deviation_pct": recovery.deviations(res["strides"], nom["gait"])}
+                res, goal = results[(c.name, m, r)], target((ctls if r in IDEAL_SERVO_ROUTES else finite)[m], nom["gait"])
+                entry["runs"][m][r] = {"summary": {**recovery.summary(res["strides"], res["fall"], goal, from_stride, n),
+                                                   "target": goal},
+                                       "strides": res["strides"], "deviation_pct": recovery.deviations(res["strides"], goal)}
         doc_cases[c.name] = entry
     result = {
         "schema": 1, "command": command, "strides": n, "routes": list(routes), "parameters": pd.to_dict(),
@@ -172,10 +207,14 @@ def _finite_servo_sentence(doc: dict[str, Any]) -> str:
     if design is None:
         return (f"The finite-servo routes regulate the {doc['parameters']['control']['reference_reading']} one with leglab's "
                 "gain (control.reference_reading).")
-    return ("The finite-servo routes' controller is designed on the servo law's own map (control.plant = servo): it "
-            f"reads the motors too, regulates the reading {_fmt(design['y_s'])} (control.json servo_design.state) of the "
-            "state one landing from the gait gives (its residual from a fixed point "
-            f"{design['operating_point_residual']:.3g}) and sums the apex's relative errors (the integral).")
+    orbit = design["operating_point"] == "orbit"
+    where = "the gait's periodic orbit on that map (SERVO_GAITS)" if orbit else "the state one landing from the gait gives"
+    then = (" Those routes start at the orbit's landing, and their recovery is measured against the orbit's apex, "
+            "not the gait's." if orbit else "")
+    return ("The finite-servo routes' controller is designed on the servo law's own map (control.plant = servo) at "
+            f"{where} (residual from a fixed point {design['operating_point_residual']:.3g}): it reads the motors too, "
+            f"regulates the reading {_fmt(design['y_s'])} (control.json servo_design.state) and the apex "
+            f"{_fmt(design['apex_regulated'])} (m, m/s), and sums the apex's relative errors (the integral).{then}")
 
 
 def _fmt(v: list[float]) -> str:

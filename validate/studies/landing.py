@@ -41,7 +41,7 @@ from leglab.model.params import Params, load_params, to_toml
 from leglab.outputs import check_out_dir, staged_output, write_json
 from leglab.stride import gait
 from leglab.stride.control import MIN_STRIDE_FRACTION
-from leglab.stride.stride import Reference, StrideRecord, ground_series, stride
+from leglab.stride.stride import PreImpact, Reference, ground_series, stride
 from validate.control.legs import LEGS
 from validate.out_dirs import default_out
 from validate.output.figure_style import new_figure, save
@@ -79,24 +79,6 @@ ROWS = {
     "Drake, stiff servos": Row("drake", tuple(STIFF_SERVOS), "stiff"),
 }
 QUICK_ROWS = ("leglab, ideal servos", "leglab, servo law", "MuJoCo", "Drake")
-
-
-@dataclass(frozen=True)
-class PreImpact:
-    """The state at a touch-down before its impact, at reference time t0 [s]: q (phi1, phi2, phi3) [rad] and
-    Q' = (toe x', z', phi1', phi2', phi3') [m/s, rad/s], Q'' [m/s^2, rad/s^2] (5,)."""
-
-    t0: float
-    q: np.ndarray
-    v: np.ndarray
-    a: np.ndarray
-
-    @classmethod
-    def closing(cls, rec: StrideRecord, ref: Reference) -> PreImpact:
-        """The state before the impact that closes leglab's stride ``rec`` (its record's ``impact``)."""
-        imp = rec.impact
-        return cls(rec.touchdown_s - ref.period, np.array(imp["q_td_rad"]), np.array(imp["qdot_before"]),
-                   np.array(imp["qddot_before"]))
 
 
 def pre_impact(p: Params, ref: Reference, phi: float, dphi: float) -> PreImpact:

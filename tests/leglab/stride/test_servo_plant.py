@@ -4,7 +4,8 @@ ideal servos, both run on the servo law's map (the route leglab_servo) with the 
 Expected values: the recovery band (validate.judge.tolerances.RECOVERED_PCT of the gait's apex height and speed,
 the gait from leglab's ideal-servo map), and the ideal design's offset on the servo law measured by
 ``python -m validate control --disturbance engine_servos --routes mujoco,drake,leglab_servo --set
-leg.motor_torque_max=10000`` (8.1 % slow from stride 8 on with the stiffness held): switching the design is the
+leg.motor_torque_max=10000`` (the design one landing from the gait: the stored orbit does not close with the torque
+bound lifted) (8.1 % slow from stride 8 on with the stiffness held): switching the design is the
 only change between the two runs.
 """
 
@@ -37,7 +38,8 @@ def test_the_servo_laws_own_design_holds_the_gait_where_the_ideal_design_drifts(
     bounds = control.input_bounds(pd, nom["u_star"])
     apex = np.array([nom["gait"]["apex_z_m"], nom["gait"]["apex_dx_mps"]])
     servo = (pd.sim.kp, pd.sim.kv)
-    ctls, found = servo_plant.design(pd, stance, nom["x_star"], nom["u_star"], bounds, apex)
+    op = servo_plant.one_landing(pd, stance, nom["x_star"], nom["u_star"], servo)
+    ctls, found = servo_plant.design(pd, stance, op, nom["x_star"], bounds, apex)
     assert len(found["y_s"]) == len(control.READING) and ctls["fixed"].gain.shape == (2, 7)
     held = control.run_map(pd, stance, ctls["fixed"], CASES["engine_servos"], STRIDES, nom["t_kick_s"], servo)
     assert held["fall"] is None and len(held["strides"]) == STRIDES
