@@ -48,9 +48,9 @@ def nominal(p: Params, swing: float) -> dict[str, Any]:
             "gait": {"apex_z_m": rec.apex_z_m, "apex_dx_mps": rec.apex_dx_mps}, "t_kick_s": t_kick}
 
 
-def _finite_servo_controllers(p: Params, stance: Stance, nom: dict[str, Any], ctls: dict[str, control.Controller], bounds,
-                              routes: tuple[str, ...], orbit: tuple[list[float], float] | None
-                              ) -> tuple[dict[str, control.Controller], dict[str, Any] | None]:
+def finite_servo_controllers(p: Params, stance: Stance, nom: dict[str, Any], ctls: dict[str, control.Controller],
+                             routes: tuple[str, ...], orbit: tuple[list[float], float] | None
+                             ) -> tuple[dict[str, control.Controller], dict[str, Any] | None]:
     """The controllers of the routes with finite servos and the servo law's design (None: not made). With
     control.plant = 'ideal' they are leglab's with the gait's reading as control.reference_reading says (the same
     gain); with 'servo', :func:`leglab.stride.servo_plant.design`'s at control.operating_point: the named gait's
@@ -114,7 +114,7 @@ def run(p: Params, swing: float, cases: list[Disturbance], n: int, routes: tuple
     a, b = control.linearise(pd, stance, nom["x_star"], nom["u_star"])
     bounds = control.input_bounds(pd, nom["u_star"])
     ctls = {m: control.design(m, nom["x_star"], nom["u_star"], a, b, bounds, nom["y_star"]) for m in control.MODES}
-    finite, servo_design = _finite_servo_controllers(pd, stance, nom, ctls, bounds, routes, orbit)
+    finite, servo_design = finite_servo_controllers(pd, stance, nom, ctls, routes, orbit)
     pre = landing(pd, stance, finite["open"])  # every mode's start is the design's
     jobs = [(pd.to_dict(), stance, (ctls if r in IDEAL_SERVO_ROUTES else finite)[m], c, r, n, nom["t_kick_s"],
              nom["gait"]["apex_z_m"], pre) for c in cases for m in control.MODES for r in routes]

@@ -77,7 +77,10 @@ APPROXIMATIONS = {
 A = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 1.0], [1.0, 1.0, 0.0]])
 A_INV_T = np.linalg.inv(A).T
 _Y = np.array([0.0, 1.0, 0.0])
-_FLOOR = 10.0  # [m] edge of the floor box
+_FLOOR = 10.0  # [m] the floor box's width (y) and depth (z)
+# [m] and its length along the walk (x), centred on the start: a stride is ~0.1 m, so 1 km is ~10^4 strides (a 10 m
+# box ended at x = 5 m, where a controlled run of ~48 strides fell off it)
+_FLOOR_LENGTH = 1e3
 POINTS = ("toe", "ankle", "knee", "hip", "T", "H")
 
 
@@ -236,7 +239,8 @@ def build(p: Params, ground: str = "pinned") -> DrakeLeg:
         # The floor: a box whose top face is z = 0 (a HalfSpace works the same but makes Drake
         # warn, at every run, that half spaces take no part in deformable contact).
         floor = RigidTransform([0.0, 0.0, -0.5 * _FLOOR])
-        plant.RegisterCollisionGeometry(plant.world_body(), floor, Box(_FLOOR, _FLOOR, _FLOOR), "floor", _material(p))
+        plant.RegisterCollisionGeometry(plant.world_body(), floor, Box(_FLOOR_LENGTH, _FLOOR, _FLOOR), "floor",
+                                        _material(p))
     plant.Finalize()
     diagram = builder.Build()
 

@@ -20,6 +20,7 @@ from validate.__main__ import main
     (["--set", "control.read_delay_s=0.05"], "control.read_delay_s = 0.05"),
     (["--set", "control.reference_reading=engine"], "control.reference_reading = 'engine'"),
     (["--set", "control.plant=engine"], "control.plant = 'engine'"),
+    (["--set", "control.operating_point=apex"], "control.operating_point = 'apex'"),
 ])
 def test_bad_input_exits_2_and_writes_nothing(tmp_path, capsys, argv, message):
     out = tmp_path / "out"
@@ -34,6 +35,18 @@ def test_an_unknown_route_is_refused(tmp_path, capsys):
     assert exc.value.code == 2
     assert "allowed: routes from leglab, mujoco, drake" in capsys.readouterr().err
     assert not (tmp_path / "out").exists()
+
+
+def test_a_stored_orbit_that_does_not_close_is_refused(tmp_path, capsys):
+    """With the torque bound lifted the servo law's map is another (the orbit was solved at the 17 N m bound):
+    the design at the stored orbit is refused, naming the key and its other value."""
+    out = tmp_path / "out"
+    argv = ["control", "--set", "control.plant=servo", "--set", "leg.motor_torque_max=10000", "--routes", "mujoco",
+            "--disturbance", "engine_servos", "--strides", "1", "--out", str(out)]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert "control.operating_point = 'orbit'" in err and "does not close" in err and "'one_landing'" in err
+    assert not out.exists()
 
 
 @pytest.mark.slow
