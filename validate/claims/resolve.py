@@ -285,6 +285,8 @@ def found_value(claim: Claim, folder: Path | None) -> float:
         if len(values) != 2 or values[1] == 0:
             raise NotProduced(f"a ratio needs two keys and a non-zero divisor (got {values})")
         v = abs(values[0]) / abs(values[1])
+    elif claim.reduce == "norm":  # e.g. a complex eigenvalue's modulus from its [re, im]
+        v = math.hypot(*values)
     else:
         v = max(values) if claim.reduce == "max" else min(values)
     if not math.isfinite(v) or (claim.reciprocal and v == 0):

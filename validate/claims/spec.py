@@ -26,7 +26,7 @@ from leglab.errors import ConfigError
 SPEC_PATH = Path(__file__).with_name("claims.toml")
 SPEEDS = ("fast", "slow")
 COMPARES = ("eq", "le", "ge")  # the found value equals / is at most / is at least the written one
-REDUCES = ("max", "min", "ratio")  # ratio: |first key| / |second key|
+REDUCES = ("max", "min", "ratio", "norm")  # ratio: |first key| / |second key|; norm: sqrt of the keys' squares
 # named scales from the output's unit to the written one
 NAMED_SCALES = {"deg": 180.0 / math.pi, "%": 100.0, "ms": 1e3, "mm": 1e3, "kN": 1e-3, "1": 1.0}
 COMMAND_KEYS = {"argv", "files", "speed", "measured_s", "out_flag", "out_file", "stdout", "match", "note"}

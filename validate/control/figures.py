@@ -1,7 +1,7 @@
 """control_states.png and control_inputs.png: per disturbance, every route and controller over the strides.
 
 control_states.png: one row per disturbance, the apex height's and the forward speed's deviation
-from the gait [%] (the recovery band of RECOVERED_PCT shaded), a route a colour, a controller a
+from the run's target [%] (the apex its controller regulates: the gait's, or the servo law's orbit's) (the recovery band of RECOVERED_PCT shaded), a route a colour, a controller a
 line style, the disturbed stride marked, a fall a cross. control_inputs.png: the inputs the two
 controllers chose (k_scale, swing time, retraction), the same layout.
 """
@@ -50,12 +50,13 @@ def write_figures(out: Path, doc: dict[str, Any]) -> None:
             if d["kind"] != "servos":
                 ax.axvline(d["stride"], color="0.4", lw=0.8)
             ax.set_ylim(-DEV_SHOWN_PCT, DEV_SHOWN_PCT)
-            ax.set_title(f"{name}: {what} vs the gait [%]", fontsize=9)
+            ax.set_title(f"{name}: {what} vs the target [%]", fontsize=9)
             ax.grid(alpha=0.3)
     for ax in axes[-1]:
         ax.set_xlabel("stride")
     axes[0, 1].legend(fontsize=7, ncol=3, loc="upper right")
-    fig.suptitle(f"validate control: deviation from the gait (band: recovered, +-{RECOVERED_PCT:g} %; x: a fall; "
+    fig.suptitle("validate control: deviation from each run's target apex (the gait's; the servo law's orbit's for a "
+                 f"design at it) (band: recovered, +-{RECOVERED_PCT:g} %; x: a fall; "
                  f"axes cut at +-{DEV_SHOWN_PCT:g} %)", fontsize=10)
     fig.tight_layout(rect=(0, 0, 1, 1 - 0.5 / (2.4 * n + 0.8)))  # room for the title
     fig.savefig(out / "control_states.png", dpi=110)

@@ -173,8 +173,9 @@ def report(doc: dict[str, Any]) -> str:
     routes = doc["routes"]
     lines = [f"# validate control: {doc['strides']} strides", "", f"Command: `{doc['command']}`", "",
              (f"Gait: apex {doc['gait']['apex_z_m']:.4f} m, speed {doc['gait']['apex_dx_mps']:.4f} m/s (residual "
-              f"{doc['gait']['residual']:.2g}). Recovered: every later stride within {RECOVERED_PCT:g} % of the gait's "
-              "apex height and speed; worst: the largest deviation from the disturbed stride on. A stride with no flight has "
+              f"{doc['gait']['residual']:.2g}). Recovered: every later stride within {RECOVERED_PCT:g} % of the run's "
+              "target apex height and speed (the apex its controller regulates: the gait's unless said below; "
+              "control.json summary.target); worst: the largest deviation from the disturbed stride on. A stride with no flight has "
               "no apex: it counts as outside the band, and worst skips it."), "",
              (f"Each route reads the touch-down state (phase, phi, phi', the motors' angles and rates; a design on ideal "
               "servos weighs the first three) "

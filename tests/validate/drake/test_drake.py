@@ -174,3 +174,19 @@ def test_forward_replay_rejects_the_free_ground() -> None:
     p, stance = _plan()
     with pytest.raises(ConfigError, match="allowed for the forward replay: pinned, contact"):
         dr.forward_replay(p, stance, "free")
+
+
+def test_the_floor_reaches_past_where_long_runs_go() -> None:
+    """The floor is level wherever a run goes: the toe pressed 10 um in has the same penetration 20 m from the
+    start (~200 strides at the named gait's 0.1 m a stride) as at it. A 10 m floor box ended at x = 5 m, where
+    controlled 50-stride runs fell off it."""
+    leg = dm.build(load_params(), "contact")
+    _, pc = leg.context()
+    query = leg.plant.get_geometry_query_input_port().Eval(pc)
+    depths = []
+    for x in (0.0, 20.0, -20.0):
+        leg.set_state(pc, np.zeros(3), np.zeros(3), (x, -1e-5))
+        pairs = query.ComputePointPairPenetration()
+        depths.append(max((pp.depth for pp in pairs), default=0.0))
+    assert depths[0] > 0.0
+    np.testing.assert_allclose(depths[1:], depths[0], rtol=1e-9)
