@@ -30,9 +30,9 @@ from leglab.stride import control, gait
 # Bryson's scales of the motors' states in the LQR weight: a motor 0.1 rad or 100 rad/s off costs as much as the
 # ankle 1 deg or 1 rad/s off. Chosen by measurement (`python -m validate control --disturbance engine_servos --routes
 # mujoco,drake --set leg.motor_torque_max=10000 --set control.plant=servo --set control.operating_point=one_landing`,
-# the stiffness held): with 0.01 rad and
-# 10 rad/s both engines left the gait by stride 10 (Drake 81 % slow, MuJoCo 171 %); with these Drake stays within
-# 1.2 % to stride 48. The engines' motors ring otherwise than leglab's, so a gain that leans on them does not carry.
+# the stiffness held): with 0.01 rad and 10 rad/s both engines left the gait by stride 10 (Drake 81 % slow, MuJoCo
+# 171 %); with these Drake stays within 1.2 % for 50 strides. The engines' motors ring otherwise than leglab's, so a
+# gain that leans on them does not carry.
 MOTOR_SCALE = np.array([0.1, 0.1, 100.0, 100.0])
 STATE_SCALE = np.concatenate([gait.SCALE[:3], MOTOR_SCALE])  # of z and of the reading y [s, rad, rad/s]
 INTEGRAL_SCALE = 0.01  # Bryson's scale of each summed relative apex error (1 %, the recovery band)
