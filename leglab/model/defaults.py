@@ -134,9 +134,12 @@ DEFAULTS: dict[str, dict[str, tuple[Any, str]]] = {
         "operating_point": ("orbit", "where plant = 'servo' linearises the servo law's map: 'orbit', the named gait's "
                                      "periodic orbit on that map (SERVO_GAITS; the finite-servo routes start at its "
                                      "landing and regulate its apex), or 'one_landing', the state one landing from "
-                                     "the gait gives (not a fixed point; the integral takes out the offset). Chosen "
-                                     "by measurement: `python -m validate control --disturbance engine_servos "
-                                     "--routes mujoco,drake --set control.plant=servo` (README, the control bullet)"),
+                                     "the gait gives (not a fixed point; the integral takes out the offset; the runs "
+                                     "start at the gait's touch-down and regulate its apex). Chosen by measurement "
+                                     "at the 17 N m motors: `python -m validate control --set control.plant=servo "
+                                     "--routes leglab,mujoco,drake,leglab_servo` holds Drake within 0.43 % "
+                                     "undisturbed; with --set control.operating_point=one_landing both engines "
+                                     "leave (README, the bullet 'Designed on that orbit')"),
     },
     # The second engine (validate/drake/model.py); chosen by measurement: `python -m validate.studies.drake`.
     "drake": {

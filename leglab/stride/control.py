@@ -174,7 +174,9 @@ class Controller:
     y_star: np.ndarray | None = None  # the reading regulated (READING; its first d parts are used; None given: x*)
     integral_gain: np.ndarray | None = None  # (len(used), 2) on xi, the summed relative apex errors (None: none)
     apex_star: np.ndarray | None = None  # (2,) the apex height [m] and speed [m/s] xi sums the errors from
-    start: np.ndarray | None = None  # (7,) the finite servos' post-impact state z a run starts at (None: x* on the reference)
+    # (7,) the post-impact state z a finite-servo run starts at: phase [s], phi [rad], phi' [rad/s], phi1, phi2 [rad],
+    # phi1', phi2' [rad/s] (None: x* with the motors on the reference)
+    start: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         if self.y_star is None:
@@ -202,12 +204,12 @@ class Controller:
         return xi + e
 
     def to_dict(self) -> dict[str, Any]:
-        integral = {} if self.integral_gain is None else {"integral_gain": self.integral_gain.tolist(),
-                                                            "apex_star": self.apex_star.tolist()}
+        extra = {} if self.integral_gain is None else {"integral_gain": self.integral_gain.tolist(),
+                                                         "apex_star": self.apex_star.tolist()}
         if self.start is not None:
-            integral["start"] = self.start.tolist()
+            extra["start"] = self.start.tolist()
         return {"mode": self.mode, "inputs": list(self.used), "x_star": self.x_star.tolist(), "u_star": self.u_star.tolist(),
-                "y_star": self.y_star.tolist(), "gain": self.gain.tolist(), **integral,
+                "y_star": self.y_star.tolist(), "gain": self.gain.tolist(), **extra,
                 "bounds": [self.lo.tolist(), self.hi.tolist()], **self.info}
 
 

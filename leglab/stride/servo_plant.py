@@ -15,10 +15,10 @@ linearisation and a route leaves (an engine's landing is not leglab's; off a fix
 (:func:`leglab.stride.control.lqr`) is designed on (y, xi) with the motors' states weighed by MOTOR_SCALE and xi
 by INTEGRAL_SCALE.
 """
+
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -49,7 +49,7 @@ def step(p: Params, stance: Stance, z: np.ndarray, u: np.ndarray, servo: tuple[f
     return np.concatenate([control.next_state(rec, ref)[:3], rec.motors_td, [rec.apex_z_m, rec.apex_dx_mps]])
 
 
-@dataclass(frozen=True)
+@dataclasses.dataclass(frozen=True)
 class OperatingPoint:
     """Where the design linearises the servo law's map: ``kind`` ('orbit', 'one_landing'), the post-impact state
     z (7,), the inputs u (3,: k_scale, swing_s, retract_deg), ``residual`` = max |F(z) - z| / STATE_SCALE (how far

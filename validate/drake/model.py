@@ -78,9 +78,7 @@ A = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 1.0], [1.0, 1.0, 0.0]])
 A_INV_T = np.linalg.inv(A).T
 _Y = np.array([0.0, 1.0, 0.0])
 _FLOOR = 10.0  # [m] the floor box's width (y) and depth (z)
-# [m] and its length along the walk (x), centred on the start: a stride is ~0.1 m, so 1 km is ~10^4 strides (a 10 m
-# box ended at x = 5 m, where a controlled run of ~48 strides fell off it)
-_FLOOR_LENGTH = 1e3
+_FLOOR_LENGTH = 1e3  # [m] and its length along the walk (x), centred on the start: ~10^4 strides of ~0.1 m each way
 POINTS = ("toe", "ankle", "knee", "hip", "T", "H")
 
 

@@ -177,9 +177,8 @@ def test_forward_replay_rejects_the_free_ground() -> None:
 
 
 def test_the_floor_reaches_past_where_long_runs_go() -> None:
-    """The floor is level wherever a run goes: the toe pressed 10 um in has the same penetration 20 m from the
-    start (~200 strides at the named gait's 0.1 m a stride) as at it. A 10 m floor box ended at x = 5 m, where
-    controlled 50-stride runs fell off it."""
+    """The floor is level wherever a run goes: the toe pressed 10 um in has the same penetration 20 m either side
+    of the start (~200 strides at the named gait's 0.1 m a stride) as at it."""
     leg = dm.build(load_params(), "contact")
     _, pc = leg.context()
     query = leg.plant.get_geometry_query_input_port().Eval(pc)
