@@ -25,7 +25,8 @@ from scipy.optimize import least_squares
 from leglab.errors import ConfigError, LeglabError
 from leglab.model.params import Params
 from leglab.stance.planner import Stance
-from leglab.stride import gait, servo_plant
+from leglab.stride import control, gait, servo_plant
+from leglab.stride.stride import PreImpact
 
 DEFAULT_BUDGET = 80  # least_squares' function evaluations (a stride each, ~1.5 s; the Jacobians' come on top)
 SWING_SCALE = 0.01  # [s] the swing time's scale in the solve (as the phase's)
@@ -111,6 +112,13 @@ def orbit(p: Params, stance: Stance, u_star: np.ndarray, z: np.ndarray, swing_s:
                           "it); allowed: parameters under which it closes, or control.operating_point = 'one_landing' "
                           "(re-find the orbit with `python -m validate.studies.servo_gait`)")
     return op
+
+
+def landing(p: Params, stance: Stance, z: np.ndarray, u: np.ndarray, servo: tuple[float, float]) -> PreImpact:
+    """The state before the impact that closes the servo law's stride from the post-impact state z (7,) under
+    inputs u: on an orbit, the landing that gives z back (where the engines start)."""
+    rec, ref = control.controlled_stride(p, stance, np.append(z[:3], 0.0), u, servo=servo, motors=z[3:])
+    return PreImpact.closing(rec, ref)
 
 
 def perturbed(g: ServoGait, size: float = PERTURBATION) -> np.ndarray:

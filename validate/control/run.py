@@ -77,9 +77,7 @@ def landing(p: Params, stance: Stance, ctl: control.Controller) -> PreImpact | N
     None without a start (the engines then start at the gait's touch-down, at rest)."""
     if ctl.start is None:
         return None
-    rec, ref = control.controlled_stride(p, stance, np.append(ctl.start[:3], 0.0), ctl.u_star, servo=(p.sim.kp, p.sim.kv),
-                                         motors=ctl.start[3:])
-    return PreImpact.closing(rec, ref)
+    return servo_gait.landing(p, stance, ctl.start, ctl.u_star, (p.sim.kp, p.sim.kv))
 
 
 def target(ctl: control.Controller, gait_apex: dict[str, float]) -> dict[str, float]:

@@ -28,7 +28,7 @@ from leglab.model.params import Params, load_params, to_toml
 from leglab.outputs import check_out_dir, staged_output, write_json
 from leglab.stance.planner import Stance, plan_stance
 from leglab.stride import control, gait, servo_gait, servo_plant
-from leglab.stride.stride import REFERENCE_SAMPLES, PreImpact
+from leglab.stride.stride import REFERENCE_SAMPLES
 from validate.out_dirs import default_out
 from validate.output.figure_style import new_figure, save
 from validate.stride.periods import per_period
@@ -47,8 +47,8 @@ def engines_from_orbit(p: Params, stance: Stance, g: servo_gait.ServoGait, u_sta
     n + 1: each one's per-stride rows (per_period) and note."""
     servo = (p.sim.kp, p.sim.kv)
     u = servo_gait.inputs(u_star, g.swing_s)
-    rec, ref = control.controlled_stride(p, stance, np.append(g.z[:3], 0.0), u, servo=servo, motors=g.z[3:])
-    pre = PreImpact.closing(rec, ref)
+    ref = control.reference(p, stance, u)
+    pre = servo_gait.landing(p, stance, g.z, u, servo)
     out = {}
     for engine in ("mujoco", "drake"):
         r = landing.engine_row(engine, control.input_params(p, u), ref, pre, n)
